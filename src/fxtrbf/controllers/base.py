@@ -1,0 +1,205 @@
+"""The interface every controller shares, and what they have in common.
+
+A controller is the object that would run on the robot. It is built from the *nominal*
+:class:`~fxtrbf.model.RobotModel` and its control period; one call per control tick,
+
+    tau = controller(t, q, v, q_d, qd_d, qdd_d)
+
+returns the joint torques for the measured state and the reference sample. It owns its adaptive
+state (RBF weights), advances it by the control period at each call, and lets a caller read,
+save and restore it. It knows nothing about the simulator.
+
+Every law here has the form ``tau = ID_nom(q, v, a_r) - D r(s)``: a model term (the nominal
+inverse dynamics at a reference acceleration ``a_r``, i.e. ``-eta`` of eq. (26)) and a robust
+term ``r(s)`` of the sliding variable, multiplied by a diagonal gain scale ``D`` (identity in the
+paper's form, ``diag M_ii(q_0)`` with ``scaling="inertia"`` so that gains are accelerations and
+transfer between robots).
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from abc import ABC, abstractmethod
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+
+from ..errors import InvalidParameter, InvalidState
+from ..model import RobotModel, check_vector
+
+Scaling = Literal["none", "inertia"]
+
+
+class TorqueSaturationWarning(UserWarning):
+    """A controller asked for more torque than a joint's effort limit (warned once per reset)."""
+
+
+class Controller(ABC):
+    """Base class of the controllers.
+
+    Args:
+        model: The nominal model the controller believes in.
+        period: Control period [s] (1 ms for a 1 kHz loop), > 0.
+        saturate: Clip the torque at the model's effort limits (default on).
+
+    Attributes:
+        model: The nominal model.
+        period: Control period [s].
+        sliding_variable: ``s`` at the last tick [rad/s] (for the logs).
+        commanded_torque: Torque before saturation at the last tick [N m].
+        saturated: Whether the last tick's torque was clipped.
+        saturated_ticks: Number of clipped ticks since :meth:`reset`.
+    """
+
+    #: Short name used in reports and scenario files.
+    kind: str = "controller"
+
+    def __init__(self, model: RobotModel, period: float = 1e-3, *, saturate: bool = True) -> None:
+        if not isinstance(model, RobotModel):
+            raise InvalidParameter(f"model must be a RobotModel, got {type(model).__name__}")
+        if not (isinstance(period, (int, float)) and math.isfinite(period) and period > 0):
+            raise InvalidParameter(f"period must be a positive number of seconds, got {period!r}")
+        self.model = model
+        self.period = float(period)
+        self.saturate = saturate
+        self._limit = model.effort_limit
+        n = model.n
+        self.sliding_variable = np.zeros(n)
+        self.commanded_torque = np.zeros(n)
+        self.saturated = False
+        self.saturated_ticks = 0
+        self._warned = False
+
+    @property
+    def n(self) -> int:
+        """Number of joints."""
+        return self.model.n
+
+    def reset(self) -> None:
+        """Forget the past: adaptive state to its initial value, counters to zero."""
+        self.sliding_variable[:] = 0.0
+        self.commanded_torque[:] = 0.0
+        self.saturated = False
+        self.saturated_ticks = 0
+        self._warned = False
+
+    def __call__(
+        self,
+        t: float,
+        q: np.ndarray,
+        v: np.ndarray,
+        q_d: np.ndarray,
+        qd_d: np.ndarray,
+        qdd_d: np.ndarray,
+    ) -> np.ndarray:
+        """One control tick: the torque [N m] to apply until the next tick.
+
+        Args:
+            t: Time [s].
+            q: Measured joint positions [rad].
+            v: Measured joint velocities [rad/s].
+            q_d: Reference position [rad].
+            qd_d: Reference velocity [rad/s].
+            qdd_d: Reference acceleration [rad/s^2].
+        """
+        n = self.model.n
+        args = [check_vector(name, x, n, owner=self.model.name)
+                for name, x in (("q", q), ("v", v), ("q_d", q_d), ("qd_d", qd_d), ("qdd_d", qdd_d))]
+        return self.step(float(t), *args)
+
+    def step(self, t: float, q, v, q_d, qd_d, qdd_d) -> np.ndarray:
+        """Like calling the controller, for inputs already known to be float arrays of length n.
+
+        The simulator uses this to skip the checks on its own, already checked, arrays.
+        """
+        tau = self._torque(t, q, v, q_d, qd_d, qdd_d)
+        if not np.all(np.isfinite(tau)):
+            raise InvalidState(f"{type(self).__name__} produced a non-finite torque {tau} at t={t}")
+        self.commanded_torque = tau
+        if self.saturate:
+            clipped = np.clip(tau, -self._limit, self._limit)
+            self.saturated = bool(np.any(clipped != tau))
+            if self.saturated:
+                self.saturated_ticks += 1
+                if not self._warned:
+                    self._warned = True
+                    joints = [self.model.joint_names[i] for i in np.flatnonzero(clipped != tau)]
+                    warnings.warn(
+                        f"{type(self).__name__}: torque clipped at the effort limit on "
+                        f"{', '.join(joints)} at t={t:.3f} s (commanded {tau}); counted in "
+                        "saturated_ticks",
+                        TorqueSaturationWarning,
+                        stacklevel=3,
+                    )
+            return clipped
+        return tau
+
+    @abstractmethod
+    def _torque(self, t, q, v, q_d, qd_d, qdd_d) -> np.ndarray:
+        """The control law before saturation; sets ``self.sliding_variable``."""
+
+    # ------------------------------------------------------------------ adaptive state
+    def get_state(self) -> dict[str, np.ndarray]:
+        """The adaptive state as a dict of arrays (empty for non-adaptive controllers)."""
+        return {}
+
+    def set_state(self, state: dict[str, np.ndarray]) -> None:
+        """Restore a state returned by :meth:`get_state`."""
+        if state:
+            raise InvalidParameter(f"{type(self).__name__} has no adaptive state to restore")
+
+    def save_state(self, path: str | Path) -> Path:
+        """Write :meth:`get_state` to a ``.npz`` file."""
+        path = Path(path)
+        np.savez(path, **self.get_state())
+        return path
+
+    def load_state(self, path: str | Path) -> None:
+        """Restore the state saved by :meth:`save_state`."""
+        with np.load(Path(path)) as archive:
+            self.set_state({key: archive[key] for key in archive.files})
+
+
+def per_joint(name: str, value, n: int, *, allow_zero: bool = False) -> np.ndarray:
+    """A scalar or a length-n sequence as a positive per-joint array (a diagonal gain)."""
+    try:
+        array = np.broadcast_to(np.asarray(value, dtype=float), (n,)).copy()
+    except ValueError as error:
+        raise InvalidParameter(
+            f"{name} must be a number or {n} numbers (one per joint), got {value!r}"
+        ) from error
+    ok = array >= 0 if allow_zero else array > 0
+    if not np.all(np.isfinite(array)) or not np.all(ok):
+        bound = ">= 0" if allow_zero else "> 0 (positive definite)"
+        raise InvalidParameter(f"{name} must be {bound} on every joint, got {array}")
+    return array
+
+
+def gain_scale(model: RobotModel, scaling: Scaling, configuration=None) -> np.ndarray:
+    """The diagonal gain scale D: ones, or ``M_ii(q_0)`` of the nominal model [kg m^2].
+
+    With ``"inertia"``, a gain ``k`` [1/s^2-like] becomes a torque gain ``M_ii(q_0) k`` [N m],
+    so one set of gains suits a 2-DoF arm of 100 kg m^2 and a wrist of 1e-3 kg m^2 alike.
+    ``q_0`` is the neutral configuration unless given.
+    """
+    if scaling == "none":
+        return np.ones(model.n)
+    if scaling != "inertia":
+        raise InvalidParameter(f"scaling must be 'none' or 'inertia', got {scaling!r}")
+    q0 = model.neutral() if configuration is None else configuration
+    return np.diag(model.mass(q0)).copy()
+
+
+def unit_direction(s: np.ndarray, boundary_layer: float) -> np.ndarray:
+    """``s / ||s||`` of eqs. (25)/(35), defined as 0 at s = 0, with an optional boundary layer.
+
+    With ``boundary_layer = phi > 0`` the term is ``s / max(||s||, phi)``: continuous, equal to
+    the unit vector outside the ball ``||s|| <= phi`` and linear inside it (less chattering).
+    """
+    norm = math.sqrt(float(s @ s))
+    denominator = max(norm, boundary_layer)
+    if denominator == 0.0:
+        return np.zeros_like(s)
+    return s / denominator

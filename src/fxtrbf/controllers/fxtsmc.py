@@ -1,0 +1,131 @@
+"""Fixed-time sliding mode control (FxTSMC), eqs. (25)-(26).
+
+.. math::
+    \\tau = -D\\left(K_1 E^{v_1}(s) + K_2 E^{v_2}(s) + K_3 \\frac{s}{\\|s\\|}\\right) - \\eta,
+    \\qquad
+    \\eta = M(C_1 H \\dot e + C_2 \\delta N \\dot e - \\ddot q_d) - C\\dot q - G - F_v \\dot q
+
+with M, C, G, F_v from the nominal model. ``-eta`` is one RNEA call: the nominal inverse dynamics
+at ``a_r = qdd_d - C1 H e_dot - C2 delta N e_dot``. With the exact model the closed loop is
+``M s_dot = -D(K1 E^v1 + K2 E^v2 + K3 s/||s||)`` (47).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import InvalidParameter
+from ..model import RobotModel
+from ..surface import FixedTimeSurface, check_mu
+from .base import Controller, Scaling, gain_scale, per_joint, unit_direction
+
+Gain = float | tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class FixedTimeGains:
+    """Gains of the surface (19) and the reaching law (25).
+
+    Gains may be one number (every joint) or one per joint. With ``scaling="inertia"`` (the
+    default) k1, k2, k3 are accelerations and are multiplied by ``M_ii(q_0)``; with
+    ``scaling="none"`` they are torques [N m], the paper's form.
+
+    Attributes:
+        c1: Diagonal of C1 [1/s], > 0.
+        c2: Diagonal of C2 [1/s], > 0.
+        mu: Switching threshold of f (16), in (0, exp(-1)).
+        delta: Exponent of E^delta in the surface, > 1.
+        k1: Diagonal of K1, > 0.
+        k2: Diagonal of K2, > 0.
+        k3: Diagonal of K3, > 0 (must exceed the unmodelled torque, ``K3 > ||epsilon||``).
+        v1: Exponent of E^v1, > 1.
+        v2: Exponent of E^v2, in (0, 1).
+        boundary_layer: Width of the boundary layer of ``s/||s||`` [rad/s], >= 0 (0: exact).
+        scaling: ``"inertia"`` or ``"none"``.
+    """
+
+    c1: Gain = 5.0
+    c2: Gain = 1.0
+    mu: float = 0.1
+    delta: float = 1.5
+    k1: Gain = 20.0
+    k2: Gain = 20.0
+    k3: Gain = 2.0
+    v1: float = 1.5
+    v2: float = 0.5
+    boundary_layer: float = 0.05
+    scaling: Scaling = "inertia"
+
+    def __post_init__(self) -> None:
+        check_mu(self.mu)
+        if not (isinstance(self.delta, (int, float)) and self.delta > 1):
+            raise InvalidParameter(f"delta must be > 1, got {self.delta!r}")
+        if not (isinstance(self.v1, (int, float)) and self.v1 > 1):
+            raise InvalidParameter(f"v1 must be > 1, got {self.v1!r}")
+        if not (isinstance(self.v2, (int, float)) and 0 < self.v2 < 1):
+            raise InvalidParameter(f"v2 must lie in (0, 1), got {self.v2!r}")
+        if not (math.isfinite(self.boundary_layer) and self.boundary_layer >= 0):
+            raise InvalidParameter(f"boundary_layer must be >= 0, got {self.boundary_layer!r}")
+        if self.scaling not in ("none", "inertia"):
+            raise InvalidParameter(f"scaling must be 'none' or 'inertia', got {self.scaling!r}")
+        for name in ("c1", "c2", "k1", "k2", "k3"):
+            value = np.asarray(getattr(self, name), dtype=float)
+            if value.ndim > 1 or not np.all(np.isfinite(value)) or np.any(value <= 0):
+                raise InvalidParameter(
+                    f"{name} must be > 0 (a positive definite diagonal gain), got {getattr(self, name)!r}"
+                )
+
+
+class FixedTimeSMC(Controller):
+    """FxTSMC, eqs. (19), (25), (26), with the nominal model's M, C, G and friction.
+
+    Args:
+        model: Nominal model.
+        gains: Surface and reaching-law gains.
+        period: Control period [s].
+        saturate: Clip at the effort limits.
+    """
+
+    kind = "fxtsmc"
+
+    def __init__(
+        self,
+        model: RobotModel,
+        gains: FixedTimeGains | None = None,
+        period: float = 1e-3,
+        *,
+        saturate: bool = True,
+    ) -> None:
+        super().__init__(model, period, saturate=saturate)
+        self.gains = gains or FixedTimeGains()
+        g, n = self.gains, model.n
+        self.surface = FixedTimeSurface(
+            per_joint("c1", g.c1, n), per_joint("c2", g.c2, n), g.mu, g.delta
+        )
+        self.scale = gain_scale(model, g.scaling)
+        self._k1 = self.scale * per_joint("k1", g.k1, n)
+        self._k2 = self.scale * per_joint("k2", g.k2, n)
+        self._k3 = self.scale * per_joint("k3", g.k3, n)
+
+    def reaching_law(self, s: np.ndarray) -> np.ndarray:
+        """``D (K1 E^v1(s) + K2 E^v2(s) + K3 s/||s||)`` [N m], the robust part of (25)."""
+        g = self.gains
+        a = np.abs(s)
+        sign = np.sign(s)
+        return (
+            self._k1 * a**g.v1 * sign
+            + self._k2 * a**g.v2 * sign
+            + self._k3 * unit_direction(s, g.boundary_layer)
+        )
+
+    def model_torque(self, q, v, qdd_d, d) -> np.ndarray:
+        """``-eta`` of (26) [N m]: nominal inverse dynamics (friction included) at ``qdd_d - d``."""
+        return self.model._inverse_dynamics(q, v, qdd_d - d)
+
+    def _torque(self, t, q, v, q_d, qd_d, qdd_d):
+        s, d = self.surface.evaluate(q - q_d, v - qd_d)
+        self.sliding_variable = s
+        return self.model_torque(q, v, qdd_d, d) - self.reaching_law(s)

@@ -1,0 +1,77 @@
+"""Conventional sliding mode control: a linear surface with a boundary layer, on the nominal model.
+
+.. math::
+    s = \\dot e + \\Lambda e, \\qquad
+    \\tau = \\hat M(\\ddot q_d - \\Lambda \\dot e) + \\hat C \\dot q + \\hat G + \\hat F_v \\dot q
+            - D\\left(K_d s + K\\, \\mathrm{sat}(s / \\Phi)\\right)
+
+(Slotine and Li, *Applied Nonlinear Control*, ch. 7), the textbook reference for comparisons.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import InvalidParameter
+from ..model import RobotModel
+from .base import Controller, Scaling, gain_scale, per_joint
+
+Gain = float | tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class SMCGains:
+    """Gains of the conventional SMC.
+
+    Attributes:
+        lam: Surface slope Lambda [1/s], > 0.
+        kd: Linear gain on s, >= 0 (acceleration units with ``scaling="inertia"``).
+        k: Switching gain, > 0.
+        boundary_layer: Boundary layer width Phi [rad/s], > 0.
+        scaling: ``"inertia"`` or ``"none"`` (gains in N m).
+    """
+
+    lam: Gain = 5.0
+    kd: Gain = 20.0
+    k: Gain = 2.0
+    boundary_layer: float = 0.05
+    scaling: Scaling = "inertia"
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.boundary_layer) and self.boundary_layer > 0):
+            raise InvalidParameter(f"boundary_layer must be > 0, got {self.boundary_layer!r}")
+        if self.scaling not in ("none", "inertia"):
+            raise InvalidParameter(f"scaling must be 'none' or 'inertia', got {self.scaling!r}")
+
+
+class SlidingModeControl(Controller):
+    """Conventional SMC with a boundary layer."""
+
+    kind = "smc"
+
+    def __init__(
+        self,
+        model: RobotModel,
+        gains: SMCGains | None = None,
+        period: float = 1e-3,
+        *,
+        saturate: bool = True,
+    ) -> None:
+        super().__init__(model, period, saturate=saturate)
+        self.gains = g = gains or SMCGains()
+        n = model.n
+        self._lam = per_joint("lam", g.lam, n)
+        scale = gain_scale(model, g.scaling)
+        self._kd = scale * per_joint("kd", g.kd, n, allow_zero=True)
+        self._k = scale * per_joint("k", g.k, n)
+
+    def _torque(self, t, q, v, q_d, qd_d, qdd_d):
+        e, e_dot = q - q_d, v - qd_d
+        s = e_dot + self._lam * e
+        self.sliding_variable = s
+        saturated = np.clip(s / self.gains.boundary_layer, -1.0, 1.0)
+        model_term = self.model._inverse_dynamics(q, v, qdd_d - self._lam * e_dot)
+        return model_term - self._kd * s - self._k * saturated

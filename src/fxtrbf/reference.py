@@ -1,0 +1,239 @@
+"""Reference trajectories ``(q_d, qd_d, qdd_d)`` that are consistent (qd_d = d/dt q_d, ...).
+
+Every reference answers :meth:`Reference.sample` for one time and :meth:`Reference.tabulate` for
+many; the simulator tabulates once at the control ticks.
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from collections.abc import Sequence
+
+import numpy as np
+
+from .errors import InvalidParameter
+from .model import RobotModel
+
+
+class Reference(ABC):
+    """A joint-space reference for ``n`` joints."""
+
+    n: int
+
+    @abstractmethod
+    def tabulate(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Positions [rad], velocities [rad/s], accelerations [rad/s^2], each ``(len(times), n)``."""
+
+    def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The reference at one time ``t`` [s]."""
+        q, qd, qdd = self.tabulate(np.array([float(t)]))
+        return q[0], qd[0], qdd[0]
+
+    def check_limits(self, robot: RobotModel, times: np.ndarray, *, margin: float = 0.0) -> None:
+        """Raise :class:`InvalidParameter` if the reference leaves the joint or speed limits."""
+        q, qd, _ = self.tabulate(times)
+        low, high = robot.lower_position_limit + margin, robot.upper_position_limit - margin
+        for name, bad in (("below the lower", q < low), ("above the upper", q > high)):
+            if np.any(bad):
+                k, j = np.argwhere(bad)[0]
+                raise InvalidParameter(
+                    f"the reference goes {name} position limit of {robot.joint_names[j]} at "
+                    f"t={times[k]:.3f} s (q_d={q[k, j]:.4f} rad, limits "
+                    f"[{robot.lower_position_limit[j]:.4f}, {robot.upper_position_limit[j]:.4f}]);"
+                    " reduce its amplitude or move its centre"
+                )
+        over = np.abs(qd) > robot.velocity_limit
+        if np.any(over):
+            k, j = np.argwhere(over)[0]
+            raise InvalidParameter(
+                f"the reference exceeds the speed limit of {robot.joint_names[j]} at "
+                f"t={times[k]:.3f} s (|qd_d|={abs(qd[k, j]):.3f} > {robot.velocity_limit[j]:.3f} "
+                "rad/s); slow it down"
+            )
+
+
+def quintic_blend(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``sigma(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5`` on [0, 1] and its first two derivatives.
+
+    Zero velocity and acceleration at both ends; held at 0 before and 1 after.
+    """
+    x = np.clip(tau, 0.0, 1.0)
+    inside = (tau > 0.0) & (tau < 1.0)
+    sigma = x**3 * (10 - 15 * x + 6 * x**2)
+    dsigma = np.where(inside, 30 * x**2 * (1 - x) ** 2, 0.0)
+    ddsigma = np.where(inside, 60 * x * (1 - x) * (1 - 2 * x), 0.0)
+    return sigma, dsigma, ddsigma
+
+
+class QuinticMove(Reference):
+    """A point-to-point move from ``start`` to ``goal`` with a quintic profile.
+
+    Args:
+        start: Initial joint positions [rad].
+        goal: Final joint positions [rad].
+        t0: Start time of the move [s] (held at ``start`` before).
+        duration: Duration of the move [s], > 0 (held at ``goal`` after).
+    """
+
+    def __init__(self, start: Sequence[float], goal: Sequence[float], t0: float, duration: float):
+        self.start = np.asarray(start, dtype=float)
+        self.goal = np.asarray(goal, dtype=float)
+        if self.start.shape != self.goal.shape or self.start.ndim != 1:
+            raise InvalidParameter(
+                f"start and goal must be vectors of one length, got {self.start.shape} and "
+                f"{self.goal.shape}"
+            )
+        if not duration > 0:
+            raise InvalidParameter(f"duration must be > 0 s, got {duration!r}")
+        self.n = len(self.start)
+        self.t0, self.duration = float(t0), float(duration)
+
+    def tabulate(self, times):
+        """Positions, velocities, accelerations at ``times``."""
+        tau = (np.asarray(times, dtype=float) - self.t0) / self.duration
+        sigma, dsigma, ddsigma = quintic_blend(tau)
+        delta = self.goal - self.start
+        return (
+            self.start + sigma[:, None] * delta,
+            dsigma[:, None] * delta / self.duration,
+            ddsigma[:, None] * delta / self.duration**2,
+        )
+
+
+class JointSinusoid(Reference):
+    """``q_d = centre + amplitude * sin(2 pi f t + phase) * ramp(t)``, per joint.
+
+    The amplitude fades in over ``fade_in`` seconds with a quintic blend, so the reference
+    starts at rest at ``centre + 0``; with ``fade_in = 0`` it is a plain sinusoid.
+
+    Args:
+        centre: Mean position per joint [rad].
+        amplitude: Amplitude per joint [rad] (scalar or vector).
+        frequency: Frequency per joint [Hz] (scalar or vector).
+        phase: Phase per joint [rad].
+        fade_in: Duration of the amplitude fade-in [s], >= 0.
+    """
+
+    def __init__(self, centre, amplitude, frequency, phase=0.0, fade_in: float = 1.0):
+        self.centre = np.asarray(centre, dtype=float)
+        self.n = len(self.centre)
+        shape = (self.n,)
+        try:
+            self.amplitude = np.broadcast_to(np.asarray(amplitude, float), shape).copy()
+            self.frequency = np.broadcast_to(np.asarray(frequency, float), shape).copy()
+            self.phase = np.broadcast_to(np.asarray(phase, float), shape).copy()
+        except ValueError as error:
+            raise InvalidParameter(
+                f"amplitude, frequency and phase must be scalars or {self.n} values"
+            ) from error
+        if np.any(self.frequency < 0):
+            raise InvalidParameter(f"frequency must be >= 0 Hz, got {self.frequency}")
+        if not fade_in >= 0:
+            raise InvalidParameter(f"fade_in must be >= 0 s, got {fade_in!r}")
+        self.fade_in = float(fade_in)
+
+    def tabulate(self, times):
+        """Positions, velocities, accelerations at ``times``."""
+        t = np.asarray(times, dtype=float)[:, None]
+        w = 2 * math.pi * self.frequency
+        angle = w * t + self.phase
+        wave = self.amplitude * np.sin(angle)
+        dwave = self.amplitude * w * np.cos(angle)
+        ddwave = -self.amplitude * w**2 * np.sin(angle)
+        if self.fade_in > 0:
+            r, dr, ddr = quintic_blend(t[:, 0] / self.fade_in)
+            r, dr, ddr = r[:, None], dr[:, None] / self.fade_in, ddr[:, None] / self.fade_in**2
+        else:
+            r, dr, ddr = np.ones_like(t), np.zeros_like(t), np.zeros_like(t)
+        q = self.centre + r * wave
+        qd = dr * wave + r * dwave
+        qdd = ddr * wave + 2 * dr * dwave + r * ddwave
+        return q, qd, qdd
+
+
+class TwoLinkCircle(Reference):
+    """The paper's end-effector circle (Fig. 5) for a planar 2-link arm, by analytic IK.
+
+    The tool point stays at the circle's start point for ``hold`` seconds, then goes once
+    around the circle in ``duration`` seconds with a quintic time law (smooth start and stop).
+
+    Args:
+        l1: Length of link 1 [m] (the nominal model's).
+        l2: Length of link 2 [m].
+        centre: Circle centre (x, y) in the base frame [m].
+        radius: Circle radius [m].
+        hold: Time held at the start point [s].
+        duration: Time for one revolution [s].
+        start_angle: Angle of the start point on the circle [rad], counter-clockwise from +x.
+        elbow: ``+1`` for ``q2 > 0``, ``-1`` for ``q2 < 0``.
+    """
+
+    n = 2
+
+    def __init__(
+        self,
+        l1: float = 0.5,
+        l2: float = 0.5,
+        centre: Sequence[float] = (0.5, 0.5),
+        radius: float = 0.2,
+        hold: float = 5.0,
+        duration: float = 20.0,
+        start_angle: float = 0.0,
+        elbow: int = 1,
+    ) -> None:
+        self.l1, self.l2 = float(l1), float(l2)
+        self.centre = np.asarray(centre, dtype=float)
+        self.radius = float(radius)
+        self.hold, self.duration = float(hold), float(duration)
+        self.start_angle = float(start_angle)
+        if elbow not in (1, -1):
+            raise InvalidParameter(f"elbow must be +1 or -1, got {elbow!r}")
+        self.elbow = elbow
+        if not (self.radius > 0 and self.duration > 0 and self.hold >= 0):
+            raise InvalidParameter("circle needs radius > 0, duration > 0 and hold >= 0")
+        distance = np.linalg.norm(self.centre)
+        if not (abs(self.l1 - self.l2) < distance - self.radius and distance + self.radius < self.l1 + self.l2):
+            raise InvalidParameter(
+                f"the circle (centre {tuple(self.centre)}, radius {self.radius}) leaves the "
+                f"workspace of the arm (reach {abs(self.l1 - self.l2)}..{self.l1 + self.l2} m)"
+            )
+
+    def end_effector(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Tool point position, velocity and acceleration in the plane, each ``(N, 2)``."""
+        sigma, dsigma, ddsigma = quintic_blend((np.asarray(times, float) - self.hold) / self.duration)
+        theta = self.start_angle + 2 * math.pi * sigma
+        dtheta = 2 * math.pi * dsigma / self.duration
+        ddtheta = 2 * math.pi * ddsigma / self.duration**2
+        c, s = np.cos(theta), np.sin(theta)
+        r = self.radius
+        p = self.centre + r * np.stack([c, s], axis=1)
+        dp = r * np.stack([-s, c], axis=1) * dtheta[:, None]
+        ddp = r * (np.stack([-s, c], axis=1) * ddtheta[:, None]
+                   - np.stack([c, s], axis=1) * (dtheta**2)[:, None])
+        return p, dp, ddp
+
+    def tabulate(self, times):
+        """Positions, velocities, accelerations at ``times`` (exact, through the Jacobian)."""
+        p, dp, ddp = self.end_effector(times)
+        l1, l2 = self.l1, self.l2
+        x, y = p[:, 0], p[:, 1]
+        cos_q2 = (x**2 + y**2 - l1**2 - l2**2) / (2 * l1 * l2)
+        q2 = self.elbow * np.arccos(np.clip(cos_q2, -1.0, 1.0))
+        q1 = np.arctan2(y, x) - np.arctan2(l2 * np.sin(q2), l1 + l2 * np.cos(q2))
+        q = np.stack([q1, q2], axis=1)
+        s1, c1 = np.sin(q1), np.cos(q1)
+        s12, c12 = np.sin(q1 + q2), np.cos(q1 + q2)
+        jac = np.empty((len(q1), 2, 2))
+        jac[:, 0, 0] = -l1 * s1 - l2 * s12
+        jac[:, 0, 1] = -l2 * s12
+        jac[:, 1, 0] = l1 * c1 + l2 * c12
+        jac[:, 1, 1] = l2 * c12
+        qd = np.linalg.solve(jac, dp[..., None])[..., 0]
+        w1, w12 = qd[:, 0], qd[:, 0] + qd[:, 1]
+        # J_dot qd = -(l1 c1 w1^2 + l2 c12 w12^2, l1 s1 w1^2 + l2 s12 w12^2)
+        jdot_qd = -np.stack(
+            [l1 * c1 * w1**2 + l2 * c12 * w12**2, l1 * s1 * w1**2 + l2 * s12 * w12**2], axis=1
+        )
+        qdd = np.linalg.solve(jac, (ddp - jdot_qd)[..., None])[..., 0]
+        return q, qd, qdd

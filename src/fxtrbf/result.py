@@ -1,0 +1,155 @@
+"""The record of a closed-loop run, and its file format (``.npz`` arrays + ``.json`` metadata)."""
+
+from __future__ import annotations
+
+import json
+import zipfile
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import OutputExists, ResultFileError
+
+#: Version of the result file format; files of another version are refused.
+FORMAT_VERSION = 1
+
+_ARRAYS = (
+    "t", "q", "v", "q_d", "qd_d", "qdd_d", "tau", "tau_commanded", "s", "weight_norm",
+    "ee", "ee_reference", "saturated",
+)
+
+
+@dataclass
+class Result:
+    """Arrays sampled at the control ticks, ``N`` samples, ``n`` joints.
+
+    Attributes:
+        t: Tick times [s], ``(N,)``.
+        q: Measured-free joint positions of the plant [rad], ``(N, n)``.
+        v: Joint velocities [rad/s], ``(N, n)``.
+        q_d: Reference positions [rad], ``(N, n)``.
+        qd_d: Reference velocities [rad/s], ``(N, n)``.
+        qdd_d: Reference accelerations [rad/s^2], ``(N, n)``.
+        tau: Torque applied during each tick, after saturation [N m], ``(N, n)``.
+        tau_commanded: Torque the control law asked for, before saturation [N m], ``(N, n)``.
+        s: Sliding variable of the controller [rad/s], ``(N, n)``.
+        weight_norm: Frobenius norm of the RBF weights (0 without a network), ``(N,)``.
+        ee: End-effector position of the plant [m], ``(N, 3)``.
+        ee_reference: End-effector position of the nominal model at ``q_d`` [m], ``(N, 3)``.
+        saturated: Whether the torque was clipped at that tick, ``(N,)``.
+        metadata: JSON-ready description: robot, controller, gains, scenario, timing.
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    q_d: np.ndarray
+    qd_d: np.ndarray
+    qdd_d: np.ndarray
+    tau: np.ndarray
+    tau_commanded: np.ndarray
+    s: np.ndarray
+    weight_norm: np.ndarray
+    ee: np.ndarray
+    ee_reference: np.ndarray
+    saturated: np.ndarray
+    metadata: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def e(self) -> np.ndarray:
+        """Position error ``q - q_d`` [rad]."""
+        return self.q - self.q_d
+
+    @property
+    def e_dot(self) -> np.ndarray:
+        """Velocity error ``v - qd_d`` [rad/s]."""
+        return self.v - self.qd_d
+
+    @property
+    def dt(self) -> float:
+        """Control period [s]."""
+        return float(self.metadata.get("dt", self.t[1] - self.t[0] if len(self.t) > 1 else 0.0))
+
+    @property
+    def n(self) -> int:
+        """Number of joints."""
+        return int(self.q.shape[1])
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+    def truncated(self, count: int) -> Result:
+        """The first ``count`` samples (used for the partial record of a diverged run)."""
+        arrays = {name: getattr(self, name)[:count] for name in _ARRAYS}
+        return Result(**arrays, metadata=dict(self.metadata))
+
+    # ------------------------------------------------------------------ files
+    def save(self, path: str | Path, *, overwrite: bool = False) -> Path:
+        """Write ``PATH.npz`` (arrays) and ``PATH.json`` (metadata); returns the ``.npz`` path.
+
+        Raises:
+            OutputExists: A file is there already and ``overwrite`` is false.
+        """
+        npz, meta = _paths(path)
+        for target in (npz, meta):
+            if target.exists() and not overwrite:
+                raise OutputExists(f"{target} exists; choose another name or pass overwrite=True")
+        npz.parent.mkdir(parents=True, exist_ok=True)
+        np.savez_compressed(npz, **{name: getattr(self, name) for name in _ARRAYS})
+        document = {"format": "fxtrbf-result", "version": FORMAT_VERSION, **self.metadata}
+        meta.write_text(json.dumps(document, indent=2, default=_json_default) + "\n")
+        return npz
+
+    @classmethod
+    def load(cls, path: str | Path) -> Result:
+        """Read a result written by :meth:`save` (give either the ``.npz`` or the ``.json``).
+
+        Raises:
+            ResultFileError: A file is missing, truncated, or of another format version.
+        """
+        npz, meta = _paths(path)
+        for target in (npz, meta):
+            if not target.is_file():
+                raise ResultFileError(
+                    f"result file {target} not found (a result is a .npz and a .json of one name, "
+                    "written by `fxtrbf run` or Result.save)"
+                )
+        try:
+            document = json.loads(meta.read_text())
+        except json.JSONDecodeError as error:
+            raise ResultFileError(f"{meta} is not valid JSON ({error}); is it truncated?") from error
+        if document.get("format") != "fxtrbf-result":
+            raise ResultFileError(f"{meta} is not an fxtrbf result file")
+        if document.get("version") != FORMAT_VERSION:
+            raise ResultFileError(
+                f"{meta} has format version {document.get('version')!r}; this fxtrbf reads "
+                f"version {FORMAT_VERSION}: rerun the scenario to write a new file"
+            )
+        try:
+            with np.load(npz) as archive:
+                arrays = {name: archive[name] for name in _ARRAYS}
+        except (zipfile.BadZipFile, OSError, EOFError, ValueError, KeyError) as error:
+            raise ResultFileError(f"{npz} cannot be read ({error}); is it truncated?") from error
+        metadata = {k: v for k, v in document.items() if k not in ("format", "version")}
+        return cls(**arrays, metadata=metadata)
+
+
+def _paths(path: str | Path) -> tuple[Path, Path]:
+    path = Path(path)
+    stem = path.with_suffix("") if path.suffix in (".npz", ".json") else path
+    return stem.with_suffix(".npz"), stem.with_suffix(".json")
+
+
+def _json_default(value: Any) -> Any:
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, (np.floating, np.integer)):
+        return value.item()
+    if isinstance(value, Path):
+        return str(value)
+    raise TypeError(f"cannot write {type(value).__name__} to JSON")
+
+
+assert set(_ARRAYS) == {f.name for f in fields(Result)} - {"metadata"}
