@@ -111,14 +111,24 @@ class FixedTimeSMC(Controller):
         self._k3 = self.scale * per_joint("k3", g.k3, n)
 
     def reaching_law(self, s: np.ndarray) -> np.ndarray:
-        """``D (K1 E^v1(s) + K2 E^v2(s) + K3 s/||s||)`` [N m], the robust part of (25)."""
+        """``D (K1 E^v1(s) + K2 E^v2(s) + K3 s/||s||)`` [N m], the robust part of (25).
+
+        With a boundary layer ``phi > 0`` the two terms of infinite slope at s = 0 are made
+        linear near it, continuously: ``sig^v2(s_i) -> phi^(v2-1) s_i`` for ``|s_i| < phi`` and
+        ``s/||s|| -> s/phi`` for ``||s|| < phi``. A 1 kHz loop then has no period-2 limit
+        cycle (``|s| ~ (dt k2 / 2)^2`` with ``phi = 0``, the law as printed).
+        """
         g = self.gains
         a = np.abs(s)
         sign = np.sign(s)
+        phi = g.boundary_layer
+        fractional = a**g.v2 * sign
+        if phi > 0:
+            fractional = np.where(a < phi, phi ** (g.v2 - 1.0) * s, fractional)
         return (
             self._k1 * a**g.v1 * sign
-            + self._k2 * a**g.v2 * sign
-            + self._k3 * unit_direction(s, g.boundary_layer)
+            + self._k2 * fractional
+            + self._k3 * unit_direction(s, phi)
         )
 
     def model_torque(self, q, v, qdd_d, d) -> np.ndarray:
