@@ -1,0 +1,258 @@
+"""Controllers: convergence with the exact model, the RBF sign, s = 0, saturation, bad input."""
+
+import warnings
+
+import numpy as np
+import pytest
+
+from fxtrbf.bounds import reaching_time_bound, settling_time_bound, sliding_time_bound
+from fxtrbf.controllers import (
+    ComputedTorque,
+    FixedTimeGains,
+    FixedTimeSMC,
+    FixedTimeSMCRBF,
+    SlidingModeControl,
+    TorqueSaturationWarning,
+    unit_direction,
+)
+from fxtrbf.errors import InvalidParameter, InvalidState, SimulationDiverged
+from fxtrbf.model import RobotModel
+from fxtrbf.rbf import RBFParameters
+from fxtrbf.reference import QuinticMove
+from fxtrbf.simulate import simulate
+
+Q_HOLD = np.array([0.3, 0.6])
+
+
+def hold(q):
+    return QuinticMove(q, q, 0.0, 1.0)
+
+
+@pytest.mark.parametrize("seed, size", [(0, 0.02), (1, 0.3), (2, 0.45), (3, 0.45)])
+def test_fxtsmc_with_exact_model_reaches_s_0_and_mu_within_the_bounds(paper_arm, seed, size):
+    gains = FixedTimeGains()
+    e0 = np.random.default_rng(seed).uniform(-size, size, 2)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", TorqueSaturationWarning)
+        result = simulate(paper_arm, FixedTimeSMC(paper_arm, gains), hold(Q_HOLD),
+                          duration=10.0, q0=Q_HOLD + e0)
+    s_norm = np.linalg.norm(result.s, axis=1)
+    reached = np.flatnonzero(s_norm <= gains.boundary_layer)
+    t_reach = result.t[reached[0]]
+    outside = np.flatnonzero(np.any(np.abs(result.e) > gains.mu, axis=1))
+    t_settle = result.t[outside[-1] + 1] if len(outside) else 0.0
+    assert t_reach < reaching_time_bound(gains, 2)
+    assert t_settle < settling_time_bound(gains, 2)
+    assert np.abs(result.e[-1]).max() < 1e-6
+    assert s_norm[-1] < 1e-5
+
+
+def test_bounds_of_the_default_gains():
+    gains = FixedTimeGains()
+    assert reaching_time_bound(gains, 2) == pytest.approx(
+        2 / (20 * 2 ** (-0.25) * 0.5) + 2 / (20 * 0.5)
+    )
+    assert sliding_time_bound(gains, 2) == pytest.approx(2 / (5 * 0.1) + 2 / (1 * 0.5))
+
+
+@pytest.mark.parametrize("name", ["paper_arm", "ur5", "panda"])
+def test_default_gains_transfer_between_robots(name):
+    robot = RobotModel.load(name)
+    q = 0.5 * (robot.lower_position_limit + robot.upper_position_limit) * 0.5 + 0.1
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", TorqueSaturationWarning)
+        fxtsmc = simulate(robot, FixedTimeSMC(robot), hold(q), duration=3.0, q0=q + 0.2)
+        result = simulate(robot, FixedTimeSMCRBF(robot), hold(q), duration=5.0, q0=q + 0.2)
+    assert np.abs(fxtsmc.e[-1]).max() < 1e-6
+    assert np.abs(result.e[-1]).max() < 1e-5
+    chatter = np.mean(np.abs(np.diff(result.tau[-500:], axis=0)))
+    assert chatter < 1e-3
+
+
+def test_torque_gains_of_the_paper_arm_fail_on_ur5(ur5, paper_arm):
+    """Gains in N m that suit the 2-DoF arm do not suit UR5's wrist (1/1000 of the inertia)."""
+    scale = np.diag(paper_arm.mass(paper_arm.neutral()))
+    k = float(np.max(scale))
+    raw = FixedTimeGains(k1=20 * k, k2=20 * k, k3=2 * k, scaling="none")
+    q = ur5.neutral() + 0.1
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", TorqueSaturationWarning)
+        try:
+            result = simulate(ur5, FixedTimeSMC(ur5, raw), hold(q), duration=1.0, q0=q + 0.05)
+            final_error = np.abs(result.e[-200:]).max()
+        except SimulationDiverged:
+            final_error = np.inf
+        scaled = simulate(ur5, FixedTimeSMC(ur5), hold(q), duration=1.0, q0=q + 0.05)
+    assert final_error > 1e-2
+    assert np.abs(scaled.e[-200:]).max() < 1e-3
+
+
+def test_paper_mode_learns_gravity_while_holding(paper_arm):
+    rbf = RBFParameters(adaptation_gain=200.0)
+    controller = FixedTimeSMCRBF(paper_arm, rbf=rbf, mode="paper")
+    result = simulate(paper_arm, controller, hold(Q_HOLD), duration=20.0)
+    assert np.abs(result.e[-2000:]).max() < 1e-3
+    eta = -paper_arm.gravity(result.q[-1])  # eta (26) at rest on the reference
+    np.testing.assert_allclose(controller.estimate, eta, rtol=0.02)
+    assert np.abs(result.e).max() > 5 * np.abs(result.e[-2000:]).max()  # it did have to learn
+
+
+def _lyapunov_run(robot, sign, steps=3000, dt=1e-4):
+    """Residual mode on the exact model plus an unknown torque W*^T phi(x) that the net can fit.
+
+    Returns V3 (56) along the run: 1/2 s^T M s + 1/2 tr(W~^T F_W^-1 W~).
+    """
+    gains = FixedTimeGains(scaling="none", k1=5.0, k2=5.0, k3=0.5, boundary_layer=0.05)
+    rbf = RBFParameters(adaptation_gain=2.0, sign=sign)
+    controller = FixedTimeSMCRBF(robot, gains, rbf, mode="residual", period=dt)
+    w_star = np.random.default_rng(7).normal(0, 20.0, controller.network.weights.shape)
+    q, v = Q_HOLD + np.array([0.05, -0.05]), np.zeros(2)
+    zero = np.zeros(2)
+    values = []
+    for k in range(steps):
+        x = np.concatenate((q - Q_HOLD, v, Q_HOLD, zero, zero))
+        phi = controller.network.features(x)
+        w_tilde = w_star - controller.network.weights
+        s = controller.surface.evaluate(q - Q_HOLD, v)[0]
+        values.append(0.5 * s @ robot.mass(q) @ s + 0.5 * np.sum(w_tilde**2) / 2.0)
+        tau = controller.step(k * dt, q, v, Q_HOLD, zero, zero) + w_star.T @ phi
+        a = robot.forward_dynamics(q, v, tau)
+        v = v + dt * a
+        q = q + dt * v
+    return np.array(values)
+
+
+def test_lyapunov_function_does_not_increase_with_the_corrected_sign(paper_arm):
+    v3 = _lyapunov_run(paper_arm, "lyapunov")
+    assert np.max(np.diff(v3)) <= 1e-6 * v3[0]
+    assert v3[-1] < v3[0]
+
+
+def test_printed_sign_of_eq_34_makes_v3_grow(paper_arm):
+    v3 = _lyapunov_run(paper_arm, "printed")
+    assert v3[-1] > v3[0] + 1.0
+    assert np.mean(np.diff(v3) > 0) > 0.9
+
+
+def test_printed_sign_diverges_in_closed_loop(paper_arm):
+    rbf = RBFParameters(adaptation_gain=200.0, sign="printed")
+    controller = FixedTimeSMCRBF(paper_arm, rbf=rbf, mode="paper")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", TorqueSaturationWarning)
+        with pytest.raises(SimulationDiverged) as caught:
+            simulate(paper_arm, controller, hold(Q_HOLD), duration=20.0, error_bound=0.5)
+    assert len(caught.value.result) > 0
+
+
+@pytest.mark.parametrize(
+    "controller_type", [FixedTimeSMC, FixedTimeSMCRBF, SlidingModeControl, ComputedTorque]
+)
+@pytest.mark.parametrize("e", [0.0, 0.1, -0.1])
+def test_no_nan_at_s_0_e_0_and_e_mu(paper_arm, controller_type, e):
+    controller = controller_type(paper_arm)
+    q_d = Q_HOLD.copy()
+    q = q_d + e
+    v = np.zeros(2)
+    with np.errstate(divide="raise", invalid="raise"):
+        tau = controller(0.0, q, v, q_d, v, v)
+    assert np.all(np.isfinite(tau))
+
+
+def test_s_is_zero_on_the_reference_and_the_robust_term_vanishes(paper_arm):
+    controller = FixedTimeSMC(paper_arm, FixedTimeGains(boundary_layer=0.0))
+    zero = np.zeros(2)
+    tau = controller(0.0, Q_HOLD, zero, Q_HOLD, zero, zero)
+    np.testing.assert_allclose(controller.sliding_variable, 0.0)
+    np.testing.assert_allclose(tau, paper_arm.gravity(Q_HOLD), atol=1e-12)
+
+
+def test_unit_direction_with_and_without_boundary_layer():
+    s = np.array([3e-3, 4e-3])
+    np.testing.assert_allclose(unit_direction(s, 0.0), [0.6, 0.8])
+    np.testing.assert_allclose(unit_direction(s, 0.05), s / 0.05)
+    np.testing.assert_allclose(unit_direction(np.zeros(2), 0.0), 0.0)
+
+
+def test_saturation_clips_warns_and_counts(paper_arm):
+    controller = FixedTimeSMC(paper_arm)
+    zero = np.zeros(2)
+    with pytest.warns(TorqueSaturationWarning, match="joint1"):
+        tau = controller(0.0, Q_HOLD + 3.0, zero, Q_HOLD, zero, zero)
+    assert np.all(np.abs(tau) <= paper_arm.effort_limit)
+    assert controller.saturated and controller.saturated_ticks == 1
+    assert np.abs(controller.commanded_torque[0]) > paper_arm.effort_limit[0]
+    controller.reset()
+    assert controller.saturated_ticks == 0
+
+
+def test_weights_can_be_saved_and_restored(paper_arm, tmp_path):
+    controller = FixedTimeSMCRBF(paper_arm, mode="paper")
+    simulate(paper_arm, controller, hold(Q_HOLD), duration=0.5)
+    saved = controller.save_state(tmp_path / "weights.npz")
+    weights = controller.weights
+    other = FixedTimeSMCRBF(paper_arm, mode="paper")
+    other.load_state(saved)
+    np.testing.assert_array_equal(other.weights, weights)
+    zero = np.zeros(2)
+    q = Q_HOLD + 0.01
+    np.testing.assert_allclose(other(0.0, q, zero, Q_HOLD, zero, zero),
+                               controller(0.0, q, zero, Q_HOLD, zero, zero))
+    with pytest.raises(InvalidParameter, match="shape"):
+        other.set_state({"weights": np.zeros((3, 3))})
+
+
+def test_controllers_share_one_interface(paper_arm):
+    zero = np.zeros(2)
+    for controller in (FixedTimeSMC(paper_arm), FixedTimeSMCRBF(paper_arm),
+                       SlidingModeControl(paper_arm), ComputedTorque(paper_arm)):
+        controller.reset()
+        tau = controller(0.0, Q_HOLD + 0.01, zero, Q_HOLD, zero, zero)
+        assert tau.shape == (2,)
+
+
+@pytest.mark.parametrize(
+    "make, match",
+    [
+        (lambda: FixedTimeGains(mu=0.5), "mu must lie"),
+        (lambda: FixedTimeGains(mu=-0.1), "mu must lie"),
+        (lambda: FixedTimeGains(delta=0.9), "delta must be > 1"),
+        (lambda: FixedTimeGains(v1=1.0), "v1 must be > 1"),
+        (lambda: FixedTimeGains(v2=1.0), r"v2 must lie in \(0, 1\)"),
+        (lambda: FixedTimeGains(v2=0.0), r"v2 must lie in \(0, 1\)"),
+        (lambda: FixedTimeGains(k1=-1.0), "k1 must be > 0"),
+        (lambda: FixedTimeGains(k3=(1.0, 0.0)), "k3 must be > 0"),
+        (lambda: FixedTimeGains(boundary_layer=-1.0), "boundary_layer"),
+        (lambda: RBFParameters(width=0.0), "width"),
+        (lambda: RBFParameters(adaptation_gain=-1.0), "adaptation_gain"),
+        (lambda: RBFParameters(nodes=0), "nodes"),
+        (lambda: RBFParameters(widths=(1.0, -1.0)), "widths"),
+    ],
+)
+def test_invalid_parameters_name_themselves(make, match):
+    with pytest.raises(InvalidParameter, match=match):
+        make()
+
+
+def test_gains_of_the_wrong_length(paper_arm):
+    with pytest.raises(InvalidParameter, match="one per joint"):
+        FixedTimeSMC(paper_arm, FixedTimeGains(c1=(1.0, 2.0, 3.0)))
+
+
+def test_rbf_centres_of_the_wrong_dimension(paper_arm):
+    rbf = RBFParameters(centres=((0.0,) * 4, (1.0,) * 4))
+    with pytest.raises(InvalidParameter, match=r"\(J, 10\)"):
+        FixedTimeSMCRBF(paper_arm, rbf=rbf)
+
+
+def test_bad_state_to_a_controller(paper_arm):
+    controller = FixedTimeSMC(paper_arm)
+    zero = np.zeros(2)
+    with pytest.raises(InvalidState, match="q has NaN"):
+        controller(0.0, [np.nan, 0.0], zero, zero, zero, zero)
+    with pytest.raises(InvalidState, match="shape"):
+        controller(0.0, zero, [0.0], zero, zero, zero)
+
+
+def test_bad_period(paper_arm):
+    with pytest.raises(InvalidParameter, match="period"):
+        FixedTimeSMC(paper_arm, period=0.0)
