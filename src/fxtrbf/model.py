@@ -417,8 +417,16 @@ class RobotModel:
     def _forward_dynamics(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
         return pin.aba(self._model, self._data, q, v, tau - self._friction * v)
 
+    def _aba(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """Rigid-body forward dynamics without friction (for integrators that add it)."""
+        return pin.aba(self._model, self._data, q, v, tau)
+
     def _inverse_dynamics(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
         return pin.rnea(self._model, self._data, q, v, a) + self._friction * v
+
+    def _rnea(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
+        """Rigid-body inverse dynamics without friction (for kernels that add it themselves)."""
+        return pin.rnea(self._model, self._data, q, v, a)
 
     def _frame_position(self, q: np.ndarray, frame_id: int) -> np.ndarray:
         pin.framesForwardKinematics(self._model, self._data, q)

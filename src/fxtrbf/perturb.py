@@ -154,10 +154,13 @@ class TimeVaryingMass:
     def __init__(self, robot: RobotModel, link: str, factor: Callable[[float], float]) -> None:
         self._robot = robot.copy()
         self._joint = robot.joint_id(link)
-        self._base = robot.pinocchio_model.inertias[self._joint].copy()
+        # A reference into the private model's inertia of that body, edited in place by at().
+        self._body = self._robot._model.inertias[self._joint]
+        self._mass = float(self._body.mass)
+        self._rotational = np.array(self._body.inertia)
         self.link = link
         self.factor = factor
-        self._current: float | None = None
+        self._current = 1.0
 
     @property
     def n(self) -> int:
@@ -177,12 +180,11 @@ class TimeVaryingMass:
 
     def at(self, t: float) -> RobotModel:
         """The plant at time ``t`` [s] (the same object, updated in place)."""
-        value = self.mass_factor(t)
+        value = float(self.factor(t))
         if value != self._current:
-            body = self._base
-            self._robot._model.inertias[self._joint] = pin.Inertia(
-                value * body.mass, body.lever.copy(), value * np.array(body.inertia)
-            )
+            _check_factor("mass factor", value)
+            self._body.mass = value * self._mass
+            self._body.inertia = value * self._rotational
             self._current = value
         return self._robot
 

@@ -166,6 +166,12 @@ class RBFNetwork:
         """Network output ``W^T phi`` (28), one value per joint."""
         return self.weights.T @ phi
 
+    def kernel_arguments(self, scale: np.ndarray, dt: float) -> tuple:
+        """The network's arrays in the order :func:`fxtrbf.kernels.fixed_time_tick` takes them."""
+        leak = {"none": 0, "sigma": 1, "e": 2}[self.params.leakage]
+        return (self.offset, 1.0 / self.scale, self.centres, self._inv_two_b2, self.weights,
+                self._rate, scale, dt, leak, self.params.sigma)
+
     def update(self, phi: np.ndarray, s: np.ndarray, scale: np.ndarray, dt: float) -> None:
         """Advance the weights by one control period (explicit Euler of the update law).
 

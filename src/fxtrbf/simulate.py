@@ -2,9 +2,11 @@
 
 At each control tick ``t_k = k dt`` the controller reads the (optionally noisy) state and the
 reference sample and returns a torque, held constant until the next tick (zero-order hold). The
-plant, ``plant.at(t)`` (a :class:`~fxtrbf.model.RobotModel` or a time-varying one), is integrated
-over the tick with ``substeps`` classical Runge-Kutta steps of its forward dynamics with friction,
-plus any disturbance torques. The simulator knows nothing of which controller it runs.
+plant (a :class:`~fxtrbf.model.RobotModel` or a time-varying one) is integrated over the tick
+with ``substeps`` classical Runge-Kutta steps of its forward dynamics with friction, plus any
+disturbance torques (evaluated at each Runge-Kutta stage). A time-varying plant is sampled as
+``plant.at(t)`` at the start of each substep: its parameters change over seconds, a tick lasts a
+millisecond. The simulator knows nothing of which controller it runs.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ import numpy as np
 
 from .controllers.base import Controller
 from .errors import InvalidParameter, SimulationDiverged
+from .kernels import max_abs_difference, rk4_finish, rk4_stage
 from .model import RobotModel, check_vector
 from .reference import Reference
 from .result import Result
@@ -135,6 +138,8 @@ def simulate(
     ticks = max(1, int(round(duration / dt)))
     times = np.arange(ticks) * dt
     q_ref, qd_ref, qdd_ref = reference.tabulate(times)
+    # rows as lists of views: a list lookup per tick is cheaper than slicing an array
+    q_rows, qd_rows, qdd_rows = list(q_ref), list(qd_ref), list(qdd_ref)
     q = q_ref[0].copy() if q0 is None else check_vector("q0", q0, n).copy()
     v = qd_ref[0].copy() if v0 is None else check_vector("v0", v0, n).copy()
     rng = np.random.default_rng(noise.seed) if noise else None
@@ -149,7 +154,7 @@ def simulate(
     record_w = np.zeros(ticks)
     record_sat = np.zeros(ticks, dtype=bool)
     network = getattr(controller, "network", None)
-    h = dt / substeps
+    integrator = _RK4(n, dt / substeps)
     report_every = max(1, ticks // 100)
     started = time.perf_counter()
 
@@ -157,36 +162,42 @@ def simulate(
     k = 0
     reason = ""
     for k in range(ticks):
-        t = times[k]
+        t = k * dt
         record_q[k] = q
         record_v[k] = v
         if rng is not None:
             q_meas = q + rng.normal(0.0, noise.position_std, n)
             v_meas = v + rng.normal(0.0, noise.velocity_std, n)
         else:
-            q_meas, v_meas = q, v
-        tau = controller.step(t, q_meas, v_meas, q_ref[k], qd_ref[k], qdd_ref[k])
+            q_meas, v_meas = q.copy(), v.copy()
+        tau = controller.step(t, q_meas, v_meas, q_rows[k], qd_rows[k], qdd_rows[k])
         record_tau[k] = tau
         record_cmd[k] = controller.commanded_torque
         record_s[k] = controller.sliding_variable
         record_sat[k] = controller.saturated
         if network is not None:
-            record_w[k] = math.sqrt(float(np.sum(network.weights**2)))
+            weights = network.weights
+            record_w[k] = math.sqrt(float(np.vdot(weights, weights)))
 
         for i in range(substeps):
-            ts = t + i * h
-            q, v = _rk4_step(plant, model, time_varying, disturbances, ts, q, v, tau, h)
-        if not (math.isfinite(float(q.sum())) and math.isfinite(float(v.sum()))):
-            reason = f"the state became non-finite at t={t + dt:.4f} s"
-            break
-        if k + 1 < ticks:
-            worst = float(np.max(np.abs(q - q_ref[k + 1])))
-            if worst > error_bound:
+            ts = t + i * integrator.h
+            if time_varying:
+                model = plant.at(ts)
+            integrator.step(model, q, v, tau, ts, disturbances)
+        target = q_rows[k + 1] if k + 1 < ticks else q_rows[k]
+        worst = max_abs_difference(q, target)
+        if not worst <= error_bound:
+            if math.isfinite(worst) and math.isfinite(float(v.sum())):
                 reason = (
                     f"the position error reached {worst:.3g} rad > error_bound={error_bound:.3g} "
                     f"at t={t + dt:.4f} s"
                 )
-                break
+            else:
+                reason = f"the state became non-finite at t={t + dt:.4f} s"
+            break
+        if not math.isfinite(float(v.sum())):
+            reason = f"the velocity became non-finite at t={t + dt:.4f} s"
+            break
         if progress is not None and k % report_every == 0:
             progress(k / ticks)
     wall = time.perf_counter() - started
@@ -232,27 +243,38 @@ def simulate(
     return result
 
 
-def _rk4_step(plant, model, time_varying, disturbances, t, q, v, tau, h):
-    """One classical Runge-Kutta step of ``(q, v)`` under constant torque ``tau``."""
+class _RK4:
+    """Classical Runge-Kutta over one step ``h`` of ``(q, v)`` under a constant torque.
 
-    def acceleration(ts: float, qs: np.ndarray, vs: np.ndarray) -> np.ndarray:
-        m = plant.at(ts) if time_varying else model
-        applied = tau
+    With ``f(q, v) = ABA(q, v, tau + d(t) - F_v v)``:
+    ``k1 = (v, f(q, v))``, ``k2`` at ``(q, v) + h/2 k1``, ``k3`` at ``(q, v) + h/2 k2``,
+    ``k4`` at ``(q, v) + h k3``, and ``(q, v) += h/6 (k1 + 2 k2 + 2 k3 + k4)``. The stage
+    arithmetic runs in small compiled kernels; the ABA calls are Pinocchio's. The state is
+    updated in place.
+    """
+
+    def __init__(self, n: int, h: float) -> None:
+        self.h = h
+        self._q = [np.zeros(n) for _ in range(3)]
+        self._v = [np.zeros(n) for _ in range(3)]
+        self._tau = np.zeros(n)
+
+    def step(self, model: RobotModel, q, v, tau, t, disturbances) -> None:
+        h, half = self.h, 0.5 * self.h
+        friction = model._friction
+        fd = model._aba
+        (q2, q3, q4), (v2, v3, v4), tau_s = self._q, self._v, self._tau
+        taus = [tau, tau, tau]
         if disturbances:
-            applied = tau + sum(d(ts) for d in disturbances)
-        return m._forward_dynamics(qs, vs, applied)
-
-    half = 0.5 * h
-    a1 = acceleration(t, q, v)
-    v2 = v + half * a1
-    a2 = acceleration(t + half, q + half * v, v2)
-    v3 = v + half * a2
-    a3 = acceleration(t + half, q + half * v2, v3)
-    v4 = v + h * a3
-    a4 = acceleration(t + h, q + h * v3, v4)
-    q_next = q + (h / 6.0) * (v + 2.0 * v2 + 2.0 * v3 + v4)
-    v_next = v + (h / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
-    return q_next, v_next
+            taus = [tau + sum(d(ts) for d in disturbances) for ts in (t, t + half, t + h)]
+        a1 = fd(q, v, taus[0] - friction * v)
+        rk4_stage(q, v, v, a1, half, taus[1], friction, q2, v2, tau_s)
+        a2 = fd(q2, v2, tau_s)
+        rk4_stage(q, v, v2, a2, half, taus[1], friction, q3, v3, tau_s)
+        a3 = fd(q3, v3, tau_s)
+        rk4_stage(q, v, v3, a3, h, taus[2], friction, q4, v4, tau_s)
+        a4 = fd(q4, v4, tau_s)
+        rk4_finish(q, v, v2, v3, v4, a1, a2, a3, a4, h)
 
 
 def _end_effector_paths(plant_model, nominal, frame, q, q_d):

@@ -27,6 +27,7 @@ from typing import Literal
 import numpy as np
 
 from ..errors import InvalidParameter, InvalidState
+from ..kernels import clip_in_place
 from ..model import RobotModel, check_vector
 
 Scaling = Literal["none", "inertia"]
@@ -115,26 +116,27 @@ class Controller(ABC):
         The simulator uses this to skip the checks on its own, already checked, arrays.
         """
         tau = self._torque(t, q, v, q_d, qd_d, qdd_d)
-        if not np.all(np.isfinite(tau)):
+        if not math.isfinite(float(tau.sum())):
             raise InvalidState(f"{type(self).__name__} produced a non-finite torque {tau} at t={t}")
         self.commanded_torque = tau
-        if self.saturate:
-            clipped = np.clip(tau, -self._limit, self._limit)
-            self.saturated = bool(np.any(clipped != tau))
-            if self.saturated:
-                self.saturated_ticks += 1
-                if not self._warned:
-                    self._warned = True
-                    joints = [self.model.joint_names[i] for i in np.flatnonzero(clipped != tau)]
-                    warnings.warn(
-                        f"{type(self).__name__}: torque clipped at the effort limit on "
-                        f"{', '.join(joints)} at t={t:.3f} s (commanded {tau}); counted in "
-                        "saturated_ticks",
-                        TorqueSaturationWarning,
-                        stacklevel=3,
-                    )
-            return clipped
-        return tau
+        if not self.saturate:
+            self.saturated = False
+            return tau
+        applied = tau.copy()
+        self.saturated = clip_in_place(applied, self._limit)
+        if self.saturated:
+            self.saturated_ticks += 1
+            if not self._warned:
+                self._warned = True
+                joints = [self.model.joint_names[i] for i in np.flatnonzero(applied != tau)]
+                warnings.warn(
+                    f"{type(self).__name__}: torque clipped at the effort limit on "
+                    f"{', '.join(joints)} at t={t:.3f} s (commanded {tau}); counted in "
+                    "saturated_ticks",
+                    TorqueSaturationWarning,
+                    stacklevel=3,
+                )
+        return applied
 
     @abstractmethod
     def _torque(self, t, q, v, q_d, qd_d, qdd_d) -> np.ndarray:
@@ -175,6 +177,18 @@ def per_joint(name: str, value, n: int, *, allow_zero: bool = False) -> np.ndarr
         bound = ">= 0" if allow_zero else "> 0 (positive definite)"
         raise InvalidParameter(f"{name} must be {bound} on every joint, got {array}")
     return array
+
+
+def check_positive_gain(name: str, value, *, allow_zero: bool = False) -> None:
+    """Raise unless ``value`` is a number or a flat list of numbers, all > 0 (or >= 0)."""
+    try:
+        array = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as error:
+        raise InvalidParameter(f"{name} must be a number or a list of numbers, got {value!r}") from error
+    ok = array >= 0 if allow_zero else array > 0
+    if array.ndim > 1 or array.size == 0 or not np.all(np.isfinite(array)) or not np.all(ok):
+        bound = ">= 0" if allow_zero else "> 0 (a positive definite diagonal gain)"
+        raise InvalidParameter(f"{name} must be {bound}, got {value!r}")
 
 
 def gain_scale(model: RobotModel, scaling: Scaling, configuration=None) -> np.ndarray:

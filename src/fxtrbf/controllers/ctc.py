@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..model import RobotModel
-from .base import Controller, per_joint
+from .base import Controller, check_positive_gain, per_joint
 
 Gain = float | tuple[float, ...]
 
@@ -26,6 +26,10 @@ class CTCGains:
 
     kp: Gain = 100.0
     kd: Gain = 20.0
+
+    def __post_init__(self) -> None:
+        for name in ("kp", "kd"):
+            check_positive_gain(name, getattr(self, name))
 
 
 class ComputedTorque(Controller):

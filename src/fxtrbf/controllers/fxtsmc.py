@@ -19,8 +19,16 @@ import numpy as np
 
 from ..errors import InvalidParameter
 from ..model import RobotModel
+from ..kernels import fixed_time_tick
 from ..surface import FixedTimeSurface, check_mu
-from .base import Controller, Scaling, gain_scale, per_joint, unit_direction
+from .base import (
+    Controller,
+    Scaling,
+    check_positive_gain,
+    gain_scale,
+    per_joint,
+    unit_direction,
+)
 
 Gain = float | tuple[float, ...]
 
@@ -72,11 +80,7 @@ class FixedTimeGains:
         if self.scaling not in ("none", "inertia"):
             raise InvalidParameter(f"scaling must be 'none' or 'inertia', got {self.scaling!r}")
         for name in ("c1", "c2", "k1", "k2", "k3"):
-            value = np.asarray(getattr(self, name), dtype=float)
-            if value.ndim > 1 or not np.all(np.isfinite(value)) or np.any(value <= 0):
-                raise InvalidParameter(
-                    f"{name} must be > 0 (a positive definite diagonal gain), got {getattr(self, name)!r}"
-                )
+            check_positive_gain(name, getattr(self, name))
 
 
 class FixedTimeSMC(Controller):
@@ -87,6 +91,9 @@ class FixedTimeSMC(Controller):
         gains: Surface and reaching-law gains.
         period: Control period [s].
         saturate: Clip at the effort limits.
+        fast: Use the compiled kernel (:mod:`fxtrbf.kernels`) for the arithmetic of a tick; the
+            numpy path (``fast=False``) states the same equations readably and gives the same
+            torques to 1e-9.
     """
 
     kind = "fxtsmc"
@@ -98,6 +105,7 @@ class FixedTimeSMC(Controller):
         period: float = 1e-3,
         *,
         saturate: bool = True,
+        fast: bool = True,
     ) -> None:
         super().__init__(model, period, saturate=saturate)
         self.gains = gains or FixedTimeGains()
@@ -109,6 +117,12 @@ class FixedTimeSMC(Controller):
         self._k1 = self.scale * per_joint("k1", g.k1, n)
         self._k2 = self.scale * per_joint("k2", g.k2, n)
         self._k3 = self.scale * per_joint("k3", g.k3, n)
+        #: Whether the nominal model's eta (26) enters the law (False in the model-free mode).
+        self.uses_model = True
+        self.fast = fast
+        self._s, self._a_ref = np.zeros(n), np.zeros(n)
+        self._partial, self._estimate = np.zeros(n), np.zeros(n)
+        self._arguments: tuple | None = None  # the kernel's arguments, built on first use
 
     def reaching_law(self, s: np.ndarray) -> np.ndarray:
         """``D (K1 E^v1(s) + K2 E^v2(s) + K3 s/||s||)`` [N m], the robust part of (25).
@@ -131,11 +145,39 @@ class FixedTimeSMC(Controller):
             + self._k3 * unit_direction(s, phi)
         )
 
-    def model_torque(self, q, v, qdd_d, d) -> np.ndarray:
-        """``-eta`` of (26) [N m]: nominal inverse dynamics (friction included) at ``qdd_d - d``."""
-        return self.model._inverse_dynamics(q, v, qdd_d - d)
+    def _equations(self, q, v, q_d, qd_d, qdd_d):
+        """The readable numpy path: ``(s, a_ref, robust, estimate)`` of one tick."""
+        s, d = self.surface.evaluate(q - q_d, v - qd_d)
+        return s, qdd_d - d, self.reaching_law(s), np.zeros(self.n)
+
+    def _kernel_network(self) -> tuple:
+        """Network arguments of the kernel: none for plain FxTSMC."""
+        n = self.n
+        return (np.zeros(5 * n), np.ones(5 * n), np.zeros((0, 5 * n)), np.ones(0),
+                np.zeros((0, n)), 0.0, np.ones(n), self.period, 0, 0.0)
+
+    def _kernel_arguments(self) -> tuple:
+        g, sf = self.gains, self.surface
+        friction = self.model.friction if self.uses_model else np.zeros(self.n)
+        return (sf.c1, sf.c2, g.mu, sf.ka, sf.kb, g.delta, self._k1, self._k2, self._k3, g.v1,
+                g.v2, g.boundary_layer, *self._kernel_network(), friction, self._s,
+                self._a_ref, self._partial, self._estimate, self._phi)
 
     def _torque(self, t, q, v, q_d, qd_d, qdd_d):
-        s, d = self.surface.evaluate(q - q_d, v - qd_d)
+        if self.fast:
+            if self._arguments is None:
+                self._arguments = self._kernel_arguments()
+            fixed_time_tick(q, v, q_d, qd_d, qdd_d, *self._arguments)
+            self.sliding_variable = self._s
+            if self.uses_model:
+                return self.model._rnea(q, v, self._a_ref) + self._partial
+            return self._partial.copy()
+        s, a_ref, robust, estimate = self._equations(q, v, q_d, qd_d, qdd_d)
         self.sliding_variable = s
-        return self.model_torque(q, v, qdd_d, d) - self.reaching_law(s)
+        tau = -robust - estimate
+        if self.uses_model:
+            # -eta (26): the nominal inverse dynamics, friction included, at qdd_d - d
+            tau += self.model._inverse_dynamics(q, v, a_ref)
+        return tau
+
+    _phi = np.zeros(0)

@@ -36,6 +36,7 @@ class FixedTimeSMCRBF(FixedTimeSMC):
         mode: ``"residual"`` (default) or ``"paper"``.
         period: Control period [s]; the weights advance by this step at each call.
         saturate: Clip at the effort limits.
+        fast: Use the compiled kernel (same results as the numpy path, to 1e-9).
     """
 
     kind = "fxtsmc_rbf"
@@ -49,8 +50,9 @@ class FixedTimeSMCRBF(FixedTimeSMC):
         period: float = 1e-3,
         *,
         saturate: bool = True,
+        fast: bool = True,
     ) -> None:
-        super().__init__(model, gains, period, saturate=saturate)
+        super().__init__(model, gains, period, saturate=saturate, fast=fast)
         if mode not in ("residual", "paper"):
             raise InvalidParameter(f"mode must be 'residual' or 'paper', got {mode!r}")
         self.mode = mode
@@ -60,7 +62,13 @@ class FixedTimeSMCRBF(FixedTimeSMC):
             model.upper_position_limit,
             model.velocity_limit,
         )
-        self.estimate = np.zeros(model.n)
+        self.uses_model = mode == "residual"
+        self._phi = np.zeros(self.network.nodes)
+
+    @property
+    def estimate(self) -> np.ndarray:
+        """The network output ``W^T phi(x)`` of the last tick [N m] (eta_hat, or its residual)."""
+        return self._estimate.copy()
 
     @property
     def weights(self) -> np.ndarray:
@@ -71,7 +79,7 @@ class FixedTimeSMCRBF(FixedTimeSMC):
         """Weights back to zero, counters cleared."""
         super().reset()
         self.network.reset()
-        self.estimate[:] = 0.0
+        self._estimate[:] = 0.0
 
     def get_state(self) -> dict[str, np.ndarray]:
         """``{"weights": W}``."""
@@ -88,15 +96,18 @@ class FixedTimeSMCRBF(FixedTimeSMC):
             )
         self.network.weights[:] = weights
 
-    def _torque(self, t, q, v, q_d, qd_d, qdd_d):
+    def _equations(self, q, v, q_d, qd_d, qdd_d):
+        """The readable numpy path of one tick, eqs. (19), (20), (25), (27)-(30), (35).
+
+        Reads the network at the current weights, then advances them by one period.
+        """
         e, e_dot = q - q_d, v - qd_d
         s, d = self.surface.evaluate(e, e_dot)
-        self.sliding_variable = s
-        phi = self.network.features(np.concatenate((e, e_dot, q_d, qd_d, qdd_d)))
-        learned = self.network.output(phi)
-        self.estimate = learned
-        tau = -self.reaching_law(s) - learned
-        if self.mode == "residual":
-            tau += self.model_torque(q, v, qdd_d, d)
+        phi = self.network.features(np.concatenate((e, e_dot, q_d, qd_d, qdd_d)))  # (30)
+        estimate = self.network.output(phi)
+        self._estimate = estimate
         self.network.update(phi, s, self.scale, self.period)
-        return tau
+        return s, qdd_d - d, self.reaching_law(s), estimate
+
+    def _kernel_network(self) -> tuple:
+        return self.network.kernel_arguments(self.scale, self.period)

@@ -17,7 +17,7 @@ import numpy as np
 
 from ..errors import InvalidParameter
 from ..model import RobotModel
-from .base import Controller, Scaling, gain_scale, per_joint
+from .base import Controller, Scaling, check_positive_gain, gain_scale, per_joint
 
 Gain = float | tuple[float, ...]
 
@@ -45,6 +45,9 @@ class SMCGains:
             raise InvalidParameter(f"boundary_layer must be > 0, got {self.boundary_layer!r}")
         if self.scaling not in ("none", "inertia"):
             raise InvalidParameter(f"scaling must be 'none' or 'inertia', got {self.scaling!r}")
+        check_positive_gain("lam", self.lam)
+        check_positive_gain("k", self.k)
+        check_positive_gain("kd", self.kd, allow_zero=True)
 
 
 class SlidingModeControl(Controller):
