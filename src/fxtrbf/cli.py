@@ -1,0 +1,160 @@
+"""The ``fxtrbf`` command line: it parses arguments and calls the library, nothing more."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import warnings
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from .errors import FxtrbfError
+
+
+def _load_robot(spec: str, gravity: Sequence[float] | None):
+    from .model import RobotModel
+
+    if spec.endswith(".urdf") or Path(spec).is_file():
+        return RobotModel.from_urdf(spec, gravity=gravity or (0.0, 0.0, -9.81))
+    return RobotModel.load(spec)
+
+
+def _info(args: argparse.Namespace) -> int:
+    robot = _load_robot(args.robot, args.gravity)
+    q = robot.neutral()
+    print(f"robot: {robot.name}  ({robot.n} joints, end effector '{robot.ee_frame}')")
+    print(f"gravity [m/s^2]: {robot.gravity_vector.tolist()}")
+    print(f"{'joint':<24}{'lower':>9}{'upper':>9}{'vel':>8}{'effort':>9}{'f_v':>8}{'M_ii(q0)':>11}")
+    diag = np.diag(robot.mass(q))
+    for j, name in enumerate(robot.joint_names):
+        print(f"{name:<24}{robot.lower_position_limit[j]:>9.3f}{robot.upper_position_limit[j]:>9.3f}"
+              f"{robot.velocity_limit[j]:>8.2f}{robot.effort_limit[j]:>9.1f}"
+              f"{robot.friction[j]:>8.3f}{diag[j]:>11.4g}")
+    print(f"G(q0) [N m]: {np.round(robot.gravity(q), 4).tolist()}")
+    return 0
+
+
+def _reproduce(args: argparse.Namespace) -> int:
+    from .reproduce import reproduce
+
+    report = reproduce(args.out, scenario=args.scenario, duration=args.duration, jobs=args.jobs,
+                       force=args.force, progress=not args.quiet, html=not args.no_html)
+    for variant, count in report.wins.items():
+        print(f"{variant}: lowest RMSE on both joints in {count} of {report.rows} table rows")
+    print(f"wrote {len(report.files)} files to {report.out} in {report.wall_time:.1f} s "
+          f"(see {report.out / 'summary.md'})")
+    return 0
+
+
+def _run(args: argparse.Namespace) -> int:
+    from . import metrics
+    from .scenario import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    names = args.controller or [c.name for c in scenario.controllers]
+    out = Path(args.out)
+    print(f"{'controller':<24}{'RMSE per joint [rad]':<40}{'max |e| [rad]':>14}{'wall [s]':>10}")
+    for name in names:
+        result = scenario.run(name, duration=args.duration)
+        path = result.save(out / f"{scenario.name}_{name}", overwrite=args.force)
+        window = scenario.metric_window if args.duration is None else None
+        rmse = ", ".join(f"{x:.3g}" for x in metrics.rmse(result, window))
+        print(f"{name:<24}{rmse:<40}{metrics.max_error(result, window).max():>14.3g}"
+              f"{result.metadata['wall_time']:>10.3f}   -> {path}")
+    return 0
+
+
+def _plot(args: argparse.Namespace) -> int:
+    from . import plots
+    from .result import Result
+
+    result = Result.load(args.result)
+    target = Path(args.out) if args.out else Path(args.result).with_suffix(".png")
+    if target.exists() and not args.force:
+        raise_exists(target)
+    print(plots.save(plots.overview(result), target))
+    return 0
+
+
+def raise_exists(path: Path) -> None:
+    """Refuse to overwrite a user's file."""
+    from .errors import OutputExists
+
+    raise OutputExists(f"{path} exists; pass --force to overwrite it or --out to choose another")
+
+
+def _scenarios(args: argparse.Namespace) -> int:
+    from .scenario import packaged_scenarios, scenario_path
+
+    if args.name:
+        sys.stdout.write(scenario_path(args.name).read_text())
+        return 0
+    for name in packaged_scenarios():
+        print(name)
+    print("\nprint one with `fxtrbf scenarios NAME > my.toml`, edit it, run `fxtrbf run my.toml`")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``fxtrbf``."""
+    parser = argparse.ArgumentParser(
+        prog="fxtrbf",
+        description="Fixed-time sliding mode control with an adaptive RBF network, for any arm.",
+    )
+    commands = parser.add_subparsers(dest="command", required=True)
+
+    info = commands.add_parser("info", help="describe a robot (name or URDF file)")
+    info.add_argument("robot", help="paper_arm, ur5, panda, ... or a .urdf path")
+    info.add_argument("--gravity", type=float, nargs=3, metavar=("GX", "GY", "GZ"),
+                      help="gravity for a URDF file [m/s^2] (default 0 0 -9.81)")
+    info.set_defaults(func=_info)
+
+    rep = commands.add_parser("reproduce", help="run the paper's Section 5 (figures and tables)")
+    rep.add_argument("--out", default="reproduce", help="output folder (default: ./reproduce)")
+    rep.add_argument("--scenario", default="section5", help="scenario name or file")
+    rep.add_argument("--duration", type=float, help="shorten each run [s] (smoke test)")
+    rep.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
+    rep.add_argument("--force", action="store_true", help="overwrite an earlier reproduction")
+    rep.add_argument("--no-html", action="store_true", help="skip the HTML replay")
+    rep.add_argument("--quiet", action="store_true", help="no progress bar")
+    rep.set_defaults(func=_reproduce)
+
+    run = commands.add_parser("run", help="run a scenario file and save its results")
+    run.add_argument("scenario", help="scenario name (see `fxtrbf scenarios`) or .toml file")
+    run.add_argument("--controller", action="append", help="controller name (repeatable)")
+    run.add_argument("--out", default="results", help="output folder (default: ./results)")
+    run.add_argument("--duration", type=float, help="override the duration [s]")
+    run.add_argument("--force", action="store_true", help="overwrite existing result files")
+    run.set_defaults(func=_run)
+
+    plot = commands.add_parser("plot", help="draw a saved result as PNG")
+    plot.add_argument("result", help="result file (.npz or .json)")
+    plot.add_argument("--out", help="PNG path (default: beside the result)")
+    plot.add_argument("--force", action="store_true", help="overwrite an existing PNG")
+    plot.set_defaults(func=_plot)
+
+    scen = commands.add_parser("scenarios", help="list packaged scenario files, or print one")
+    scen.add_argument("name", nargs="?", help="print this scenario file")
+    scen.set_defaults(func=_scenarios)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``fxtrbf`` command; returns the exit status."""
+    args = build_parser().parse_args(argv)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("default")
+            return int(args.func(args) or 0)
+    except FxtrbfError as error:
+        print(f"fxtrbf: error: {error}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("fxtrbf: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
