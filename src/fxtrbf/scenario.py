@@ -10,6 +10,7 @@ the paper leaves open in their comments; copy one, change a value, run it with `
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import math
 import sys
 from collections.abc import Callable, Iterator
@@ -70,7 +71,11 @@ class _Table:
         self.used.add(key)
         if key not in self.data:
             if default is ...:
-                raise self.error(key, "missing (this key is required)")
+                hint = ""
+                close = difflib.get_close_matches(key, list(self.data), n=1)
+                if close:
+                    hint = f"; did you mean this key, not {close[0]!r}?"
+                raise self.error(key, f"missing (this key is required){hint}")
             return default
         return self.data[key]
 

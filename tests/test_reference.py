@@ -1,0 +1,59 @@
+"""References are consistent: qd_d and qdd_d are the derivatives of q_d (finite differences)."""
+
+import numpy as np
+import pytest
+
+from fxtrbf.errors import InvalidParameter
+from fxtrbf.model import RobotModel
+from fxtrbf.reference import JointSinusoid, QuinticMove, TwoLinkCircle
+
+REFERENCES = {
+    "circle": lambda: TwoLinkCircle(hold=1.0, duration=4.0),
+    "sinusoid": lambda: JointSinusoid([0.1, -0.2, 0.3], [0.3, 0.2, 0.1], [0.5, 0.8, 1.1], fade_in=0.7),
+    "quintic": lambda: QuinticMove([0.0, 1.0], [1.0, -0.5], t0=0.5, duration=2.0),
+}
+
+
+@pytest.mark.parametrize("name", REFERENCES)
+def test_derivatives_match_finite_differences(name):
+    reference = REFERENCES[name]()
+    times = np.linspace(0.05, 5.5, 400)
+    h = 1e-5
+    q, qd, qdd = reference.tabulate(times)
+    q_plus, qd_plus, _ = reference.tabulate(times + h)
+    q_minus, qd_minus, _ = reference.tabulate(times - h)
+    np.testing.assert_allclose((q_plus - q_minus) / (2 * h), qd, atol=1e-6)
+    np.testing.assert_allclose((qd_plus - qd_minus) / (2 * h), qdd, atol=1e-5)
+
+
+def test_circle_end_effector_follows_the_circle(paper_arm):
+    reference = TwoLinkCircle(hold=1.0, duration=4.0)
+    times = np.linspace(0, 6, 61)
+    q, _, _ = reference.tabulate(times)
+    points = np.array([paper_arm.frame_position(x)[:2] for x in q])
+    np.testing.assert_allclose(np.linalg.norm(points - [0.5, 0.5], axis=1), 0.2, atol=1e-12)
+    # held still before the circle starts, and after it ends, with zero velocity
+    np.testing.assert_allclose(points[times <= 1.0], [[0.7, 0.5]] * np.sum(times <= 1.0), atol=1e-12)
+    _, qd, qdd = reference.tabulate(np.array([0.5, 5.5]))
+    np.testing.assert_allclose(qd, 0.0, atol=1e-12)
+    np.testing.assert_allclose(qdd, 0.0, atol=1e-12)
+
+
+def test_circle_outside_the_workspace():
+    with pytest.raises(InvalidParameter, match="workspace"):
+        TwoLinkCircle(centre=(0.9, 0.5), radius=0.3)
+
+
+def test_reference_outside_joint_limits_is_refused():
+    robot = RobotModel.load("ur5")
+    centre = robot.neutral()
+    reference = JointSinusoid(centre, 7.0, 0.2)
+    with pytest.raises(InvalidParameter, match="position limit of elbow_joint at t="):
+        reference.check_limits(robot, np.linspace(0, 10, 1001))
+
+
+def test_reference_too_fast_is_refused():
+    robot = RobotModel.load("ur5")
+    reference = JointSinusoid(robot.neutral(), 1.0, 2.0, fade_in=0.0)
+    with pytest.raises(InvalidParameter, match="speed limit"):
+        reference.check_limits(robot, np.linspace(0, 2, 2001))

@@ -1,0 +1,95 @@
+"""Scenario files: the packaged ones load, and bad files give errors naming key and file."""
+
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from fxtrbf.errors import InvalidScenario
+from fxtrbf.perturb import TimeVaryingMass
+from fxtrbf.scenario import load_scenario, packaged_scenarios, scenario_path
+
+
+def test_packaged_scenarios_load():
+    assert "section5" in packaged_scenarios()
+    for name in packaged_scenarios():
+        scenario = load_scenario(name)
+        assert scenario.controllers
+
+
+def test_section5_describes_the_paper_case():
+    scenario = load_scenario("section5")
+    nominal = scenario.build_nominal()
+    plant = scenario.plant.build(nominal)
+    assert isinstance(plant, TimeVaryingMass)
+    assert plant.mass_factor(0.0) == pytest.approx(1.055)
+    assert plant.mass_factor(25.0) == pytest.approx(1.11)
+    cases = list(scenario.table_cases())
+    assert len(cases) == 10
+    assert {factor for _, factor, _ in cases} == {0.9, 1.1}
+    row, factor, spec = cases[4]
+    assert row.label == "m1, m2, l1, l2" and spec.mass_scale == {"link1": 0.9, "link2": 0.9}
+    assert spec.mass_ramp is None  # the documented choice: no ramp in Tables 2-3
+
+
+def _copy(tmp_path, replace=None, append=""):
+    text = scenario_path("section5").read_text()
+    if replace:
+        old, new = replace
+        assert old in text
+        text = text.replace(old, new, 1)
+    path = tmp_path / "mine.toml"
+    path.write_text(text + append)
+    return path
+
+
+@pytest.mark.parametrize(
+    "replace, append, match",
+    [
+        (("duration = 25.0 ", "duraton = 25.0 "), "", r"run\.duration: missing.*not 'duraton'"),
+        (("substeps = 1 ", "substep = 1 "), "", r"run\.substep: unknown key"),
+        (("dt = 0.001", 'dt = "fast"'), "", r"run\.dt: must be a number"),
+        (("dt = 0.001", "dt = -0.001"), "", r"run\.dt: must be > 0"),
+        (("radius = 0.2", "radius = 0.0"), "", r"reference\.radius: must be > 0"),
+        (("mu = 0.1, delta = 1.5, k1 = [120.0, 20.0], k2 = [120.0, 20.0], k3 = [12.0, 2.0], v1 = 1.5, v2 = 0.5, boundary_layer = 0.05, scaling = \"none\" }\n# 7",
+          "mu = 0.5, delta = 1.5, k1 = [120.0, 20.0], k2 = [120.0, 20.0], k3 = [12.0, 2.0], v1 = 1.5, v2 = 0.5, boundary_layer = 0.05, scaling = \"none\" }\n# 7"),
+         "", r"controllers\.fxtsmc_rbf\.gains: mu must lie in"),
+        (("rbf = { nodes = 7,", "rbf = { nodez = 7,"), "", r"controllers\.fxtsmc_rbf\.rbf\.nodez: unknown key"),
+        (('type = "smc"', 'type = "pid"'), "", r"controllers\.smc\.type: must be one of"),
+        (None, "\n[extra]\nx = 1\n", r"extra: unknown key"),
+        (("t1 = 25.0", "t1 = 1.0"), "", r"plant\.mass_ramp\.t1: must be > t0"),
+    ],
+)
+def test_bad_scenario_files_name_key_and_file(tmp_path, replace, append, match):
+    path = _copy(tmp_path, replace, append)
+    with pytest.raises(InvalidScenario, match=match) as caught:
+        load_scenario(path)
+    assert str(path) in str(caught.value)
+
+
+def test_missing_scenario_file(tmp_path):
+    with pytest.raises(InvalidScenario, match="not found.*section5"):
+        load_scenario(tmp_path / "nope.toml")
+
+
+def test_not_toml(tmp_path):
+    path = tmp_path / "bad.toml"
+    path.write_text("name = [unclosed")
+    with pytest.raises(InvalidScenario, match="not valid TOML"):
+        load_scenario(path)
+
+
+def test_unknown_link_in_plant_names_the_file(tmp_path):
+    path = _copy(tmp_path, ('link = "link2"\nstart', 'link = "link9"\nstart'))
+    scenario = load_scenario(path)
+    with pytest.raises(InvalidScenario, match="plant.*link9.*valid links"):
+        scenario.run("fxtsmc", duration=0.01)
+
+
+def test_a_copied_file_with_one_change_runs(tmp_path):
+    path = _copy(tmp_path, ("adaptation_gain = 3000.0", "adaptation_gain = 10.0"))
+    scenario = load_scenario(path)
+    assert scenario.controller("fxtsmc_rbf").rbf.adaptation_gain == 10.0
+    result = scenario.run("fxtsmc_rbf", duration=0.2)
+    assert len(result) == 200 and np.all(np.isfinite(result.q))
