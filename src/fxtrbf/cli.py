@@ -85,6 +85,23 @@ def raise_exists(path: Path) -> None:
     raise OutputExists(f"{path} exists; pass --force to overwrite it or --out to choose another")
 
 
+def _play(args: argparse.Namespace) -> int:
+    from . import playback
+    from .result import Result
+
+    result = Result.load(args.result)
+    if args.html:
+        path = playback.export_html(result, args.html, fps=args.fps, geometry=args.geometry,
+                                    ghost=not args.no_ghost, overwrite=args.force)
+        print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB); open it in a browser")
+        return 0
+    playback.play(result, speed=args.speed, fps=args.fps, geometry=args.geometry,
+                  ghost=not args.no_ghost, loops=args.loops,
+                  on_url=lambda url: print(f"meshcat viewer: {url}  (Ctrl-C to stop)"),
+                  wait_for_browser=args.wait)
+    return 0
+
+
 def _scenarios(args: argparse.Namespace) -> int:
     from .scenario import packaged_scenarios, scenario_path
 
@@ -134,6 +151,19 @@ def build_parser() -> argparse.ArgumentParser:
     plot.add_argument("--out", help="PNG path (default: beside the result)")
     plot.add_argument("--force", action="store_true", help="overwrite an existing PNG")
     plot.set_defaults(func=_plot)
+
+    play = commands.add_parser("play", help="watch a saved result in meshcat (live or HTML)")
+    play.add_argument("result", help="result file (.npz or .json)")
+    play.add_argument("--html", help="write a self-contained HTML replay here instead")
+    play.add_argument("--speed", type=float, default=1.0, help="playback speed (default 1)")
+    play.add_argument("--fps", type=float, default=30.0, help="frames per simulated second")
+    play.add_argument("--geometry", choices=("visual", "collision"), help="meshes to draw")
+    play.add_argument("--no-ghost", action="store_true", help="no translucent reference arm")
+    play.add_argument("--loops", type=int, default=1, help="times to play it (live)")
+    play.add_argument("--wait", type=float, default=3.0,
+                      help="seconds to wait for a browser before playing (live)")
+    play.add_argument("--force", action="store_true", help="overwrite an existing HTML file")
+    play.set_defaults(func=_play)
 
     scen = commands.add_parser("scenarios", help="list packaged scenario files, or print one")
     scen.add_argument("name", nargs="?", help="print this scenario file")

@@ -205,7 +205,12 @@ def simulate(
         progress(1.0)
 
     count = ticks if not reason else k + 1
+    nominal = nominal or controller.model
     info = {
+        "robot": nominal.source.to_dict(),
+        "robot_name": nominal.name,
+        "joint_names": nominal.joint_names,
+        "ee_frame": frame or nominal.ee_frame,
         "dt": dt,
         "substeps": substeps,
         "duration": count * dt,
@@ -215,7 +220,6 @@ def simulate(
         "saturated_ticks": int(record_sat[:count].sum()),
     }
     info.update(metadata or {})
-    nominal = nominal or controller.model
     ee, ee_ref = _end_effector_paths(model, nominal, frame, record_q[:count], q_ref[:count])
     result = Result(
         t=times[:count],

@@ -1,0 +1,266 @@
+"""Watch a run in meshcat: live in a local viewer, or as a self-contained HTML replay.
+
+Both read a :class:`~fxtrbf.result.Result` only: the robot is rebuilt from the result's metadata
+(a robot name or a URDF path), its geometry drawn through ``pinocchio.visualize.MeshcatVisualizer``,
+the reference and actual end-effector paths drawn as lines, the target point as a red marker, and
+optionally a translucent "ghost" arm at the reference configuration.
+
+The replay is sampled at ``fps`` frames per second of simulated time (30 by default), not at the
+control rate: a 25 s run at 1 kHz becomes 750 frames. meshcat and Pinocchio's visualizer are
+imported here only.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import FxtrbfError, OutputExists, ResultFileError
+from .model import RobotModel
+from .result import Result
+
+#: Colours of the overlays (hex RGB).
+REFERENCE_COLOUR = 0xD62728
+ACTUAL_COLOUR = 0x1F77B4
+
+
+def robot_of(result: Result) -> RobotModel:
+    """Rebuild the nominal robot a result was made with, from its metadata.
+
+    Raises:
+        ResultFileError: The metadata names no robot, or its robot cannot be found.
+    """
+    source = result.metadata.get("robot")
+    if not isinstance(source, dict):
+        raise ResultFileError("the result names no robot (metadata 'robot' is missing)")
+    try:
+        if source.get("kind") == "name":
+            locked = source.get("locked_joints") or None
+            return RobotModel.load(source["reference"], locked_joints=locked)
+        if source.get("kind") == "urdf":
+            return RobotModel.from_urdf(
+                source["reference"], package_dirs=source.get("package_dirs", ()),
+                gravity=source.get("gravity", (0, 0, -9.81)),
+                locked_joints=source.get("locked_joints", ()),
+                ee_frame=result.metadata.get("ee_frame"),
+            )
+    except FxtrbfError as error:
+        raise ResultFileError(f"the robot of this result cannot be found: {error}") from error
+    raise ResultFileError(
+        f"the result's robot was built from {source.get('kind')!r} and cannot be rebuilt; "
+        "save runs of robots loaded by name or from a URDF file"
+    )
+
+
+def frame_indices(result: Result, fps: float) -> np.ndarray:
+    """Indices of the samples shown at ``fps`` frames per simulated second."""
+    if not (fps > 0 and math.isfinite(fps)):
+        raise ResultFileError(f"fps must be > 0, got {fps!r}")
+    duration = float(result.t[-1] - result.t[0]) if len(result) > 1 else 0.0
+    count = max(1, int(math.floor(duration * fps)) + 1)
+    times = result.t[0] + np.arange(count) / fps
+    return np.minimum(np.searchsorted(result.t, times), len(result) - 1)
+
+
+class _Scene:
+    """The meshcat scene of one robot: arm, optional ghost, paths and target marker."""
+
+    def __init__(self, viewer, robot: RobotModel, result: Result, geometry: str, ghost: bool):
+        import pinocchio as pin
+        from pinocchio.visualize import MeshcatVisualizer
+
+        self.viewer = viewer
+        self.robot = robot
+        visual, collision = robot.visual_and_collision_models()
+        shown = visual if geometry == "visual" else collision
+        model = robot.pinocchio_model
+        self.arm = MeshcatVisualizer(model, shown, shown)
+        self.arm.initViewer(viewer=viewer)
+        self.arm.loadViewerModel(rootNodeName="arm")
+        self.ghost = None
+        if ghost:
+            self.ghost = MeshcatVisualizer(model, shown, shown)
+            self.ghost.initViewer(viewer=viewer)
+            self.ghost.loadViewerModel(rootNodeName="ghost", visual_color=[0.6, 0.6, 0.6, 0.3])
+        self.geometry_type = pin.GeometryType.VISUAL
+        self._draw_paths(result)
+        self._set_camera(result)
+
+    def _draw_paths(self, result: Result) -> None:
+        import meshcat.geometry as g
+
+        for name, points, colour in (("reference_path", result.ee_reference, REFERENCE_COLOUR),
+                                     ("actual_path", result.ee, ACTUAL_COLOUR)):
+            stride = max(1, len(points) // 2000)
+            line = g.Line(g.PointsGeometry(np.ascontiguousarray(points[::stride].T)),
+                          g.LineBasicMaterial(color=colour, linewidth=2))
+            self.viewer[f"overlays/{name}"].set_object(line)
+        self.viewer["overlays/target"].set_object(
+            g.Sphere(0.015), g.MeshLambertMaterial(color=REFERENCE_COLOUR))
+
+    def _set_camera(self, result: Result) -> None:
+        # Pinocchio's setCameraPosition fails with meshcat 0.3.2: set it in the scene tree.
+        # The camera's "rotated" frame is three.js's y-up: (x, y, z)_viewer = (x, z, -y)_world.
+        points = np.vstack([result.ee, result.ee_reference])
+        centre = 0.5 * (points.min(axis=0) + points.max(axis=0))
+        reach = float(max(np.linalg.norm(points, axis=1).max(), 0.5))
+        if np.ptp(points[:, 2]) < 1e-6 and abs(self.robot.gravity_vector[1]) > 0:
+            # a planar arm in the x-y plane: from above, tilted a little so that +y is up
+            eye = np.array([0.3 * centre[0], -0.4 * reach, 2.6 * reach])
+        else:
+            eye = np.array([1.8 * reach, 1.2 * reach, 1.2 * reach])
+        self.viewer["/Cameras/default"].set_transform(np.eye(4))
+        self.viewer["/Cameras/default/rotated/<object>"].set_property(
+            "position", [float(eye[0]), float(eye[2]), float(-eye[1])])
+
+    def placements(self, visualizer, q: np.ndarray) -> list[tuple[str, np.ndarray]]:
+        """Node names and 4x4 transforms of every geometry of ``visualizer`` at ``q``."""
+        import pinocchio as pin
+
+        pin.forwardKinematics(visualizer.model, visualizer.data, q)
+        pin.updateGeometryPlacements(visualizer.model, visualizer.data, visualizer.visual_model,
+                                     visualizer.visual_data)
+        out = []
+        for obj in visualizer.visual_model.geometryObjects:
+            index = visualizer.visual_model.getGeometryId(obj.name)
+            transform = visualizer.visual_data.oMg[index].homogeneous.copy()
+            transform[:3, :3] = transform[:3, :3] * np.asarray(obj.meshScale).reshape(1, 3)
+            out.append((visualizer.getViewerNodeName(obj, self.geometry_type), transform))
+        return out
+
+    def show(self, target, result: Result, k: int) -> None:
+        """Place everything at sample ``k`` on ``target`` (the viewer or an animation frame)."""
+        for name, transform in self.placements(self.arm, result.q[k]):
+            target[name].set_transform(transform)
+        if self.ghost is not None:
+            for name, transform in self.placements(self.ghost, result.q_d[k]):
+                target[name].set_transform(transform)
+        marker = np.eye(4)
+        marker[:3, 3] = result.ee_reference[k]
+        target["overlays/target"].set_transform(marker)
+
+
+def _viewer():
+    import contextlib
+    import io
+
+    import meshcat
+
+    with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its URL; we report it
+        return meshcat.Visualizer()  # starts its own local server on a free port
+
+
+def _close(viewer) -> None:
+    window = getattr(viewer, "window", None)
+    process = getattr(window, "server_proc", None)
+    if process is not None:
+        process.kill()
+        process.wait(timeout=10)
+
+
+def export_html(
+    result: Result,
+    path: str | Path,
+    *,
+    fps: float = 30.0,
+    geometry: str | None = None,
+    ghost: bool = True,
+    overwrite: bool = False,
+) -> Path:
+    """Write a self-contained HTML replay (meshcat's own viewer inlined, no server needed).
+
+    Args:
+        result: The run to replay.
+        path: Output ``.html`` file.
+        fps: Frames per simulated second in the replay.
+        geometry: ``"visual"`` or ``"collision"`` meshes; default: collision for UR arms (their
+            visual ``.dae`` meshes draw incompletely in meshcat), visual otherwise.
+        ghost: Draw the translucent reference arm too.
+        overwrite: Replace an existing file.
+
+    Returns:
+        The path written.
+    """
+    import meshcat.animation
+
+    path = Path(path)
+    if path.exists() and not overwrite:
+        raise OutputExists(f"{path} exists; choose another name or pass overwrite=True (--force)")
+    robot = robot_of(result)
+    viewer = _viewer()
+    try:
+        scene = _Scene(viewer, robot, result, geometry or default_geometry(robot), ghost)
+        indices = frame_indices(result, fps)
+        scene.show(viewer, result, int(indices[0]))
+        animation = meshcat.animation.Animation(default_framerate=fps)
+        for frame, k in enumerate(indices):
+            with animation.at_frame(viewer, frame) as target:
+                scene.show(target, result, int(k))
+        viewer.set_animation(animation, play=True, repetitions=1)
+        html = viewer.static_html()
+    finally:
+        _close(viewer)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(html)
+    return path
+
+
+def default_geometry(robot: RobotModel) -> str:
+    """``"collision"`` for UR arms (see DESIGN notes), else ``"visual"``."""
+    source = robot.source.reference.lower()
+    return "collision" if source.startswith("ur") else "visual"
+
+
+def play(
+    result: Result,
+    *,
+    speed: float = 1.0,
+    fps: float = 30.0,
+    geometry: str | None = None,
+    ghost: bool = True,
+    loops: int = 1,
+    on_url: Callable[[str], None] = print,
+    wait_for_browser: float = 0.0,
+    viewer: Any = None,
+) -> None:
+    """Play a run in a live meshcat viewer, in real time times ``speed``.
+
+    The viewer's local server is started here and stopped when playback ends or on Ctrl-C
+    (KeyboardInterrupt propagates after the cleanup). Its URL goes to ``on_url`` first.
+
+    Args:
+        result: The run to play.
+        speed: Playback speed (2 = twice real time).
+        fps: Frames per simulated second.
+        geometry: ``"visual"`` or ``"collision"``; see :func:`export_html`.
+        ghost: Draw the translucent reference arm.
+        loops: How many times to play it.
+        on_url: Called with the viewer URL.
+        wait_for_browser: Seconds to wait after printing the URL, to let a browser connect.
+        viewer: An existing ``meshcat.Visualizer`` to use instead of a new server (not closed).
+    """
+    if not (speed > 0 and math.isfinite(speed)):
+        raise ResultFileError(f"speed must be > 0, got {speed!r}")
+    robot = robot_of(result)
+    own = viewer is None
+    viewer = viewer or _viewer()
+    try:
+        on_url(viewer.url())
+        scene = _Scene(viewer, robot, result, geometry or default_geometry(robot), ghost)
+        time.sleep(wait_for_browser)
+        indices = frame_indices(result, fps)
+        for _ in range(max(1, loops)):
+            start = time.perf_counter()
+            for frame, k in enumerate(indices):
+                scene.show(viewer, result, int(k))
+                delay = start + frame / (fps * speed) - time.perf_counter()
+                if delay > 0:
+                    time.sleep(delay)
+    finally:
+        if own:
+            _close(viewer)

@@ -1,0 +1,137 @@
+"""meshcat playback: the HTML replay and the live viewer, checked in headless chromium."""
+
+import dataclasses
+import shutil
+import socket
+import subprocess
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from fxtrbf.controllers import FixedTimeSMC
+from fxtrbf.errors import OutputExists, ResultFileError
+from fxtrbf.model import RobotModel
+from fxtrbf import playback
+from fxtrbf.reference import JointSinusoid, TwoLinkCircle
+from fxtrbf.result import Result
+from fxtrbf.simulate import simulate
+
+CHROMIUM = shutil.which("chromium")
+needs_chromium = pytest.mark.skipif(CHROMIUM is None, reason="Debian's chromium is not installed")
+ARM_BLUE = (31, 120, 181)
+ARM_ORANGE = (255, 128, 13)
+
+
+@pytest.fixture(scope="module")
+def paper_run():
+    robot = RobotModel.load("paper_arm")
+    reference = TwoLinkCircle(hold=0.2, duration=2.0)
+    return simulate(robot, FixedTimeSMC(robot), reference, duration=2.5)
+
+
+def screenshot(url, budget_ms, path):
+    with tempfile.TemporaryDirectory() as profile:
+        subprocess.run(
+            [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--enable-unsafe-swiftshader",
+             "--disable-quic", "--no-first-run", "--disable-background-networking",
+             "--disable-component-update", "--disable-sync", f"--user-data-dir={profile}",
+             f"--virtual-time-budget={budget_ms}", "--window-size=640,480",
+             f"--screenshot={path}", url],
+            check=True, capture_output=True, timeout=120,
+        )
+    from matplotlib.image import imread
+
+    return (imread(path)[..., :3] * 255).astype(int)
+
+
+def colour_fraction(image, rgb, tolerance=45):
+    distance = np.abs(image - np.array(rgb)).max(axis=2)
+    return float(np.mean(distance < tolerance))
+
+
+def test_frame_sampling_is_at_the_stated_rate(paper_run):
+    indices = playback.frame_indices(paper_run, fps=30)
+    assert len(indices) == int(np.floor(paper_run.t[-1] * 30)) + 1
+    np.testing.assert_allclose(paper_run.t[indices], np.arange(len(indices)) / 30, atol=1e-3)
+
+
+def test_html_is_self_contained(paper_run, tmp_path):
+    path = playback.export_html(paper_run, tmp_path / "replay.html")
+    text = path.read_text()
+    assert 'src="http' not in text and "src='http" not in text
+    assert "<script" in text
+    assert path.stat().st_size < 5e6
+    with pytest.raises(OutputExists):
+        playback.export_html(paper_run, path)
+
+
+@needs_chromium
+def test_html_replay_renders_the_arm_and_it_moves(paper_run, tmp_path):
+    path = playback.export_html(paper_run, tmp_path / "replay.html", ghost=False)
+    early = screenshot(path.as_uri(), 300, tmp_path / "early.png")
+    late = screenshot(path.as_uri(), 2000, tmp_path / "late.png")
+    for image in (early, late):
+        assert colour_fraction(image, ARM_BLUE) > 1e-4
+        assert colour_fraction(image, ARM_ORANGE) > 1e-4
+    assert np.mean(np.abs(early - late) > 30) > 1e-4
+
+
+def _at(result, k):
+    """A one-sample result holding sample k."""
+    fields = {f.name: getattr(result, f.name) for f in dataclasses.fields(Result)}
+    arrays = {name: value[k:k + 1] for name, value in fields.items() if name != "metadata"}
+    return Result(**arrays, metadata=result.metadata)
+
+
+@needs_chromium
+def test_live_viewer_renders_and_moves(paper_run, tmp_path):
+    viewer = playback._viewer()
+    try:
+        url = viewer.url()
+        assert url.startswith("http://127.0.0.1:")
+        playback.play(_at(paper_run, 200), viewer=viewer, ghost=False, on_url=lambda u: None)
+        first = screenshot(url, 1500, tmp_path / "first.png")
+        playback.play(_at(paper_run, 1800), viewer=viewer, ghost=False, on_url=lambda u: None)
+        second = screenshot(url, 1500, tmp_path / "second.png")
+    finally:
+        playback._close(viewer)
+    for image in (first, second):
+        assert colour_fraction(image, ARM_BLUE) > 1e-4
+    assert np.mean(np.abs(first - second) > 30) > 1e-4
+
+
+def test_a_busy_port_is_handled():
+    blocker = socket.socket()
+    blocker.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    try:
+        blocker.bind(("127.0.0.1", 7000))
+        blocker.listen(1)
+    except OSError:
+        pass  # already in use by something else: the point stands
+    viewer = playback._viewer()
+    try:
+        assert ":7000/" not in viewer.url()
+    finally:
+        playback._close(viewer)
+        blocker.close()
+
+
+def test_a_result_whose_robot_cannot_be_found(paper_run, tmp_path):
+    broken = dataclasses.replace(paper_run, metadata={**paper_run.metadata,
+                                 "robot": {"kind": "urdf", "reference": str(tmp_path / "x.urdf")}})
+    with pytest.raises(ResultFileError, match="cannot be found"):
+        playback.export_html(broken, tmp_path / "r.html")
+    anonymous = dataclasses.replace(paper_run, metadata={})
+    with pytest.raises(ResultFileError, match="names no robot"):
+        playback.robot_of(anonymous)
+
+
+def test_ur5_replay_uses_collision_geometry(tmp_path):
+    robot = RobotModel.load("ur5")
+    q0 = robot.neutral() + 0.3
+    result = simulate(robot, FixedTimeSMC(robot), JointSinusoid(q0, 0.2, 0.5), duration=1.0)
+    assert playback.default_geometry(robot) == "collision"
+    path = playback.export_html(result, tmp_path / "ur5.html")
+    assert path.stat().st_size > 1e5
