@@ -69,22 +69,36 @@ def test_default_gains_transfer_between_robots(name):
     assert chatter < 1e-3
 
 
-def test_torque_gains_of_the_paper_arm_fail_on_ur5(ur5, paper_arm):
-    """Gains in N m that suit the 2-DoF arm do not suit UR5's wrist (1/1000 of the inertia)."""
-    scale = np.diag(paper_arm.mass(paper_arm.neutral()))
-    k = float(np.max(scale))
+def test_torque_gains_of_the_paper_arm_are_refused_on_ur5(ur5, paper_arm):
+    """Gains in N m that suit the 2-DoF arm do not suit UR5's wrist (1/1000 of the inertia):
+    the sampled loop would be unstable at 1 kHz, and the controller says so."""
+    k = float(np.min(np.diag(paper_arm.mass(paper_arm.neutral()))))  # ~0.88 kg m^2 (joint 2)
     raw = FixedTimeGains(k1=20 * k, k2=20 * k, k3=2 * k, scaling="none")
-    q = ur5.neutral() + 0.1
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", TorqueSaturationWarning)
-        try:
-            result = simulate(ur5, FixedTimeSMC(ur5, raw), hold(q), duration=1.0, q0=q + 0.05)
-            final_error = np.abs(result.e[-200:]).max()
-        except SimulationDiverged:
-            final_error = np.inf
-        scaled = simulate(ur5, FixedTimeSMC(ur5), hold(q), duration=1.0, q0=q + 0.05)
-    assert final_error > 1e-2
-    assert np.abs(scaled.e[-200:]).max() < 1e-3
+    FixedTimeSMC(paper_arm, raw)  # fine on the arm they were made for
+    with pytest.raises(InvalidParameter, match="control period 1 ms is too long for ur5"):
+        FixedTimeSMC(ur5, raw)
+    scaled = FixedTimeSMC(ur5)  # the same gains as accelerations, scaled by M_ii(q0)
+    assert scaled.fastest_rate * scaled.period < 2.0
+
+
+def test_a_period_too_long_is_refused_for_every_controller(panda):
+    for make in (lambda: FixedTimeSMC(panda, period=0.02),
+                 lambda: SlidingModeControl(panda, period=0.02),
+                 lambda: ComputedTorque(panda, period=0.3)):
+        with pytest.raises(InvalidParameter, match="too long"):
+            make()
+
+
+def test_the_period_check_is_right_about_divergence(paper_arm):
+    """Just inside the bound the loop settles; well outside it, it diverges."""
+    gains = FixedTimeGains(k3=20.0, boundary_layer=0.01)
+    rate = FixedTimeSMC(paper_arm, gains).fastest_rate
+    q = np.array([0.3, 0.6])
+    inside = simulate(paper_arm, FixedTimeSMC(paper_arm, gains, period=1.5 / rate), hold(q),
+                      duration=2.0, q0=q + 0.01)
+    assert np.abs(inside.e[-1]).max() < 1e-4
+    with pytest.raises(InvalidParameter, match="too long"):
+        FixedTimeSMC(paper_arm, gains, period=2.5 / rate)
 
 
 def test_paper_mode_learns_gravity_while_holding(paper_arm):

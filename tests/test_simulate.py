@@ -86,7 +86,7 @@ def test_fast_kernel_equals_the_readable_equations(make, robot, request):
     plain = make(model)
     fast = make(model)
     fast.fast = True
-    q0 = model.neutral() + 0.1
+    q0 = 0.5 * (model.lower_position_limit + model.upper_position_limit) + 0.1
     reference = JointSinusoid(q0, 0.2, 0.5, fade_in=0.2)
     plant = scale_link_mass(model, model.link_names[-1], 1.2)
     with warnings.catch_warnings():

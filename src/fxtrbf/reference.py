@@ -1,7 +1,8 @@
 """Reference trajectories ``(q_d, qd_d, qdd_d)`` that are consistent (qd_d = d/dt q_d, ...).
 
 Every reference answers :meth:`Reference.sample` for one time and :meth:`Reference.tabulate` for
-many; the simulator tabulates once at the control ticks.
+many; the simulator tabulates once at the control ticks, and checks the result against the joint
+position and speed limits of the controller's model (:meth:`Reference.check_limits`).
 """
 
 from __future__ import annotations
@@ -237,3 +238,103 @@ class TwoLinkCircle(Reference):
         )
         qdd = np.linalg.solve(jac, (ddp - jdot_qd)[..., None])[..., 0]
         return q, qd, qdd
+
+
+class Tabulated(Reference):
+    """A reference given by samples on a uniform time grid, linearly interpolated.
+
+    ``qd`` and ``qdd`` are the central finite differences of ``q`` on the grid, so the three
+    agree to the grid's second-order accuracy. Outside the grid the end values hold, at rest.
+
+    Args:
+        step: Grid step [s], > 0.
+        q: Positions at ``t = 0, step, 2 step, ...``, shape ``(N, n)``.
+    """
+
+    def __init__(self, step: float, q: np.ndarray) -> None:
+        q = np.asarray(q, dtype=float)
+        if q.ndim != 2 or len(q) < 3:
+            raise InvalidParameter("a tabulated reference needs at least 3 samples of q")
+        if not step > 0:
+            raise InvalidParameter(f"step must be > 0 s, got {step!r}")
+        self.step = float(step)
+        self.n = q.shape[1]
+        self.grid = np.arange(len(q)) * self.step
+        self.q = q
+        self.qd = np.gradient(q, self.step, axis=0, edge_order=2)
+        self.qdd = np.gradient(self.qd, self.step, axis=0, edge_order=2)
+
+    def tabulate(self, times):
+        """Positions, velocities, accelerations at ``times`` (linear interpolation)."""
+        t = np.clip(np.asarray(times, dtype=float), 0.0, self.grid[-1])
+        columns = [np.stack([np.interp(t, self.grid, x[:, j]) for j in range(self.n)], axis=1)
+                   for x in (self.q, self.qd, self.qdd)]
+        beyond = np.asarray(times, dtype=float) > self.grid[-1]
+        columns[1][beyond] = 0.0
+        columns[2][beyond] = 0.0
+        return columns[0], columns[1], columns[2]
+
+
+class CartesianCircle(Tabulated):
+    """An end-effector circle for any arm, by closed-loop inverse kinematics on the nominal model.
+
+    The tool point starts where the arm is at ``q_start``; it stays there for ``hold`` seconds,
+    then goes once around a circle of ``radius`` in the plane with normal ``normal`` (through
+    the start point, centre at ``start + radius * u``) in ``duration`` seconds, with a quintic
+    time law. Joint positions come from damped least squares IK at each grid point, warm
+    started, with a pull toward ``q_start`` in the null space (redundant arms).
+
+    Args:
+        robot: The nominal model (its end-effector frame is used).
+        q_start: Start configuration [rad].
+        radius: Circle radius [m].
+        normal: Normal of the circle's plane in the base frame.
+        hold: Time at the start point [s].
+        duration: Time for one revolution [s].
+        step: IK grid step [s].
+    """
+
+    def __init__(
+        self,
+        robot: RobotModel,
+        q_start: Sequence[float],
+        radius: float = 0.1,
+        normal: Sequence[float] = (1.0, 0.0, 0.0),
+        hold: float = 1.0,
+        duration: float = 8.0,
+        step: float = 2e-3,
+    ) -> None:
+        q = np.asarray(q_start, dtype=float).copy()
+        normal_vector = np.asarray(normal, dtype=float)
+        normal_vector /= np.linalg.norm(normal_vector)
+        helper = np.array([0.0, 0.0, 1.0]) if abs(normal_vector[2]) < 0.9 else np.array([1, 0, 0.0])
+        u = np.cross(normal_vector, helper)
+        u /= np.linalg.norm(u)
+        w = np.cross(normal_vector, u)
+        start = robot.frame_position(q)
+        self.centre = start + radius * u
+        total = hold + duration
+        times = np.arange(int(np.ceil(total / step)) + 1) * step
+        sigma, _, _ = quintic_blend((times - hold) / duration)
+        angle = math.pi + 2 * math.pi * sigma  # start at centre - radius * u = start point
+        targets = self.centre + radius * (np.cos(angle)[:, None] * u + np.sin(angle)[:, None] * w)
+        rows = []
+        q_home = q.copy()
+        for target in targets:
+            for _ in range(20):
+                error = target - robot.frame_position(q)
+                if np.linalg.norm(error) < 1e-10:
+                    break
+                jac = robot.frame_jacobian(q)
+                damped = jac.T @ np.linalg.inv(jac @ jac.T + 1e-8 * np.eye(3))
+                null = np.eye(robot.n) - damped @ jac
+                q = q + damped @ error + 0.05 * null @ (q_home - q)
+            if np.linalg.norm(target - robot.frame_position(q)) > 1e-6:
+                raise InvalidParameter(
+                    f"the circle (radius {radius} m) leaves the reachable workspace of "
+                    f"{robot.name} near {np.round(target, 3).tolist()}; use a smaller radius or "
+                    "another start configuration"
+                )
+            rows.append(q.copy())
+        super().__init__(step, np.array(rows))
+        self.targets = targets

@@ -98,6 +98,7 @@ def simulate(
     nominal: RobotModel | None = None,
     progress: Callable[[float], None] | None = None,
     metadata: dict[str, Any] | None = None,
+    check_limits: bool = True,
 ) -> Result:
     """Run ``controller`` on ``plant`` along ``reference`` for ``duration`` seconds.
 
@@ -116,6 +117,8 @@ def simulate(
         nominal: Model for the reference end-effector path (default: the controller's).
         progress: Called with the fraction done, about a hundred times.
         metadata: Extra metadata stored in the result.
+        check_limits: Refuse a reference that leaves the controller model's joint position or
+            speed limits (:class:`~fxtrbf.errors.InvalidParameter`), rather than track it.
 
     Returns:
         The :class:`~fxtrbf.result.Result`.
@@ -138,6 +141,8 @@ def simulate(
     ticks = max(1, int(round(duration / dt)))
     times = np.arange(ticks) * dt
     q_ref, qd_ref, qdd_ref = reference.tabulate(times)
+    if check_limits:
+        reference.check_limits(controller.model, times)
     # rows as lists of views: a list lookup per tick is cheaper than slicing an array
     q_rows, qd_rows, qdd_rows = list(q_ref), list(qd_ref), list(qdd_ref)
     q = q_ref[0].copy() if q0 is None else check_vector("q0", q0, n).copy()

@@ -72,6 +72,8 @@ class Controller(ABC):
         self.saturated = False
         self.saturated_ticks = 0
         self._warned = False
+        #: Fastest linear mode near s = 0 [1/s] (set by :meth:`_check_period`).
+        self.fastest_rate: float | None = None
 
     @property
     def n(self) -> int:
@@ -137,6 +139,28 @@ class Controller(ABC):
                     stacklevel=3,
                 )
         return applied
+
+    def _check_period(self, torque_gain: np.ndarray | None) -> None:
+        """Refuse a control period too long for the arm: an unstable sampled loop.
+
+        ``torque_gain`` is the slope of the robust term at s = 0 per joint [N m per rad/s]
+        (None when the law has no finite slope there, i.e. without a boundary layer). Near
+        s = 0 the loop is ``M s_dot = -diag(torque_gain) s``; sampled with a zero-order hold at
+        period ``dt`` it is unstable once ``dt * lambda_max(M^-1 diag(torque_gain)) > 2``.
+        M is taken at the neutral configuration.
+        """
+        if torque_gain is None:
+            return
+        m = self.model.mass(self.model.neutral())
+        rate = float(np.max(np.abs(np.linalg.eigvals(np.linalg.solve(m, np.diag(torque_gain))))))
+        self.fastest_rate = rate
+        if self.period * rate > 2.0:
+            raise InvalidParameter(
+                f"control period {self.period * 1e3:g} ms is too long for {self.model.name} with "
+                f"these gains: the fastest mode of the sliding dynamics is {rate:.3g} 1/s and a "
+                f"sampled loop needs period x rate < 2 (here {self.period * rate:.2f}); use a "
+                f"period below {2e3 / rate:.3g} ms, smaller gains, or a wider boundary layer"
+            )
 
     @abstractmethod
     def _torque(self, t, q, v, q_d, qd_d, qdd_d) -> np.ndarray:

@@ -9,6 +9,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
+
+from ..errors import InvalidParameter
 from ..model import RobotModel
 from .base import Controller, check_positive_gain, per_joint
 
@@ -49,6 +52,13 @@ class ComputedTorque(Controller):
         self.gains = g = gains or CTCGains()
         self._kp = per_joint("kp", g.kp, model.n)
         self._kd = per_joint("kd", g.kd, model.n)
+        # e_ddot = -kd e_dot - kp e: its fastest pole, in units of the inertia-free loop
+        rate = float(np.max(self._kd / 2 + np.sqrt(np.maximum(self._kd**2 / 4 - self._kp, 0.0))))
+        if self.period * max(rate, float(np.sqrt(np.max(self._kp)))) > 2.0:
+            raise InvalidParameter(
+                f"control period {self.period * 1e3:g} ms is too long for kp={g.kp}, kd={g.kd}: "
+                "a sampled PD loop needs period x (fastest pole) < 2; lower the gains or the period"
+            )
 
     def _torque(self, t, q, v, q_d, qd_d, qdd_d):
         e, e_dot = q - q_d, v - qd_d

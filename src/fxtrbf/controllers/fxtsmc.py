@@ -123,6 +123,9 @@ class FixedTimeSMC(Controller):
         self._s, self._a_ref = np.zeros(n), np.zeros(n)
         self._partial, self._estimate = np.zeros(n), np.zeros(n)
         self._arguments: tuple | None = None  # the kernel's arguments, built on first use
+        phi = g.boundary_layer
+        if phi > 0:
+            self._check_period(self._k2 * phi ** (g.v2 - 1.0) + self._k3 / phi)
 
     def reaching_law(self, s: np.ndarray) -> np.ndarray:
         """``D (K1 E^v1(s) + K2 E^v2(s) + K3 s/||s||)`` [N m], the robust part of (25).

@@ -70,6 +70,7 @@ class SlidingModeControl(Controller):
         scale = gain_scale(model, g.scaling)
         self._kd = scale * per_joint("kd", g.kd, n, allow_zero=True)
         self._k = scale * per_joint("k", g.k, n)
+        self._check_period(self._kd + self._k / g.boundary_layer)
 
     def _torque(self, t, q, v, q_d, qd_d, qdd_d):
         e, e_dot = q - q_d, v - qd_d
