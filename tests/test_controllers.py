@@ -92,7 +92,7 @@ def test_a_period_too_long_is_refused_for_every_controller(panda):
 def test_the_period_check_is_right_about_divergence(paper_arm):
     """Just inside the bound the loop settles; well outside it, it diverges."""
     gains = FixedTimeGains(k3=20.0, boundary_layer=0.01)
-    rate = FixedTimeSMC(paper_arm, gains).fastest_rate
+    rate = FixedTimeSMC(paper_arm, gains, period=1e-6).fastest_rate
     q = np.array([0.3, 0.6])
     inside = simulate(paper_arm, FixedTimeSMC(paper_arm, gains, period=1.5 / rate), hold(q),
                       duration=2.0, q0=q + 0.01)

@@ -47,7 +47,8 @@ def test_results_do_not_depend_on_the_substep_count(paper_arm):
 
 
 def test_diverging_run_raises_with_the_partial_record(paper_arm):
-    gains = FixedTimeGains(k1=1e4, k2=1e4, k3=1e3, scaling="none")
+    # no boundary layer: no period check, so the controller is built and the loop blows up
+    gains = FixedTimeGains(k1=1e4, k2=1e4, k3=1e3, scaling="none", boundary_layer=0.0)
     controller = FixedTimeSMC(paper_arm, gains, saturate=False)
     with pytest.raises(SimulationDiverged, match="diverged") as caught:
         simulate(paper_arm, controller, SHORT_CIRCLE, duration=2.0, q0=[0.5, 1.0], error_bound=1.0)
