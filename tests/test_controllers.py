@@ -82,8 +82,9 @@ def test_torque_gains_of_the_paper_arm_are_refused_on_ur5(ur5, paper_arm):
 
 
 def test_a_period_too_long_is_refused_for_every_controller(panda):
-    for make in (lambda: FixedTimeSMC(panda, period=0.02),
-                 lambda: SlidingModeControl(panda, period=0.02),
+    for make in (lambda: FixedTimeSMC(panda, period=0.05),
+                 lambda: SlidingModeControl(panda, period=0.05),
+                 lambda: FixedTimeSMC(panda, FixedTimeGains(scaling="inertia"), period=0.05),
                  lambda: ComputedTorque(panda, period=0.3)):
         with pytest.raises(InvalidParameter, match="too long"):
             make()

@@ -77,6 +77,7 @@ def test_mismatched_joint_counts(paper_arm, ur5):
 
 @pytest.mark.parametrize("make", [
     lambda m: FixedTimeSMC(m, fast=False),
+    lambda m: FixedTimeSMC(m, FixedTimeGains(scaling="inertia"), fast=False),
     lambda m: FixedTimeSMCRBF(m, mode="paper", fast=False),
     lambda m: FixedTimeSMCRBF(m, fast=False, rbf=RBFParameters(leakage="sigma", sigma=0.5)),
     lambda m: FixedTimeSMCRBF(m, fast=False, rbf=RBFParameters(leakage="e", sigma=0.5)),
@@ -100,11 +101,12 @@ def test_fast_kernel_equals_the_readable_equations(make, robot, request):
 
 @pytest.mark.filterwarnings("ignore::fxtrbf.controllers.TorqueSaturationWarning")
 @pytest.mark.parametrize("boundary_layer", [0.0, 0.05])
-@pytest.mark.parametrize("mode", ["paper", "residual"])
-def test_fast_kernel_equals_the_equations_tick_by_tick(paper_arm, boundary_layer, mode):
+@pytest.mark.parametrize("mode, scaling", [("paper", "inertia"), ("paper", "none"),
+                                           ("residual", "mass_matrix"), ("residual", "inertia")])
+def test_fast_kernel_equals_the_equations_tick_by_tick(paper_arm, boundary_layer, mode, scaling):
     """Single ticks at random states, including s = 0 and |e| = mu exactly (no chaos to amplify
     rounding, so the discontinuous law without boundary layer is compared too)."""
-    gains = FixedTimeGains(boundary_layer=boundary_layer)
+    gains = FixedTimeGains(boundary_layer=boundary_layer, scaling=scaling)
     rbf = RBFParameters(leakage="e", sigma=0.3)
     plain = FixedTimeSMCRBF(paper_arm, gains, rbf, mode, fast=False)
     fast = FixedTimeSMCRBF(paper_arm, gains, rbf, mode, fast=True)

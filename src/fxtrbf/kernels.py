@@ -25,7 +25,7 @@ LEAK_NONE, LEAK_SIGMA, LEAK_E = 0, 1, 2
 def fixed_time_tick(
     q, v, q_d, qd_d, qdd_d,
     c1, c2, mu, ka, kb, delta,
-    k1, k2, k3, v1, v2, boundary_layer,
+    k1, k2, k3, v1, v2, boundary_layer, robust_as_acceleration,
     offset, inv_scale, centres, inv_two_b2, weights, rate, d_scale, dt, leak_kind, sigma,
     friction, s_out, a_ref_out, torque_out, estimate_out, phi,
 ):  # pragma: no cover - compiled; covered through the controllers' tests
@@ -36,7 +36,9 @@ def fixed_time_tick(
     ``estimate_out = W^T phi(x)`` (28) before the update; and ``torque_out = friction * v -
     robust - estimate``, where ``robust`` is the reaching law of (25) with scaled gains. So the
     torque is ``rnea(q, v, a_ref) + torque_out`` with the model, or ``torque_out`` without it
-    (pass zero friction). A network with zero nodes gives ``estimate_out = 0``.
+    (pass zero friction). With ``robust_as_acceleration`` the reaching law is an acceleration
+    applied through M(q): it is subtracted from ``a_ref_out`` instead of ``torque_out``. A
+    network with zero nodes gives ``estimate_out = 0``.
     """
     n = q.shape[0]
     log_mu = math.log(mu)
@@ -71,7 +73,11 @@ def fixed_time_tick(
             fractional = a**v2 * sign
         unit = s / denominator if denominator > 0.0 else 0.0
         robust = k1[i] * a**v1 * sign + k2[i] * fractional + k3[i] * unit
-        torque_out[i] = friction[i] * v[i] - robust
+        if robust_as_acceleration:
+            a_ref_out[i] -= robust
+            torque_out[i] = friction[i] * v[i]
+        else:
+            torque_out[i] = friction[i] * v[i] - robust
 
     nodes = centres.shape[0]
     for i in range(n):
@@ -116,7 +122,7 @@ def warm_up() -> None:
     one = np.zeros(1)
     fixed_time_tick(
         one, one, one, one, one, np.ones(1), np.ones(1), 0.1, 1.0, 1.0, 1.5,
-        np.ones(1), np.ones(1), np.ones(1), 1.5, 0.5, 0.05,
+        np.ones(1), np.ones(1), np.ones(1), 1.5, 0.5, 0.05, False,
         np.zeros(5), np.ones(5), np.zeros((1, 5)), np.ones(1), np.zeros((1, 1)), 1.0, np.ones(1),
         1e-3, 0, 0.0, np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(1),
     )

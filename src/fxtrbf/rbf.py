@@ -57,7 +57,7 @@ class RBFParameters:
 
     nodes: int = 7
     width: float = 1.0
-    adaptation_gain: float = 50.0
+    adaptation_gain: float = 2000.0
     leakage: Leakage = "none"
     sigma: float = 0.0
     error_scale: float = 0.1

@@ -150,6 +150,7 @@ def simulate(
     rng = np.random.default_rng(noise.seed) if noise else None
     time_varying = not isinstance(plant, RobotModel)
     model = plant if isinstance(plant, RobotModel) else plant.at(0.0)
+    _check_stiffness(model, q, dt / substeps, substeps)
 
     record_q = np.empty((ticks, n))
     record_v = np.empty((ticks, n))
@@ -284,6 +285,27 @@ class _RK4:
         rk4_stage(q, v, v3, a3, h, taus[2], friction, q4, v4, tau_s)
         a4 = fd(q4, v4, tau_s)
         rk4_finish(q, v, v2, v3, v4, a1, a2, a3, a4, h)
+
+
+def _check_stiffness(model: RobotModel, q: np.ndarray, h: float, substeps: int) -> None:
+    """Refuse a plant whose viscous friction is too stiff for explicit RK4 at step ``h``.
+
+    Friction alone gives ``M a = -F_v v``, decaying at the eigenvalues of ``M^-1 F_v``; RK4 is
+    stable for ``h * rate < 2.78``. A URDF with a large ``damping`` on a light wrist (xArm7:
+    10 N m s/rad on 1e-4 kg m^2) needs a much smaller step than the control period.
+    """
+    friction = model.friction
+    if not np.any(friction > 0):
+        return
+    m = model.mass(q)
+    rate = float(np.max(np.abs(np.linalg.eigvals(np.linalg.solve(m, np.diag(friction))))))
+    if h * rate > 2.5:
+        needed = int(math.ceil(substeps * h * rate / 2.5))
+        raise InvalidParameter(
+            f"the plant {model.name} is too stiff for RK4 at a step of {h * 1e3:g} ms: its viscous "
+            f"friction decays at {rate:.3g} 1/s (URDF damping over a small inertia); use "
+            f"substeps >= {needed}, or a plant with less friction (RobotModel.with_friction)"
+        )
 
 
 def _end_effector_paths(plant_model, nominal, frame, q, q_d):

@@ -9,11 +9,19 @@ returns the joint torques for the measured state and the reference sample. It ow
 state (RBF weights), advances it by the control period at each call, and lets a caller read,
 save and restore it. It knows nothing about the simulator.
 
-Every law here has the form ``tau = ID_nom(q, v, a_r) - D r(s)``: a model term (the nominal
+Every law here has the form ``tau = ID_nom(q, v, a_r) - S r(s)``: a model term (the nominal
 inverse dynamics at a reference acceleration ``a_r``, i.e. ``-eta`` of eq. (26)) and a robust
-term ``r(s)`` of the sliding variable, multiplied by a diagonal gain scale ``D`` (identity in the
-paper's form, ``diag M_ii(q_0)`` with ``scaling="inertia"`` so that gains are accelerations and
-transfer between robots).
+term ``r(s)`` of the sliding variable, scaled by ``S`` (:class:`GainScale`):
+
+* ``scaling="none"``: ``S = I``, gains are torques [N m], the paper's form;
+* ``scaling="inertia"``: ``S = D``, the constant apparent inertias of :func:`gain_scale`,
+  gains are accelerations;
+* ``scaling="mass_matrix"`` (default): ``S = M(q)``, gains are accelerations and the nominal
+  closed loop is ``s_dot = -r(s)`` for any arm. It costs nothing: ``ID(q, v, a_r) - M r =
+  ID(q, v, a_r - r)``, one RNEA call.
+
+Raw torque gains do not transfer between robots (a wrist has ~1/1000 of the inertia of the
+paper's links); scaled gains do.
 """
 
 from __future__ import annotations
@@ -30,7 +38,8 @@ from ..errors import InvalidParameter, InvalidState
 from ..kernels import clip_in_place
 from ..model import RobotModel, check_vector
 
-Scaling = Literal["none", "inertia"]
+Scaling = Literal["none", "inertia", "mass_matrix"]
+SCALINGS = ("none", "inertia", "mass_matrix")
 
 
 class TorqueSaturationWarning(UserWarning):
@@ -140,19 +149,22 @@ class Controller(ABC):
                 )
         return applied
 
-    def _check_period(self, torque_gain: np.ndarray | None) -> None:
+    def _check_period(self, gain: np.ndarray | None, scaling: Scaling) -> None:
         """Refuse a control period too long for the arm: an unstable sampled loop.
 
-        ``torque_gain`` is the slope of the robust term at s = 0 per joint [N m per rad/s]
-        (None when the law has no finite slope there, i.e. without a boundary layer). Near
-        s = 0 the loop is ``M s_dot = -diag(torque_gain) s``; sampled with a zero-order hold at
-        period ``dt`` it is unstable once ``dt * lambda_max(M^-1 diag(torque_gain)) > 2``.
-        M is taken at the neutral configuration.
+        ``gain`` is the slope of the robust term at s = 0 per joint, after scaling (None when
+        the law has no finite slope there, i.e. without a boundary layer). Near s = 0 the loop
+        is ``s_dot = -A s`` with ``A = M^-1 diag(gain)`` (torque gains) or ``A = diag(gain)``
+        (``mass_matrix``); sampled with a zero-order hold at period ``dt`` it is unstable once
+        ``dt * lambda_max(A) > 2``. M is taken at the neutral configuration.
         """
-        if torque_gain is None:
+        if gain is None:
             return
-        m = self.model.mass(self.model.neutral())
-        rate = float(np.max(np.abs(np.linalg.eigvals(np.linalg.solve(m, np.diag(torque_gain))))))
+        if scaling == "mass_matrix":
+            rate = float(np.max(gain))
+        else:
+            m = self.model.mass(self.model.neutral())
+            rate = float(np.max(np.abs(np.linalg.eigvals(np.linalg.solve(m, np.diag(gain))))))
         self.fastest_rate = rate
         if self.period * rate > 2.0:
             raise InvalidParameter(
@@ -215,19 +227,28 @@ def check_positive_gain(name: str, value, *, allow_zero: bool = False) -> None:
         raise InvalidParameter(f"{name} must be {bound}, got {value!r}")
 
 
-def gain_scale(model: RobotModel, scaling: Scaling, configuration=None) -> np.ndarray:
-    """The diagonal gain scale D: ones, or ``M_ii(q_0)`` of the nominal model [kg m^2].
+def check_scaling(scaling: str) -> None:
+    """Raise unless ``scaling`` is one of :data:`SCALINGS`."""
+    if scaling not in SCALINGS:
+        raise InvalidParameter(f"scaling must be one of {', '.join(SCALINGS)}; got {scaling!r}")
 
-    With ``"inertia"``, a gain ``k`` [1/s^2-like] becomes a torque gain ``M_ii(q_0) k`` [N m],
-    so one set of gains suits a 2-DoF arm of 100 kg m^2 and a wrist of 1e-3 kg m^2 alike.
+
+def gain_scale(model: RobotModel, scaling: Scaling, configuration=None) -> np.ndarray:
+    """The diagonal scale D of torque-level quantities [kg m^2]: ones, or apparent inertias.
+
+    ``D_i = 1 / (M(q_0)^-1)_ii`` is the inertia joint ``i`` shows when the other joints are
+    free. With ``"inertia"`` a gain ``k`` becomes the torque gain ``D_i k``; since
+    ``trace(M^-1 D) = n``, the fastest mode of ``M s_dot = -D k s`` stays within a small factor
+    of ``k`` on any arm (about 2x on the paper's arm, UR5, Panda, xArm7; with ``D = M_ii`` it
+    is up to 27x on xArm7, whose wrist is strongly coupled). With ``"mass_matrix"`` the gains
+    go through M(q) instead, and D only scales the RBF adaptation (whose output is a torque).
     ``q_0`` is the neutral configuration unless given.
     """
+    check_scaling(scaling)
     if scaling == "none":
         return np.ones(model.n)
-    if scaling != "inertia":
-        raise InvalidParameter(f"scaling must be 'none' or 'inertia', got {scaling!r}")
     q0 = model.neutral() if configuration is None else configuration
-    return np.diag(model.mass(q0)).copy()
+    return 1.0 / np.diag(np.linalg.inv(model.mass(q0)))
 
 
 def unit_direction(s: np.ndarray, boundary_layer: float) -> np.ndarray:

@@ -25,6 +25,7 @@ from .base import (
     Controller,
     Scaling,
     check_positive_gain,
+    check_scaling,
     gain_scale,
     per_joint,
     unit_direction,
@@ -37,9 +38,10 @@ Gain = float | tuple[float, ...]
 class FixedTimeGains:
     """Gains of the surface (19) and the reaching law (25).
 
-    Gains may be one number (every joint) or one per joint. With ``scaling="inertia"`` (the
-    default) k1, k2, k3 are accelerations and are multiplied by ``M_ii(q_0)``; with
-    ``scaling="none"`` they are torques [N m], the paper's form.
+    Gains may be one number (every joint) or one per joint. With ``scaling="mass_matrix"`` (the
+    default) k1, k2, k3 are accelerations applied through M(q); with ``"inertia"`` they are
+    accelerations multiplied by ``M_ii(q_0)``; with ``"none"`` they are torques [N m], the
+    paper's form (see :mod:`fxtrbf.controllers.base`).
 
     Attributes:
         c1: Diagonal of C1 [1/s], > 0.
@@ -52,7 +54,7 @@ class FixedTimeGains:
         v1: Exponent of E^v1, > 1.
         v2: Exponent of E^v2, in (0, 1).
         boundary_layer: Width of the boundary layer of ``s/||s||`` [rad/s], >= 0 (0: exact).
-        scaling: ``"inertia"`` or ``"none"``.
+        scaling: ``"mass_matrix"``, ``"inertia"`` or ``"none"``.
     """
 
     c1: Gain = 5.0
@@ -65,7 +67,7 @@ class FixedTimeGains:
     v1: float = 1.5
     v2: float = 0.5
     boundary_layer: float = 0.05
-    scaling: Scaling = "inertia"
+    scaling: Scaling = "mass_matrix"
 
     def __post_init__(self) -> None:
         check_mu(self.mu)
@@ -77,8 +79,7 @@ class FixedTimeGains:
             raise InvalidParameter(f"v2 must lie in (0, 1), got {self.v2!r}")
         if not (math.isfinite(self.boundary_layer) and self.boundary_layer >= 0):
             raise InvalidParameter(f"boundary_layer must be >= 0, got {self.boundary_layer!r}")
-        if self.scaling not in ("none", "inertia"):
-            raise InvalidParameter(f"scaling must be 'none' or 'inertia', got {self.scaling!r}")
+        check_scaling(self.scaling)
         for name in ("c1", "c2", "k1", "k2", "k3"):
             check_positive_gain(name, getattr(self, name))
 
@@ -114,9 +115,12 @@ class FixedTimeSMC(Controller):
             per_joint("c1", g.c1, n), per_joint("c2", g.c2, n), g.mu, g.delta
         )
         self.scale = gain_scale(model, g.scaling)
-        self._k1 = self.scale * per_joint("k1", g.k1, n)
-        self._k2 = self.scale * per_joint("k2", g.k2, n)
-        self._k3 = self.scale * per_joint("k3", g.k3, n)
+        #: Whether the robust term is an acceleration applied through M(q) (``mass_matrix``).
+        self.robust_as_acceleration = g.scaling == "mass_matrix"
+        torque_scale = np.ones(n) if self.robust_as_acceleration else self.scale
+        self._k1 = torque_scale * per_joint("k1", g.k1, n)
+        self._k2 = torque_scale * per_joint("k2", g.k2, n)
+        self._k3 = torque_scale * per_joint("k3", g.k3, n)
         #: Whether the nominal model's eta (26) enters the law (False in the model-free mode).
         self.uses_model = True
         self.fast = fast
@@ -125,10 +129,13 @@ class FixedTimeSMC(Controller):
         self._arguments: tuple | None = None  # the kernel's arguments, built on first use
         phi = g.boundary_layer
         if phi > 0:
-            self._check_period(self._k2 * phi ** (g.v2 - 1.0) + self._k3 / phi)
+            self._check_period(self._k2 * phi ** (g.v2 - 1.0) + self._k3 / phi, g.scaling)
 
     def reaching_law(self, s: np.ndarray) -> np.ndarray:
-        """``D (K1 E^v1(s) + K2 E^v2(s) + K3 s/||s||)`` [N m], the robust part of (25).
+        """``K1 E^v1(s) + K2 E^v2(s) + K3 s/||s||``, the robust part of (25), scaled gains.
+
+        A torque [N m] (``scaling`` ``none``/``inertia``) or an acceleration [rad/s^2]
+        (``mass_matrix``, applied through M(q) by the caller).
 
         With a boundary layer ``phi > 0`` the two terms of infinite slope at s = 0 are made
         linear near it, continuously: ``sig^v2(s_i) -> phi^(v2-1) s_i`` for ``|s_i| < phi`` and
@@ -153,6 +160,17 @@ class FixedTimeSMC(Controller):
         s, d = self.surface.evaluate(q - q_d, v - qd_d)
         return s, qdd_d - d, self.reaching_law(s), np.zeros(self.n)
 
+    def _combine(self, q, v, a_ref, robust, estimate) -> np.ndarray:
+        """The torque of (25)/(35) from the parts of a tick (the readable path)."""
+        if self.robust_as_acceleration:
+            # -eta - M r = nominal inverse dynamics at qdd_d - d - r: one RNEA call
+            return self.model._inverse_dynamics(q, v, a_ref - robust) - estimate
+        tau = -robust - estimate
+        if self.uses_model:
+            # -eta (26): the nominal inverse dynamics, friction included, at qdd_d - d
+            tau += self.model._inverse_dynamics(q, v, a_ref)
+        return tau
+
     def _kernel_network(self) -> tuple:
         """Network arguments of the kernel: none for plain FxTSMC."""
         n = self.n
@@ -163,8 +181,8 @@ class FixedTimeSMC(Controller):
         g, sf = self.gains, self.surface
         friction = self.model.friction if self.uses_model else np.zeros(self.n)
         return (sf.c1, sf.c2, g.mu, sf.ka, sf.kb, g.delta, self._k1, self._k2, self._k3, g.v1,
-                g.v2, g.boundary_layer, *self._kernel_network(), friction, self._s,
-                self._a_ref, self._partial, self._estimate, self._phi)
+                g.v2, g.boundary_layer, self.robust_as_acceleration, *self._kernel_network(),
+                friction, self._s, self._a_ref, self._partial, self._estimate, self._phi)
 
     def _torque(self, t, q, v, q_d, qd_d, qdd_d):
         if self.fast:
@@ -177,10 +195,6 @@ class FixedTimeSMC(Controller):
             return self._partial.copy()
         s, a_ref, robust, estimate = self._equations(q, v, q_d, qd_d, qdd_d)
         self.sliding_variable = s
-        tau = -robust - estimate
-        if self.uses_model:
-            # -eta (26): the nominal inverse dynamics, friction included, at qdd_d - d
-            tau += self.model._inverse_dynamics(q, v, a_ref)
-        return tau
+        return self._combine(q, v, a_ref, robust, estimate)
 
     _phi = np.zeros(0)

@@ -4,7 +4,8 @@
     \\tau = -D\\left(K_1 E^{v_1}(s) + K_2 E^{v_2}(s) + K_3 \\frac{s}{\\|s\\|}\\right) - \\hat\\eta
 
 * ``mode="paper"``: ``eta_hat = W^T phi(x)`` replaces all of eta (32), model-free, as printed.
-  The network must learn gravity too, from W = 0.
+  The network must learn gravity too, from W = 0. Its gains are torques (``scaling="none"``)
+  or use the constant scale ``diag M_ii(q_0)`` (``"inertia"``, the default in this mode).
 * ``mode="residual"``: ``eta_hat = eta_nominal + W^T phi(x)``; the network learns only what the
   nominal Pinocchio model gets wrong (what a URDF user wants).
 
@@ -52,9 +53,17 @@ class FixedTimeSMCRBF(FixedTimeSMC):
         saturate: bool = True,
         fast: bool = True,
     ) -> None:
-        super().__init__(model, gains, period, saturate=saturate, fast=fast)
         if mode not in ("residual", "paper"):
             raise InvalidParameter(f"mode must be 'residual' or 'paper', got {mode!r}")
+        if mode == "paper":
+            # model-free: the robust term cannot go through the model's M(q)
+            gains = gains or FixedTimeGains(scaling="inertia")
+            if gains.scaling == "mass_matrix":
+                raise InvalidParameter(
+                    "mode='paper' is model-free, so scaling='mass_matrix' (which applies the gains "
+                    "through the model's M(q)) does not apply: use scaling='inertia' or 'none'"
+                )
+        super().__init__(model, gains, period, saturate=saturate, fast=fast)
         self.mode = mode
         self.network = RBFNetwork(
             rbf or RBFParameters(),

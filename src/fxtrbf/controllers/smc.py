@@ -17,7 +17,14 @@ import numpy as np
 
 from ..errors import InvalidParameter
 from ..model import RobotModel
-from .base import Controller, Scaling, check_positive_gain, gain_scale, per_joint
+from .base import (
+    Controller,
+    Scaling,
+    check_positive_gain,
+    check_scaling,
+    gain_scale,
+    per_joint,
+)
 
 Gain = float | tuple[float, ...]
 
@@ -28,23 +35,23 @@ class SMCGains:
 
     Attributes:
         lam: Surface slope Lambda [1/s], > 0.
-        kd: Linear gain on s, >= 0 (acceleration units with ``scaling="inertia"``).
+        kd: Linear gain on s, >= 0 (an acceleration gain [1/s] unless ``scaling="none"``).
         k: Switching gain, > 0.
         boundary_layer: Boundary layer width Phi [rad/s], > 0.
-        scaling: ``"inertia"`` or ``"none"`` (gains in N m).
+        scaling: ``"mass_matrix"`` (default), ``"inertia"`` or ``"none"`` (gains in N m); see
+            :mod:`fxtrbf.controllers.base`.
     """
 
     lam: Gain = 5.0
     kd: Gain = 20.0
     k: Gain = 2.0
     boundary_layer: float = 0.05
-    scaling: Scaling = "inertia"
+    scaling: Scaling = "mass_matrix"
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.boundary_layer) and self.boundary_layer > 0):
             raise InvalidParameter(f"boundary_layer must be > 0, got {self.boundary_layer!r}")
-        if self.scaling not in ("none", "inertia"):
-            raise InvalidParameter(f"scaling must be 'none' or 'inertia', got {self.scaling!r}")
+        check_scaling(self.scaling)
         check_positive_gain("lam", self.lam)
         check_positive_gain("k", self.k)
         check_positive_gain("kd", self.kd, allow_zero=True)
@@ -67,15 +74,19 @@ class SlidingModeControl(Controller):
         self.gains = g = gains or SMCGains()
         n = model.n
         self._lam = per_joint("lam", g.lam, n)
-        scale = gain_scale(model, g.scaling)
+        self._through_mass = g.scaling == "mass_matrix"
+        scale = np.ones(n) if self._through_mass else gain_scale(model, g.scaling)
         self._kd = scale * per_joint("kd", g.kd, n, allow_zero=True)
         self._k = scale * per_joint("k", g.k, n)
-        self._check_period(self._kd + self._k / g.boundary_layer)
+        self._check_period(self._kd + self._k / g.boundary_layer, g.scaling)
 
     def _torque(self, t, q, v, q_d, qd_d, qdd_d):
         e, e_dot = q - q_d, v - qd_d
         s = e_dot + self._lam * e
         self.sliding_variable = s
         saturated = np.clip(s / self.gains.boundary_layer, -1.0, 1.0)
-        model_term = self.model._inverse_dynamics(q, v, qdd_d - self._lam * e_dot)
-        return model_term - self._kd * s - self._k * saturated
+        robust = self._kd * s + self._k * saturated
+        a_ref = qdd_d - self._lam * e_dot
+        if self._through_mass:
+            return self.model._inverse_dynamics(q, v, a_ref - robust)
+        return self.model._inverse_dynamics(q, v, a_ref) - robust
