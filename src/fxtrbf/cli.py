@@ -66,6 +66,62 @@ def _run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _factor_map(items: Sequence[str] | None, option: str) -> dict[str, float]:
+    from .errors import InvalidParameter
+
+    values = {}
+    for item in items or []:
+        link, _, factor = item.partition("=")
+        try:
+            values[link] = float(factor)
+        except ValueError:
+            raise InvalidParameter(f"{option} takes LINK=FACTOR (e.g. link2=1.1), got {item!r}")
+    return values
+
+
+def _track(args: argparse.Namespace) -> int:
+    from . import perturb, track
+    from .reference import CartesianCircle, QuinticMove
+
+    robot = _load_robot(args.robot, args.gravity)
+    plant = robot
+    notes = []
+    if args.payload is not None or args.payload_fraction is not None:
+        plant, mass = track.payload_plant(
+            robot, mass=args.payload, fraction=args.payload_fraction or 0.25,
+            link=args.payload_link, com=args.payload_com)
+        notes.append(f"+{mass:.3g} kg payload on {args.payload_link or robot.ee_frame}")
+    for link, factor in _factor_map(args.mass_scale, "--mass-scale").items():
+        plant = perturb.scale_link_mass(plant, link, factor)
+        notes.append(f"m({link}) x{factor:g}")
+    for link, factor in _factor_map(args.length_scale, "--length-scale").items():
+        plant = perturb.scale_link_length(plant, link, factor)
+        notes.append(f"l({link}) x{factor:g}")
+    centre = track.joint_centre(robot)
+    if args.reference == "sinusoid":
+        reference = track.default_sinusoid(robot, amplitude=args.amplitude,
+                                           frequency=args.frequency)
+    elif args.reference == "quintic":
+        reference = QuinticMove(centre - args.amplitude, centre + args.amplitude, 0.5,
+                                max(args.duration - 1.0, 0.5))
+    else:
+        reference = CartesianCircle(robot, centre, radius=args.radius, hold=1.0,
+                                    duration=max(args.duration - 2.0, 1.0))
+    print(f"{robot.name}: {robot.n} joints, reference {args.reference}, plant: "
+          f"{', '.join(notes) or 'exact model'}, dt = {args.dt * 1e3:g} ms, {args.duration:g} s")
+    results = track.compare(robot, plant, reference, controllers=args.controller,
+                            duration=args.duration, period=args.dt, mode=args.mode)
+    window = (min(1.0, args.duration / 2), args.duration)
+    print(track.metrics_table(results, window))
+    print(f"(metrics over t = {window[0]:g}..{window[1]:g} s)")
+    if args.out:
+        out = Path(args.out)
+        for name, result in results.items():
+            path = result.save(out / f"{robot.name}_{name}", overwrite=args.force)
+            print(f"saved {path}")
+    return 0
+
+
 def _plot(args: argparse.Namespace) -> int:
     from . import plots
     from .result import Result
@@ -146,6 +202,34 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--force", action="store_true", help="overwrite existing result files")
     run.set_defaults(func=_run)
 
+    tr = commands.add_parser("track", help="compare controllers on any arm under uncertainty")
+    tr.add_argument("robot", help="robot name (ur5, panda, z1, paper_arm, ...) or .urdf path")
+    tr.add_argument("--gravity", type=float, nargs=3, metavar=("GX", "GY", "GZ"),
+                    help="gravity for a URDF file [m/s^2] (default 0 0 -9.81)")
+    tr.add_argument("--controller", nargs="+", default=["fxtsmc_rbf", "fxtsmc", "smc", "ctc"],
+                    choices=["fxtsmc_rbf", "fxtsmc", "smc", "ctc"], help="controllers to compare")
+    tr.add_argument("--mode", default="residual", choices=["residual", "paper"],
+                    help="FxTSMC-RBF mode (default residual)")
+    tr.add_argument("--reference", default="sinusoid", choices=["sinusoid", "quintic", "circle"])
+    tr.add_argument("--amplitude", type=float, default=0.3, help="joint amplitude [rad]")
+    tr.add_argument("--frequency", type=float, default=0.2, help="sinusoid frequency [Hz]")
+    tr.add_argument("--radius", type=float, default=0.1, help="end-effector circle radius [m]")
+    tr.add_argument("--payload", type=float, help="payload only the plant knows [kg]")
+    tr.add_argument("--payload-fraction", type=float,
+                    help="payload as a fraction of the last three links' mass")
+    tr.add_argument("--payload-link", help="link or frame that carries it (default: tool)")
+    tr.add_argument("--payload-com", type=float, nargs=3, default=(0.0, 0.0, 0.05),
+                    metavar=("X", "Y", "Z"), help="payload centre of mass in that frame [m]")
+    tr.add_argument("--mass-scale", action="append", metavar="LINK=FACTOR",
+                    help="scale a link's mass in the plant (repeatable)")
+    tr.add_argument("--length-scale", action="append", metavar="LINK=FACTOR",
+                    help="scale a link's length in the plant (repeatable)")
+    tr.add_argument("--duration", type=float, default=10.0, help="simulated time [s]")
+    tr.add_argument("--dt", type=float, default=1e-3, help="control period [s]")
+    tr.add_argument("--out", help="folder to save the results in (for plot and play)")
+    tr.add_argument("--force", action="store_true", help="overwrite existing result files")
+    tr.set_defaults(func=_track)
+
     plot = commands.add_parser("plot", help="draw a saved result as PNG")
     plot.add_argument("result", help="result file (.npz or .json)")
     plot.add_argument("--out", help="PNG path (default: beside the result)")
@@ -174,9 +258,16 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``fxtrbf`` command; returns the exit status."""
     args = build_parser().parse_args(argv)
+    original = warnings.showwarning
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        print(f"fxtrbf: warning: {message}", file=sys.stderr)
+
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("default")
+            warnings.filterwarnings("ignore", category=DeprecationWarning)
+            warnings.showwarning = show
             return int(args.func(args) or 0)
     except FxtrbfError as error:
         print(f"fxtrbf: error: {error}", file=sys.stderr)
@@ -184,6 +275,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("fxtrbf: interrupted", file=sys.stderr)
         return 130
+    finally:
+        warnings.showwarning = original
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -38,7 +38,8 @@ def fixed_time_tick(
     torque is ``rnea(q, v, a_ref) + torque_out`` with the model, or ``torque_out`` without it
     (pass zero friction). With ``robust_as_acceleration`` the reaching law is an acceleration
     applied through M(q): it is subtracted from ``a_ref_out`` instead of ``torque_out``. A
-    network with zero nodes gives ``estimate_out = 0``.
+    network with zero nodes gives ``estimate_out = 0``. Returns the Frobenius norm of the
+    updated weights (0 without a network).
     """
     n = q.shape[0]
     log_mu = math.log(mu)
@@ -83,7 +84,7 @@ def fixed_time_tick(
     for i in range(n):
         estimate_out[i] = 0.0
     if nodes == 0:
-        return
+        return 0.0
     dim = centres.shape[1]
     for j in range(nodes):
         distance2 = 0.0
@@ -112,9 +113,12 @@ def fixed_time_tick(
         leak = sigma
     elif leak_kind == LEAK_E:
         leak = sigma * norm
+    norm2 = 0.0
     for j in range(nodes):
         for i in range(n):
             weights[j, i] += dt * (rate * phi[j] * s_out[i] * d_scale[i] - leak * weights[j, i])
+            norm2 += weights[j, i] * weights[j, i]
+    return math.sqrt(norm2)
 
 
 def warm_up() -> None:
@@ -127,47 +131,75 @@ def warm_up() -> None:
         1e-3, 0, 0.0, np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(1),
     )
     clip_in_place(np.zeros(1), np.ones(1))
+    state_error(np.zeros(1), np.zeros(1), np.zeros(1))
+    work, x = np.zeros((RK4_ROWS, 1)), np.zeros(1)
+    for stage in range(4):
+        rk4_point(work, stage, x, x, x, 0.1, x)
+    rk4_finish(np.zeros(1), np.zeros(1), work, x, x, x, x, 0.1)
 
 
 @njit(cache=True)
 def clip_in_place(tau, limit):  # pragma: no cover - compiled
-    """Clip ``tau`` to ``[-limit, limit]`` in place; return whether any entry was clipped."""
-    clipped = False
+    """Clip ``tau`` to ``[-limit, limit]`` in place.
+
+    Returns 1 if an entry was clipped, 0 if none was, -1 if an entry is not finite.
+    """
+    clipped = 0
     for i in range(tau.shape[0]):
+        if not math.isfinite(tau[i]):
+            return -1
         if tau[i] > limit[i]:
             tau[i] = limit[i]
-            clipped = True
+            clipped = 1
         elif tau[i] < -limit[i]:
             tau[i] = -limit[i]
-            clipped = True
+            clipped = 1
     return clipped
 
 
-@njit(cache=True)
-def rk4_stage(q, v, v_prev, a_prev, c, tau, friction, q_s, v_s, tau_s):  # pragma: no cover
-    """A Runge-Kutta stage point: ``q_s = q + c v_prev``, ``v_s = v + c a_prev`` and the torque
-    ``tau_s = tau - friction * v_s`` that the frictionless ABA needs there."""
-    for i in range(q.shape[0]):
-        q_s[i] = q[i] + c * v_prev[i]
-        v_s[i] = v[i] + c * a_prev[i]
-        tau_s[i] = tau[i] - friction[i] * v_s[i]
+# Rows of the Runge-Kutta work array (shape (ROWS, n)): the three stage points, the torque
+# handed to ABA, the friction coefficients.
+Q2, V2, Q3, V3, Q4, V4, TAU_S, FRICTION, RK4_ROWS = 0, 1, 2, 3, 4, 5, 6, 7, 8
 
 
 @njit(cache=True)
-def rk4_finish(q, v, v2, v3, v4, a1, a2, a3, a4, h):  # pragma: no cover
+def rk4_point(work, stage, q, v, a_prev, c, tau):  # pragma: no cover
+    """Stage ``stage`` (0-3) of RK4: the point ``(q, v) + c (v_prev, a_prev)`` and the torque
+    ``tau - friction * v_stage`` that the frictionless ABA needs there, written into ``work``.
+
+    Stage 0 is the start point itself (only the torque is computed).
+    """
+    n = q.shape[0]
+    if stage == 0:
+        for i in range(n):
+            work[TAU_S, i] = tau[i] - work[FRICTION, i] * v[i]
+        return
+    qs, vs = 2 * (stage - 1), 2 * (stage - 1) + 1
+    for i in range(n):
+        v_prev = v[i] if stage == 1 else work[vs - 2, i]
+        work[qs, i] = q[i] + c * v_prev
+        work[vs, i] = v[i] + c * a_prev[i]
+        work[TAU_S, i] = tau[i] - work[FRICTION, i] * work[vs, i]
+
+
+@njit(cache=True)
+def rk4_finish(q, v, work, a1, a2, a3, a4, h):  # pragma: no cover
     """The RK4 update of ``(q, v)`` in place from the four stage slopes."""
     sixth = h / 6.0
     for i in range(q.shape[0]):
-        q[i] += sixth * (v[i] + 2.0 * (v2[i] + v3[i]) + v4[i])
+        q[i] += sixth * (v[i] + 2.0 * (work[V2, i] + work[V3, i]) + work[V4, i])
         v[i] += sixth * (a1[i] + 2.0 * (a2[i] + a3[i]) + a4[i])
 
 
 @njit(cache=True)
-def max_abs_difference(x, y):  # pragma: no cover
-    """``max |x - y|``; NaN if any entry is not finite (so ``not (d <= bound)`` catches both)."""
+def state_error(q, v, q_target):  # pragma: no cover
+    """``max |q - q_target|``, or NaN if q or v has a non-finite entry (``not (e <= bound)``
+    then catches both a large error and a blown-up state)."""
     worst = 0.0
-    for i in range(x.shape[0]):
-        d = abs(x[i] - y[i])
+    for i in range(q.shape[0]):
+        if not math.isfinite(v[i]):
+            return math.nan
+        d = abs(q[i] - q_target[i])
         if not math.isfinite(d):
             return math.nan
         worst = max(worst, d)

@@ -417,6 +417,10 @@ class RobotModel:
     def _forward_dynamics(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
         return pin.aba(self._model, self._data, q, v, tau - self._friction * v)
 
+    def _aba_call(self):
+        """``(pinocchio.aba, model, data)`` for integrators that call ABA in a tight loop."""
+        return pin.aba, self._model, self._data
+
     def _aba(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
         """Rigid-body forward dynamics without friction (for integrators that add it)."""
         return pin.aba(self._model, self._data, q, v, tau)
@@ -429,8 +433,17 @@ class RobotModel:
         return pin.rnea(self._model, self._data, q, v, a)
 
     def _frame_position(self, q: np.ndarray, frame_id: int) -> np.ndarray:
-        pin.framesForwardKinematics(self._model, self._data, q)
-        return self._data.oMf[frame_id].translation.copy()
+        pin.forwardKinematics(self._model, self._data, q)
+        return pin.updateFramePlacement(self._model, self._data, frame_id).translation.copy()
+
+    def _frame_path(self, qs: np.ndarray, frame_id: int) -> np.ndarray:
+        """Positions of one frame along a path of configurations, ``(len(qs), 3)`` [m]."""
+        model, data = self._model, self._data
+        out = np.empty((len(qs), 3))
+        for k, q in enumerate(qs):
+            pin.forwardKinematics(model, data, q)
+            out[k] = pin.updateFramePlacement(model, data, frame_id).translation
+        return out
 
     # ------------------------------------------------------------------ checks
     def _q(self, q: np.ndarray) -> np.ndarray:

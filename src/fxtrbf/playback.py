@@ -156,7 +156,11 @@ def _viewer():
 
 
 def _close(viewer) -> None:
+    """Stop the viewer's server process and close its socket (a killed server keeps its port)."""
     window = getattr(viewer, "window", None)
+    socket = getattr(window, "zmq_socket", None)
+    if socket is not None:
+        socket.close(linger=0)
     process = getattr(window, "server_proc", None)
     if process is not None:
         process.kill()

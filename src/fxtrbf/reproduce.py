@@ -81,7 +81,8 @@ def _run(args: tuple[str, RunRequest, float | None]) -> RunOutcome:
     scenario = _scenario(path)
     started = time.perf_counter()
     try:
-        result = scenario.run(request.controller, plant=request.plant, duration=duration)
+        result = scenario.run(request.controller, plant=request.plant, duration=duration,
+                              record_end_effector=request.row is None)
         diverged = ""
     except SimulationDiverged as error:
         result, diverged = error.result, str(error)
@@ -160,21 +161,27 @@ def reproduce(
                                            keep_result=row.label == last_row))
     started = time.perf_counter()
     bar = _Progress(len(requests), progress)
-    outcomes = _run_all(str(sc.path), requests, duration, jobs, bar)
-    wall = time.perf_counter() - started
-
-    section51 = {o.request.controller: o for o in outcomes if o.request.row is None}
-    tables = {(o.request.row, o.request.factor, o.request.controller): o
-              for o in outcomes if o.request.row is not None}
     out.mkdir(parents=True, exist_ok=True)
     files: list[Path] = []
-    files += _write_results(out, section51)
-    files += _write_figures(out, sc, section51, tables)
+    section51: dict[str, RunOutcome] = {}
+
+    def section51_done(outcomes: list[RunOutcome]) -> None:
+        # drawn while the workers run the table cases
+        section51.update({o.request.controller: o for o in outcomes})
+        files.extend(_write_results(out, section51))
+        files.extend(_write_section51_figures(out, sc, section51))
+        if html:
+            files.extend(_write_replay(out, sc, section51))
+
+    outcomes = _run_all(str(sc.path), requests, duration, jobs, bar, len(sc.controllers),
+                        section51_done)
+    tables = {(o.request.row, o.request.factor, o.request.controller): o
+              for o in outcomes if o.request.row is not None}
+    files += _write_table_figures(out, sc, tables)
     wins, rows = _claim(sc, tables)
     if sc.tables is not None:
         files += _write_tables(out, sc, tables)
-    if html:
-        files += _write_replay(out, sc, section51)
+    wall = time.perf_counter() - started
     report = Report(out, section51, tables, wins, rows, wall, files)
     files.append(_write_summary(out, sc, report, duration))
     if log:
@@ -184,24 +191,32 @@ def reproduce(
 
 
 def _run_all(path: str, requests: list[RunRequest], duration: float | None, jobs: int,
-             bar: _Progress) -> list[RunOutcome]:
+             bar: _Progress, first: int,
+             first_done: Callable[[list[RunOutcome]], None]) -> list[RunOutcome]:
+    """Run every request; ``first_done`` gets the first ``first`` outcomes as soon as they are in
+    (the parent process draws with them while the workers go on)."""
     from .kernels import warm_up
 
     warm_up()  # compile or load the kernels once, before the workers fork
     work = [(path, request, duration) for request in requests]
     label = lambda r: f"{r.controller} {r.row or 'Section 5.1'} {r.factor or ''}"  # noqa: E731
+    outcomes: list[RunOutcome] = []
+
+    def collect(outcome: RunOutcome) -> None:
+        outcomes.append(outcome)
+        bar.advance(label(outcome.request))
+        if len(outcomes) == first:
+            first_done(list(outcomes))
+
     if jobs <= 1:
-        outcomes = []
         for item in work:
-            outcomes.append(_run(item))
-            bar.advance(label(item[1]))
+            collect(_run(item))
         return outcomes
     context = multiprocessing.get_context("fork" if sys.platform.startswith("linux") else "spawn")
-    outcomes = []
     with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
-        for outcome in pool.map(_run, work, chunksize=1):
-            outcomes.append(outcome)
-            bar.advance(label(outcome.request))
+        futures = [pool.submit(_run, item) for item in work]
+        for future in futures:  # in submission order: the Section 5.1 runs come first
+            collect(future.result())
     return outcomes
 
 
@@ -219,7 +234,8 @@ def _write_results(out: Path, section51: dict[str, RunOutcome]) -> list[Path]:
     return files
 
 
-def _write_figures(out: Path, sc: Scenario, section51, tables) -> list[Path]:
+def _write_section51_figures(out: Path, sc: Scenario, section51) -> list[Path]:
+    """Figs. 4-13 from the Section 5.1 runs."""
     from . import plots
     from .perturb import LinearRamp
 
@@ -250,16 +266,27 @@ def _write_figures(out: Path, sc: Scenario, section51, tables) -> list[Path]:
                             folder / "fig12_torque.png"))
     files.append(plots.save(plots.sliding_surface(main, title=main_label),
                             folder / "fig13_sliding_surface.png"))
-    if sc.tables is not None and sc.tables.rows:
-        last = sc.tables.rows[-1].label
-        for number, factor in ((14, 0.9), (16, 1.1)):
-            compared = {labels[c]: tables[(last, factor, c)].result for c in sc.tables.controllers
-                        if tables[(last, factor, c)].result is not None}
-            word = "decrease" if factor < 1 else "increase"
-            for joint in (0, 1):
-                title = f"A {abs(factor - 1) * 100:.0f} % {word} in {last}: q{joint + 1}"
-                files.append(plots.save(plots.time_series(compared, "q", joint, title=title),
-                                        folder / f"fig{number + joint}_q{joint + 1}_{word}.png"))
+    return files
+
+
+def _write_table_figures(out: Path, sc: Scenario, tables) -> list[Path]:
+    """Figs. 14-17: the last row of Tables 2-3 (all of m1, m2, l1, l2), q1 and q2."""
+    from . import plots
+
+    if sc.tables is None or not sc.tables.rows:
+        return []
+    labels = _labels(sc)
+    folder = out / "figures"
+    files = []
+    last = sc.tables.rows[-1].label
+    for number, factor in ((14, 0.9), (16, 1.1)):
+        compared = {labels[c]: tables[(last, factor, c)].result for c in sc.tables.controllers
+                    if tables[(last, factor, c)].result is not None}
+        word = "decrease" if factor < 1 else "increase"
+        for joint in (0, 1):
+            title = f"A {abs(factor - 1) * 100:.0f} % {word} in {last}: q{joint + 1}"
+            files.append(plots.save(plots.time_series(compared, "q", joint, title=title),
+                                    folder / f"fig{number + joint}_q{joint + 1}_{word}.png"))
     return files
 
 

@@ -355,8 +355,13 @@ class Scenario:
         plant: PlantSpec | None = None,
         duration: float | None = None,
         progress: Callable[[float], None] | None = None,
+        record_end_effector: bool = True,
     ) -> Result:
-        """Simulate one controller of this scenario (optionally on another plant) and return it."""
+        """Simulate one controller of this scenario (optionally on another plant) and return it.
+
+        ``record_end_effector=False`` skips the end-effector paths (NaN in the result), for runs
+        whose only use is a joint-error metric.
+        """
         nominal = self.build_nominal()
         reference = self.build_reference(nominal)
         plant_spec = plant or self.plant
@@ -393,6 +398,7 @@ class Scenario:
             error_bound=self.error_bound,
             progress=progress,
             metadata=metadata,
+            record_end_effector=record_end_effector,
         )
 
     def table_cases(self) -> Iterator[tuple[TableRow, float, PlantSpec]]:

@@ -21,7 +21,20 @@ import numpy as np
 
 from .controllers.base import Controller
 from .errors import InvalidParameter, SimulationDiverged
-from .kernels import max_abs_difference, rk4_finish, rk4_stage
+from .kernels import (
+    FRICTION,
+    Q2,
+    Q3,
+    Q4,
+    RK4_ROWS,
+    TAU_S,
+    V2,
+    V3,
+    V4,
+    rk4_finish,
+    rk4_point,
+    state_error,
+)
 from .model import RobotModel, check_vector
 from .reference import Reference
 from .result import Result
@@ -99,6 +112,7 @@ def simulate(
     progress: Callable[[float], None] | None = None,
     metadata: dict[str, Any] | None = None,
     check_limits: bool = True,
+    record_end_effector: bool = True,
 ) -> Result:
     """Run ``controller`` on ``plant`` along ``reference`` for ``duration`` seconds.
 
@@ -119,6 +133,7 @@ def simulate(
         metadata: Extra metadata stored in the result.
         check_limits: Refuse a reference that leaves the controller model's joint position or
             speed limits (:class:`~fxtrbf.errors.InvalidParameter`), rather than track it.
+        record_end_effector: Compute the end-effector paths (NaN when false, to save time).
 
     Returns:
         The :class:`~fxtrbf.result.Result`.
@@ -159,9 +174,11 @@ def simulate(
     record_s = np.empty((ticks, n))
     record_w = np.zeros(ticks)
     record_sat = np.zeros(ticks, dtype=bool)
-    network = getattr(controller, "network", None)
     integrator = _RK4(n, dt / substeps)
     report_every = max(1, ticks // 100)
+    step = controller.step
+    advance = integrator.step
+    h = integrator.h
     started = time.perf_counter()
 
     controller.reset()
@@ -176,33 +193,26 @@ def simulate(
             v_meas = v + rng.normal(0.0, noise.velocity_std, n)
         else:
             q_meas, v_meas = q.copy(), v.copy()
-        tau = controller.step(t, q_meas, v_meas, q_rows[k], qd_rows[k], qdd_rows[k])
+        tau = step(t, q_meas, v_meas, q_rows[k], qd_rows[k], qdd_rows[k])
         record_tau[k] = tau
         record_cmd[k] = controller.commanded_torque
         record_s[k] = controller.sliding_variable
         record_sat[k] = controller.saturated
-        if network is not None:
-            weights = network.weights
-            record_w[k] = math.sqrt(float(np.vdot(weights, weights)))
+        record_w[k] = controller.weight_norm
 
         for i in range(substeps):
-            ts = t + i * integrator.h
             if time_varying:
-                model = plant.at(ts)
-            integrator.step(model, q, v, tau, ts, disturbances)
-        target = q_rows[k + 1] if k + 1 < ticks else q_rows[k]
-        worst = max_abs_difference(q, target)
+                model = plant.at(t + i * h)
+            advance(model, q, v, tau, t + i * h, disturbances)
+        worst = state_error(q, v, q_rows[k + 1] if k + 1 < ticks else q_rows[k])
         if not worst <= error_bound:
-            if math.isfinite(worst) and math.isfinite(float(v.sum())):
+            if math.isfinite(worst):
                 reason = (
                     f"the position error reached {worst:.3g} rad > error_bound={error_bound:.3g} "
                     f"at t={t + dt:.4f} s"
                 )
             else:
                 reason = f"the state became non-finite at t={t + dt:.4f} s"
-            break
-        if not math.isfinite(float(v.sum())):
-            reason = f"the velocity became non-finite at t={t + dt:.4f} s"
             break
         if progress is not None and k % report_every == 0:
             progress(k / ticks)
@@ -226,7 +236,10 @@ def simulate(
         "saturated_ticks": int(record_sat[:count].sum()),
     }
     info.update(metadata or {})
-    ee, ee_ref = _end_effector_paths(model, nominal, frame, record_q[:count], q_ref[:count])
+    if record_end_effector:
+        ee, ee_ref = _end_effector_paths(model, nominal, frame, record_q[:count], q_ref[:count])
+    else:
+        ee = ee_ref = np.full((count, 3), np.nan)
     result = Result(
         t=times[:count],
         q=record_q[:count],
@@ -259,32 +272,40 @@ class _RK4:
     With ``f(q, v) = ABA(q, v, tau + d(t) - F_v v)``:
     ``k1 = (v, f(q, v))``, ``k2`` at ``(q, v) + h/2 k1``, ``k3`` at ``(q, v) + h/2 k2``,
     ``k4`` at ``(q, v) + h k3``, and ``(q, v) += h/6 (k1 + 2 k2 + 2 k3 + k4)``. The stage
-    arithmetic runs in small compiled kernels; the ABA calls are Pinocchio's. The state is
-    updated in place.
+    arithmetic runs in small compiled kernels on one work array (:func:`rk4_point`); the ABA
+    calls are Pinocchio's. The state is updated in place.
     """
 
     def __init__(self, n: int, h: float) -> None:
         self.h = h
-        self._q = [np.zeros(n) for _ in range(3)]
-        self._v = [np.zeros(n) for _ in range(3)]
-        self._tau = np.zeros(n)
+        self.work = np.zeros((RK4_ROWS, n))
+        rows = list(self.work)  # row views, made once
+        self._points = [(rows[Q2], rows[V2]), (rows[Q3], rows[V3]), (rows[Q4], rows[V4])]
+        self._tau = rows[TAU_S]
+        self._friction_of: int | None = None
 
     def step(self, model: RobotModel, q, v, tau, t, disturbances) -> None:
         h, half = self.h, 0.5 * self.h
-        friction = model._friction
-        fd = model._aba
-        (q2, q3, q4), (v2, v3, v4), tau_s = self._q, self._v, self._tau
-        taus = [tau, tau, tau]
+        work, tau_s = self.work, self._tau
+        if self._friction_of != id(model):
+            work[FRICTION] = model._friction
+            self._friction_of = id(model)
+        aba, pin_model, pin_data = model._aba_call()
+        (q2, v2), (q3, v3), (q4, v4) = self._points
         if disturbances:
-            taus = [tau + sum(d(ts) for d in disturbances) for ts in (t, t + half, t + h)]
-        a1 = fd(q, v, taus[0] - friction * v)
-        rk4_stage(q, v, v, a1, half, taus[1], friction, q2, v2, tau_s)
-        a2 = fd(q2, v2, tau_s)
-        rk4_stage(q, v, v2, a2, half, taus[1], friction, q3, v3, tau_s)
-        a3 = fd(q3, v3, tau_s)
-        rk4_stage(q, v, v3, a3, h, taus[2], friction, q4, v4, tau_s)
-        a4 = fd(q4, v4, tau_s)
-        rk4_finish(q, v, v2, v3, v4, a1, a2, a3, a4, h)
+            start, middle, end = (tau + sum(d(ts) for d in disturbances)
+                                  for ts in (t, t + half, t + h))
+        else:
+            start = middle = end = tau
+        rk4_point(work, 0, q, v, v, 0.0, start)
+        a1 = aba(pin_model, pin_data, q, v, tau_s)
+        rk4_point(work, 1, q, v, a1, half, middle)
+        a2 = aba(pin_model, pin_data, q2, v2, tau_s)
+        rk4_point(work, 2, q, v, a2, half, middle)
+        a3 = aba(pin_model, pin_data, q3, v3, tau_s)
+        rk4_point(work, 3, q, v, a3, h, end)
+        a4 = aba(pin_model, pin_data, q4, v4, tau_s)
+        rk4_finish(q, v, work, a1, a2, a3, a4, h)
 
 
 def _check_stiffness(model: RobotModel, q: np.ndarray, h: float, substeps: int) -> None:
@@ -312,6 +333,4 @@ def _end_effector_paths(plant_model, nominal, frame, q, q_d):
     frame_name = frame or plant_model.ee_frame
     plant_id = plant_model.frame_id(frame_name)
     nominal_id = nominal.frame_id(frame_name)
-    ee = np.array([plant_model._frame_position(x, plant_id) for x in q]).reshape(len(q), 3)
-    ee_ref = np.array([nominal._frame_position(x, nominal_id) for x in q_d]).reshape(len(q), 3)
-    return ee, ee_ref
+    return plant_model._frame_path(q, plant_id), nominal._frame_path(q_d, nominal_id)

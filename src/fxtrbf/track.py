@@ -13,6 +13,7 @@ masses), so that a user can compare controllers on their own arm in a few lines:
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Sequence
 from typing import Any
 
@@ -36,6 +37,10 @@ from .result import Result
 from .simulate import simulate
 
 CONTROLLER_KINDS = ("fxtsmc_rbf", "fxtsmc", "smc", "ctc")
+
+
+class ReferenceAdjusted(UserWarning):
+    """A default reference was made smaller or slower to respect the joint limits."""
 
 
 def make_controller(
@@ -92,6 +97,16 @@ def default_sinusoid(
     # peak speed of the faded-in sinusoid is below 2 pi f A (1 + small fade term); keep a margin
     top = speed_fraction * robot.velocity_limit / (2 * math.pi * np.maximum(amplitudes, 1e-9) * 1.2)
     frequencies = np.minimum(frequency, top)
+    changed = [name for name, a, f in zip(robot.joint_names, amplitudes, frequencies)
+               if a < amplitude or f < frequency]
+    if changed:
+        warnings.warn(
+            f"reference reduced to stay inside the limits of {', '.join(changed)}: amplitudes "
+            f"{np.round(amplitudes, 3).tolist()} rad, frequencies "
+            f"{np.round(frequencies, 3).tolist()} Hz",
+            ReferenceAdjusted,
+            stacklevel=2,
+        )
     phases = np.linspace(0.0, math.pi, robot.n, endpoint=False)
     return JointSinusoid(joint_centre(robot), amplitudes, frequencies, phases, fade_in=fade_in)
 

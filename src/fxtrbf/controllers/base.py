@@ -61,6 +61,8 @@ class Controller(ABC):
         commanded_torque: Torque before saturation at the last tick [N m].
         saturated: Whether the last tick's torque was clipped.
         saturated_ticks: Number of clipped ticks since :meth:`reset`.
+        weight_norm: Frobenius norm of the adaptive weights after the last tick (0 for a
+            controller without them).
     """
 
     #: Short name used in reports and scenario files.
@@ -74,12 +76,14 @@ class Controller(ABC):
         self.model = model
         self.period = float(period)
         self.saturate = saturate
-        self._limit = model.effort_limit
+        # torque limits (inf everywhere when saturation is off: the clip then only checks)
+        self._limit = model.effort_limit if saturate else np.full(model.n, np.inf)
         n = model.n
         self.sliding_variable = np.zeros(n)
         self.commanded_torque = np.zeros(n)
         self.saturated = False
         self.saturated_ticks = 0
+        self.weight_norm = 0.0
         self._warned = False
         #: Fastest linear mode near s = 0 [1/s] (set by :meth:`_check_period`).
         self.fastest_rate: float | None = None
@@ -95,6 +99,7 @@ class Controller(ABC):
         self.commanded_torque[:] = 0.0
         self.saturated = False
         self.saturated_ticks = 0
+        self.weight_norm = 0.0
         self._warned = False
 
     def __call__(
@@ -127,14 +132,12 @@ class Controller(ABC):
         The simulator uses this to skip the checks on its own, already checked, arrays.
         """
         tau = self._torque(t, q, v, q_d, qd_d, qdd_d)
-        if not math.isfinite(float(tau.sum())):
-            raise InvalidState(f"{type(self).__name__} produced a non-finite torque {tau} at t={t}")
         self.commanded_torque = tau
-        if not self.saturate:
-            self.saturated = False
-            return tau
         applied = tau.copy()
-        self.saturated = clip_in_place(applied, self._limit)
+        code = clip_in_place(applied, self._limit)
+        if code < 0:
+            raise InvalidState(f"{type(self).__name__} produced a non-finite torque {tau} at t={t}")
+        self.saturated = code == 1
         if self.saturated:
             self.saturated_ticks += 1
             if not self._warned:

@@ -188,7 +188,7 @@ class FixedTimeSMC(Controller):
         if self.fast:
             if self._arguments is None:
                 self._arguments = self._kernel_arguments()
-            fixed_time_tick(q, v, q_d, qd_d, qdd_d, *self._arguments)
+            self.weight_norm = fixed_time_tick(q, v, q_d, qd_d, qdd_d, *self._arguments)
             self.sliding_variable = self._s
             if self.uses_model:
                 return self.model._rnea(q, v, self._a_ref) + self._partial

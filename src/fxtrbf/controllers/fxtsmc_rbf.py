@@ -116,6 +116,7 @@ class FixedTimeSMCRBF(FixedTimeSMC):
         estimate = self.network.output(phi)
         self._estimate = estimate
         self.network.update(phi, s, self.scale, self.period)
+        self.weight_norm = float(np.linalg.norm(self.network.weights))
         return s, qdd_d - d, self.reaching_law(s), estimate
 
     def _kernel_network(self) -> tuple:

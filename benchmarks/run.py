@@ -1,0 +1,210 @@
+"""Speed of fxtrbf: controller steps against Pinocchio's floor, closed-loop runs, reproduce.
+
+    python benchmarks/run.py                 # everything (about two minutes)
+    python benchmarks/run.py --quick         # fewer repeats
+    python benchmarks/run.py --out benchmarks/results
+
+Prints a Markdown table and writes ``results.json`` and ``results.md`` into ``--out``. Every
+figure is a median over repeated measurements after a warm-up, measured in this one process
+(except ``fxtrbf reproduce``, timed as a command), so ratios compare like with like. Peak memory
+is the Python heap peak (tracemalloc, numpy arrays included) of one measured call, or the peak
+resident size of the ``fxtrbf reproduce`` process.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+import tracemalloc
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from fxtrbf import (
+    ComputedTorque,
+    FixedTimeSMC,
+    FixedTimeSMCRBF,
+    RobotModel,
+    SlidingModeControl,
+    load_scenario,
+    simulate,
+)
+from fxtrbf.kernels import warm_up
+from fxtrbf.reproduce import PAPER_WALL_TIME
+from fxtrbf.track import default_sinusoid, joint_centre
+
+COMMAND = "python benchmarks/run.py"
+
+
+def median_time(call, number: int, repeat: int) -> float:
+    """Median over ``repeat`` batches of the time of one call [s]."""
+    call()
+    samples = []
+    for _ in range(repeat):
+        start = time.perf_counter()
+        for _ in range(number):
+            call()
+        samples.append((time.perf_counter() - start) / number)
+    return statistics.median(samples)
+
+
+def peak_python_memory(call) -> float:
+    """Peak Python heap during one call [MB]."""
+    tracemalloc.start()
+    call()
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    return peak / 1e6
+
+
+def controller_steps(repeat: int) -> list[dict]:
+    rows = []
+    for name in ("paper_arm", "ur5", "panda"):
+        robot = RobotModel.load(name)
+        model, data = robot._model, robot._data
+        rng = np.random.default_rng(0)
+        q_d = joint_centre(robot)
+        qd_d, qdd_d = rng.normal(0, 0.3, robot.n), rng.normal(0, 1.0, robot.n)
+        q, v = q_d + rng.normal(0, 0.01, robot.n), qd_d + rng.normal(0, 0.05, robot.n)
+        floor = median_time(lambda: (pin.crba(model, data, q), pin.nonLinearEffects(model, data, q, v)),
+                            20000, repeat)
+        controllers = {
+            "FxTSMC-RBF (residual)": FixedTimeSMCRBF(robot),
+            "FxTSMC-RBF (paper)": FixedTimeSMCRBF(robot, mode="paper"),
+            "FxTSMC": FixedTimeSMC(robot),
+            "SMC": SlidingModeControl(robot),
+            "CTC": ComputedTorque(robot),
+            "FxTSMC-RBF (residual), numpy path": FixedTimeSMCRBF(robot, fast=False),
+        }
+        for label, controller in controllers.items():
+            step = controller.step
+            seconds = median_time(lambda: step(0.0, q, v, q_d, qd_d, qdd_d), 20000, repeat)
+            checked = median_time(lambda: controller(0.0, q, v, q_d, qd_d, qdd_d), 20000, repeat)
+            rows.append({"robot": name, "controller": label, "step_us": seconds * 1e6,
+                         "checked_call_us": checked * 1e6, "floor_us": floor * 1e6,
+                         "ratio": seconds / floor,
+                         "peak_mb": peak_python_memory(lambda: step(0.0, q, v, q_d, qd_d, qdd_d))})
+    return rows
+
+
+def section51_runs(repeat: int) -> list[dict]:
+    scenario = load_scenario("section5")
+    rows = []
+    for spec in scenario.controllers:
+        samples, loops = [], []
+        scenario.run(spec.name, duration=1.0)  # warm-up
+        for _ in range(repeat):
+            start = time.perf_counter()
+            result = scenario.run(spec.name)
+            samples.append(time.perf_counter() - start)
+            loops.append(result.metadata["wall_time"])
+        paper = PAPER_WALL_TIME.get(spec.name.replace("_residual", ""))
+        seconds = statistics.median(samples)
+        rows.append({"controller": spec.label, "run_s": seconds,
+                     "loop_s": statistics.median(loops), "paper_s": paper,
+                     "speedup": paper / seconds if paper else None,
+                     "peak_mb": peak_python_memory(lambda: scenario.run(spec.name))})
+    return rows
+
+
+def panda_second(repeat: int) -> dict:
+    robot = RobotModel.load("panda")
+    reference = default_sinusoid(robot)
+
+    def one_second():
+        return simulate(robot, FixedTimeSMCRBF(robot), reference, duration=1.0)
+
+    seconds = median_time(one_second, 1, repeat)
+    return {"robot": "panda", "simulated_s": 1.0, "wall_s": seconds,
+            "real_time_factor": 1.0 / seconds, "peak_mb": peak_python_memory(one_second)}
+
+
+def reproduce_command(repeat: int) -> dict:
+    samples, peaks = [], []
+    exe = shutil.which("fxtrbf") or f"{sys.executable} -m fxtrbf.cli"
+    for _ in range(repeat):
+        with tempfile.TemporaryDirectory() as folder:
+            start = time.perf_counter()
+            process = subprocess.Popen([*exe.split(), "reproduce", "--out", f"{folder}/r", "--quiet"],
+                                       stdout=subprocess.DEVNULL)
+            _, status, usage = os.wait4(process.pid, 0)
+            samples.append(time.perf_counter() - start)
+            peaks.append(usage.ru_maxrss / 1e3)
+            if status != 0:
+                raise RuntimeError("fxtrbf reproduce failed")
+    return {"command": "fxtrbf reproduce", "wall_s": statistics.median(samples),
+            "peak_rss_mb": max(peaks), "runs": 44}
+
+
+def markdown(results: dict) -> str:
+    lines = [f"Measured with `{COMMAND}` on {results['machine']} ({results['date']}). "
+             "Medians; ratios within this one run.", ""]
+    lines += ["### One control step (Pinocchio calls included)", "",
+              "| robot | controller | step [us] | checked call [us] | crba+nonLinearEffects [us] "
+              "| ratio to floor | peak heap [MB] |", "|---|---|---|---|---|---|---|"]
+    for row in results["steps"]:
+        lines.append(f"| {row['robot']} | {row['controller']} | {row['step_us']:.2f} | "
+                     f"{row['checked_call_us']:.2f} | {row['floor_us']:.2f} | {row['ratio']:.1f}x | "
+                     f"{row['peak_mb']:.3f} |")
+    lines += ["", "### One 25 s Section 5.1 run at 1 kHz (RK4, scenario section5)", "",
+              "| controller | run [s] | of which the loop [s] | paper [s] | speed-up | peak heap [MB] |",
+              "|---|---|---|---|---|---|"]
+    for row in results["section51"]:
+        paper = f"{row['paper_s']:.2f}" if row["paper_s"] else "—"
+        speedup = f"{row['speedup']:.0f}x" if row["speedup"] else "—"
+        lines.append(f"| {row['controller']} | {row['run_s']:.3f} | {row['loop_s']:.3f} | {paper} | "
+                     f"{speedup} | {row['peak_mb']:.1f} |")
+    panda = results["panda"]
+    lines += ["", "### Other", "",
+              f"- One simulated second of Panda (7 DoF) at 1 kHz with FxTSMC-RBF: "
+              f"{panda['wall_s']:.3f} s ({panda['real_time_factor']:.1f}x real time), "
+              f"peak heap {panda['peak_mb']:.1f} MB."]
+    if results.get("reproduce"):
+        rep = results["reproduce"]
+        lines.append(f"- `fxtrbf reproduce` ({rep['runs']} runs of 25 s, figures, tables, HTML "
+                     f"replay, 2 worker processes): {rep['wall_s']:.1f} s, peak RSS "
+                     f"{rep['peak_rss_mb']:.0f} MB.")
+    return "\n".join(lines) + "\n"
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="fewer repeats")
+    parser.add_argument("--no-reproduce", action="store_true", help="skip timing the command")
+    parser.add_argument("--out", default="benchmarks/results", help="folder for results.*")
+    args = parser.parse_args()
+    repeat = 3 if args.quick else 7
+    warnings.simplefilter("ignore")
+    warm_up()
+    results = {
+        "command": COMMAND + (" --quick" if args.quick else ""),
+        "machine": f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
+                   f"Python {platform.python_version()}, pinocchio {pin.__version__}",
+        "date": time.strftime("%Y-%m-%d"),
+        "steps": controller_steps(repeat),
+        "section51": section51_runs(3 if args.quick else 5),
+        "panda": panda_second(repeat),
+        "reproduce": None if args.no_reproduce else reproduce_command(1 if args.quick else 3),
+    }
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "results.json").write_text(json.dumps(results, indent=2) + "\n")
+    text = markdown(results)
+    (out / "results.md").write_text(text)
+    print(text)
+    print(f"(written to {out}/results.json and results.md; command: {results['command']})")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
