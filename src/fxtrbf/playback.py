@@ -81,7 +81,9 @@ class _Scene:
         model = robot.pinocchio_model
         self.arm = MeshcatVisualizer(model, shown, shown)
         self.arm.initViewer(viewer=viewer)
-        self.arm.loadViewerModel(rootNodeName="arm")
+        # collision meshes carry no colour (they would draw black): give them a light grey
+        colour = None if geometry == "visual" else [0.75, 0.75, 0.8, 1.0]
+        self.arm.loadViewerModel(rootNodeName="arm", visual_color=colour)
         self.ghost = None
         if ghost:
             self.ghost = MeshcatVisualizer(model, shown, shown)

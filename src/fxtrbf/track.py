@@ -85,18 +85,21 @@ def default_sinusoid(
 ) -> JointSinusoid:
     """A joint-space sinusoid about the middle of each joint's range, inside its limits.
 
-    Joint ``i`` moves ``amplitude`` rad (less where its range is narrow: at most 40 % of the
-    half-range) at ``frequency`` Hz (less where that would exceed ``speed_fraction`` of its speed
-    limit), with phases spread over the joints so that they do not move in lockstep.
+    Joint ``i`` moves at ``frequency`` Hz with ``amplitude`` rad, less where its range is narrow
+    (at most 40 % of the half-range) or where the speed would exceed ``speed_fraction`` of its
+    limit. The amplitude fades in over ``fade_in`` s, so the peak speed is at most
+    ``A (2 pi f + 1.875 / fade_in)``. Phases are spread over the joints so that they do not
+    move in lockstep.
     """
     if not (amplitude > 0 and frequency > 0):
         raise InvalidParameter("amplitude and frequency must be > 0")
     low = np.maximum(robot.lower_position_limit, -math.pi)
     high = np.minimum(robot.upper_position_limit, math.pi)
+    omega = 2 * math.pi * frequency
+    fade_rate = 1.875 / fade_in if fade_in > 0 else 0.0  # max of the quintic blend's slope
     amplitudes = np.minimum(amplitude, 0.4 * 0.5 * (high - low))
-    # peak speed of the faded-in sinusoid is below 2 pi f A (1 + small fade term); keep a margin
-    top = speed_fraction * robot.velocity_limit / (2 * math.pi * np.maximum(amplitudes, 1e-9) * 1.2)
-    frequencies = np.minimum(frequency, top)
+    amplitudes = np.minimum(amplitudes, speed_fraction * robot.velocity_limit / (omega + fade_rate))
+    frequencies = np.full(robot.n, float(frequency))
     changed = [name for name, a, f in zip(robot.joint_names, amplitudes, frequencies)
                if a < amplitude or f < frequency]
     if changed:

@@ -1,0 +1,73 @@
+"""Any serial arm: FxTSMC-RBF (residual) on 6/7-DoF arms with an unknown payload, and bad input."""
+
+import warnings
+
+import numpy as np
+import pytest
+
+from fxtrbf import metrics
+from fxtrbf.errors import InvalidParameter, LinkNotFound, ModelError
+from fxtrbf.model import RobotModel
+from fxtrbf.simulate import simulate
+from fxtrbf.track import (
+    ReferenceAdjusted,
+    compare,
+    default_sinusoid,
+    make_controller,
+    metrics_table,
+    payload_plant,
+)
+
+
+@pytest.mark.parametrize("name", ["ur5", "panda", "z1"])
+def test_rbf_beats_fxtsmc_under_an_unknown_payload(name):
+    robot = RobotModel.load(name)
+    plant, mass = payload_plant(robot, fraction=0.25)
+    assert mass > 0
+    results = compare(robot, plant, default_sinusoid(robot), controllers=("fxtsmc_rbf", "fxtsmc"),
+                      duration=4.0)
+    window = (1.0, 4.0)
+    rbf, fxt = (metrics.rmse(results[k], window) for k in ("fxtsmc_rbf", "fxtsmc"))
+    assert all("diverged" not in r.metadata for r in results.values())
+    assert np.sqrt(np.mean(rbf**2)) < np.sqrt(np.mean(fxt**2))
+    assert metrics.max_error(results["fxtsmc_rbf"], window).max() < 1e-2
+    assert "fxtsmc_rbf (residual)" in metrics_table(results)
+
+
+def test_default_sinusoid_respects_the_limits_and_says_when_it_shrinks(panda):
+    times = np.linspace(0, 20, 2001)
+    default_sinusoid(panda).check_limits(panda, times)
+    with pytest.warns(ReferenceAdjusted, match="panda_joint"):
+        big = default_sinusoid(panda, amplitude=3.0, frequency=2.0)
+    big.check_limits(panda, times)
+
+
+def test_reference_outside_the_limits_is_refused_by_simulate(ur5):
+    from fxtrbf.reference import JointSinusoid
+
+    reference = JointSinusoid(ur5.neutral(), 7.0, 0.1)
+    with pytest.raises(InvalidParameter, match="position limit"):
+        simulate(ur5, make_controller("fxtsmc", ur5), reference, duration=5.0)
+
+
+def test_continuous_joints_are_refused_by_name():
+    with pytest.raises(ModelError, match="continuous"):
+        RobotModel.load("kinova")
+
+
+def test_a_plant_too_stiff_for_the_step_is_refused():
+    robot = RobotModel.load("xarm7")
+    controller = make_controller("fxtsmc", robot)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        reference = default_sinusoid(robot)
+    with pytest.raises(InvalidParameter, match=r"substeps >= 6"):
+        simulate(robot, controller, reference, duration=0.1)
+    softer = robot.with_friction(np.full(robot.n, 0.01))
+    result = simulate(softer, make_controller("fxtsmc", softer), reference, duration=0.5)
+    assert np.abs(result.e).max() < 1e-3
+
+
+def test_payload_on_a_missing_link(ur5):
+    with pytest.raises(LinkNotFound, match="tool0"):
+        payload_plant(ur5, mass=1.0, link="gripper")
