@@ -48,14 +48,25 @@ COMMAND = "python benchmarks/run.py"
 
 def median_time(call, number: int, repeat: int) -> float:
     """Median over ``repeat`` batches of the time of one call [s]."""
-    call()
-    samples = []
+    return interleaved({"call": call}, number, repeat)["call"]
+
+
+def interleaved(calls: dict, number: int, repeat: int) -> dict:
+    """Median time of one call [s] for each of ``calls``, measured in alternating batches.
+
+    Each round times one batch of every call in turn, so that a slow spell of this shared
+    machine hits all of them alike and their ratios stay meaningful.
+    """
+    for call in calls.values():
+        call()
+    samples: dict = {name: [] for name in calls}
     for _ in range(repeat):
-        start = time.perf_counter()
-        for _ in range(number):
-            call()
-        samples.append((time.perf_counter() - start) / number)
-    return statistics.median(samples)
+        for name, call in calls.items():
+            start = time.perf_counter()
+            for _ in range(number):
+                call()
+            samples[name].append((time.perf_counter() - start) / number)
+    return {name: statistics.median(values) for name, values in samples.items()}
 
 
 def peak_python_memory(call) -> float:
@@ -76,8 +87,6 @@ def controller_steps(repeat: int) -> list[dict]:
         q_d = joint_centre(robot)
         qd_d, qdd_d = rng.normal(0, 0.3, robot.n), rng.normal(0, 1.0, robot.n)
         q, v = q_d + rng.normal(0, 0.01, robot.n), qd_d + rng.normal(0, 0.05, robot.n)
-        floor = median_time(lambda: (pin.crba(model, data, q), pin.nonLinearEffects(model, data, q, v)),
-                            20000, repeat)
         controllers = {
             "FxTSMC-RBF (residual)": FixedTimeSMCRBF(robot),
             "FxTSMC-RBF (paper)": FixedTimeSMCRBF(robot, mode="paper"),
@@ -86,32 +95,44 @@ def controller_steps(repeat: int) -> list[dict]:
             "CTC": ComputedTorque(robot),
             "FxTSMC-RBF (residual), numpy path": FixedTimeSMCRBF(robot, fast=False),
         }
+
+        def floor_call():
+            pin.crba(model, data, q)
+            pin.nonLinearEffects(model, data, q, v)
+
+        calls = {"floor": floor_call}
         for label, controller in controllers.items():
-            step = controller.step
-            seconds = median_time(lambda: step(0.0, q, v, q_d, qd_d, qdd_d), 20000, repeat)
-            checked = median_time(lambda: controller(0.0, q, v, q_d, qd_d, qdd_d), 20000, repeat)
-            rows.append({"robot": name, "controller": label, "step_us": seconds * 1e6,
-                         "checked_call_us": checked * 1e6, "floor_us": floor * 1e6,
-                         "ratio": seconds / floor,
-                         "peak_mb": peak_python_memory(lambda: step(0.0, q, v, q_d, qd_d, qdd_d))})
+            calls[label] = (lambda c: lambda: c.step(0.0, q, v, q_d, qd_d, qdd_d))(controller)
+            calls[label + " checked"] = (lambda c: lambda: c(0.0, q, v, q_d, qd_d, qdd_d))(controller)
+        times = interleaved(calls, 5000, repeat)
+        for label in controllers:
+            step = calls[label]
+            rows.append({"robot": name, "controller": label, "step_us": times[label] * 1e6,
+                         "checked_call_us": times[label + " checked"] * 1e6,
+                         "floor_us": times["floor"] * 1e6,
+                         "ratio": times[label] / times["floor"],
+                         "peak_mb": peak_python_memory(step)})
     return rows
 
 
 def section51_runs(repeat: int) -> list[dict]:
     scenario = load_scenario("section5")
     rows = []
+    loops: dict = {spec.name: [] for spec in scenario.controllers}
+
+    def runner(name):
+        def run():
+            loops[name].append(scenario.run(name).metadata["wall_time"])
+        return run
+
     for spec in scenario.controllers:
-        samples, loops = [], []
         scenario.run(spec.name, duration=1.0)  # warm-up
-        for _ in range(repeat):
-            start = time.perf_counter()
-            result = scenario.run(spec.name)
-            samples.append(time.perf_counter() - start)
-            loops.append(result.metadata["wall_time"])
+    times = interleaved({spec.name: runner(spec.name) for spec in scenario.controllers}, 1, repeat)
+    for spec in scenario.controllers:
         paper = PAPER_WALL_TIME.get(spec.name.replace("_residual", ""))
-        seconds = statistics.median(samples)
+        seconds = times[spec.name]
         rows.append({"controller": spec.label, "run_s": seconds,
-                     "loop_s": statistics.median(loops), "paper_s": paper,
+                     "loop_s": statistics.median(loops[spec.name]), "paper_s": paper,
                      "speedup": paper / seconds if paper else None,
                      "peak_mb": peak_python_memory(lambda: scenario.run(spec.name))})
     return rows

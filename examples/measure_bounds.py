@@ -20,7 +20,8 @@ gains = FixedTimeGains()
 print(f"default gains {gains}")
 print(f"bounds for n = 2: reaching (51) {reaching_time_bound(gains, 2):.3f} s, sliding (55) "
       f"{sliding_time_bound(gains, 2):.3f} s, settling (44) {settling_time_bound(gains, 2):.3f} s")
-print("| robot | max abs(e0) [rad] | reach s ~ 0 [s] | bound (51) [s] | all abs(e) <= mu [s] | bound (44) [s] |")
+print("| robot | max abs(e0) [rad] | reach s ~ 0 [s] | bound (51) [s] | all abs(e) <= mu [s] "
+      "| bound (44) [s] |")
 print("|---|---|---|---|---|---|")
 for name in ("paper_arm", "ur5", "panda"):
     robot = RobotModel.load(name)

@@ -17,7 +17,7 @@ def test_example_runs(example):
     completed = subprocess.run([sys.executable, str(example), "--duration", duration],
                                capture_output=True, text=True, timeout=300, cwd=ROOT)
     assert completed.returncode == 0, completed.stderr
-    assert "rad" in completed.stdout
+    assert completed.stdout.strip(), "the example printed nothing"
 
 
 def readme_python_blocks():

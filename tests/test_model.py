@@ -132,9 +132,8 @@ def test_malformed_urdf(tmp_path):
         RobotModel.from_urdf(path)
 
 
-def _urdf_with_joint(tmp_path, kind, extra=""):
+def _urdf_with_joint(tmp_path, kind):
     text = paper_arm_urdf().replace('name="joint2" type="revolute"', f'name="joint2" type="{kind}"')
-    text = text.replace('<axis xyz="0 0 1"/>\n    <limit lower="-3.14', extra + '<axis xyz="0 0 1"/>\n    <limit lower="-3.14', 1)
     path = tmp_path / f"{kind}.urdf"
     path.write_text(text)
     return path

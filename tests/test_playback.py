@@ -5,15 +5,14 @@ import shutil
 import socket
 import subprocess
 import tempfile
-from pathlib import Path
 
 import numpy as np
 import pytest
 
+from fxtrbf import playback
 from fxtrbf.controllers import FixedTimeSMC
 from fxtrbf.errors import OutputExists, ResultFileError
 from fxtrbf.model import RobotModel
-from fxtrbf import playback
 from fxtrbf.reference import JointSinusoid, TwoLinkCircle
 from fxtrbf.result import Result
 from fxtrbf.simulate import simulate

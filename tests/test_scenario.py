@@ -1,7 +1,5 @@
 """Scenario files: the packaged ones load, and bad files give errors naming key and file."""
 
-import shutil
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -52,10 +50,10 @@ def _copy(tmp_path, replace=None, append=""):
         (("dt = 0.001", 'dt = "fast"'), "", r"run\.dt: must be a number"),
         (("dt = 0.001", "dt = -0.001"), "", r"run\.dt: must be > 0"),
         (("radius = 0.2", "radius = 0.0"), "", r"reference\.radius: must be > 0"),
-        (("mu = 0.1, delta = 1.5, k1 = [120.0, 20.0], k2 = [120.0, 20.0], k3 = [12.0, 2.0], v1 = 1.5, v2 = 0.5, boundary_layer = 0.05, scaling = \"none\" }\n# 7",
-          "mu = 0.5, delta = 1.5, k1 = [120.0, 20.0], k2 = [120.0, 20.0], k3 = [12.0, 2.0], v1 = 1.5, v2 = 0.5, boundary_layer = 0.05, scaling = \"none\" }\n# 7"),
+        (("gains = { c1 = 5.0, c2 = 1.0, mu = 0.1,", "gains = { c1 = 5.0, c2 = 1.0, mu = 0.5,"),
          "", r"controllers\.fxtsmc_rbf\.gains: mu must lie in"),
-        (("rbf = { nodes = 7,", "rbf = { nodez = 7,"), "", r"controllers\.fxtsmc_rbf\.rbf\.nodez: unknown key"),
+        (("rbf = { nodes = 7,", "rbf = { nodez = 7,"), "",
+         r"controllers\.fxtsmc_rbf\.rbf\.nodez: unknown key"),
         (('type = "smc"', 'type = "pid"'), "", r"controllers\.smc\.type: must be one of"),
         (None, "\n[extra]\nx = 1\n", r"extra: unknown key"),
         (("t1 = 25.0", "t1 = 1.0"), "", r"plant\.mass_ramp\.t1: must be > t0"),

@@ -61,7 +61,8 @@ def test_true_derivative_of_sig_delta_is_used():
     """(20)/(24) as printed drop the factor delta; ours keeps it."""
     surface = FixedTimeSurface(np.array([1e-9]), np.array([1.0]), mu=0.1, delta=2.0)
     _, d = surface.evaluate(np.array([0.5]), np.array([1.0]))
-    assert d[0] == pytest.approx(2.0 * 0.5 + 1e-9 * f_and_h(np.array([0.5]), 0.1, *switching_constants(0.1))[1][0])
+    h = f_and_h(np.array([0.5]), 0.1, *switching_constants(0.1))[1][0]
+    assert d[0] == pytest.approx(2.0 * 0.5 + 1e-9 * h)
 
 
 @pytest.mark.parametrize("e", [0.0, 0.1, -0.1, 1e-300, 5.0])

@@ -1,6 +1,7 @@
 """The paper's settling-time bounds, eqs. (44), (51) and (55), as functions of the gains.
 
-* Reaching phase (51): ``T_r < 2 / (lambda_min(K1) n^((1-v1)/2) (v1 - 1)) + 2 / (lambda_min(K2) (1 - v2))``.
+* Reaching phase (51):
+  ``T_r < 2 / (lambda_min(K1) n^((1-v1)/2) (v1 - 1)) + 2 / (lambda_min(K2) (1 - v2))``.
 * Sliding phase (55), to reach ``|e_i| <= mu``: ``T_s < 2 / (c1 (1 - alpha)) + 2 / (c2 (beta - 1))``.
   The paper does not say what alpha and beta are; the sliding dynamics (52) are
   ``e_dot = -c1 sig^(1-mu)(e) - c2 sig^delta(e)`` outside ``|e| < mu``, so Lemma 2 applies with

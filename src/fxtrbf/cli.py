@@ -74,8 +74,10 @@ def _factor_map(items: Sequence[str] | None, option: str) -> dict[str, float]:
         link, _, factor = item.partition("=")
         try:
             values[link] = float(factor)
-        except ValueError:
-            raise InvalidParameter(f"{option} takes LINK=FACTOR (e.g. link2=1.1), got {item!r}")
+        except ValueError as error:
+            raise InvalidParameter(
+                f"{option} takes LINK=FACTOR (e.g. link2=1.1), got {item!r}"
+            ) from error
     return values
 
 

@@ -164,10 +164,10 @@ Q2, V2, Q3, V3, Q4, V4, TAU_S, FRICTION, RK4_ROWS = 0, 1, 2, 3, 4, 5, 6, 7, 8
 
 @njit(cache=True)
 def rk4_point(work, stage, q, v, a_prev, c, tau):  # pragma: no cover
-    """Stage ``stage`` (0-3) of RK4: the point ``(q, v) + c (v_prev, a_prev)`` and the torque
-    ``tau - friction * v_stage`` that the frictionless ABA needs there, written into ``work``.
+    """Stage ``stage`` (0-3) of RK4, written into ``work``.
 
-    Stage 0 is the start point itself (only the torque is computed).
+    The point ``(q, v) + c (v_prev, a_prev)`` and the torque ``tau - friction * v_stage`` that
+    the frictionless ABA needs there. Stage 0 is the start point itself (only the torque is computed).
     """
     n = q.shape[0]
     if stage == 0:
@@ -193,8 +193,10 @@ def rk4_finish(q, v, work, a1, a2, a3, a4, h):  # pragma: no cover
 
 @njit(cache=True)
 def state_error(q, v, q_target):  # pragma: no cover
-    """``max |q - q_target|``, or NaN if q or v has a non-finite entry (``not (e <= bound)``
-    then catches both a large error and a blown-up state)."""
+    """``max |q - q_target|``, or NaN if q or v has a non-finite entry.
+
+    ``not (e <= bound)`` then catches both a large error and a blown-up state.
+    """
     worst = 0.0
     for i in range(q.shape[0]):
         if not math.isfinite(v[i]):

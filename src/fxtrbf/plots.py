@@ -35,6 +35,11 @@ def save(figure, path: str | Path) -> Path:
     return path
 
 
+def _thin(count: int) -> slice:
+    """Every k-th sample, so that a line has at most ~5000 points (invisible at figure size)."""
+    return slice(None, None, max(1, count // 5000))
+
+
 def _styles(count: int):
     dashes = ("--", "-.", ":", (0, (5, 1)), (0, (3, 1, 1, 1)), "-")
     return [{"color": _COLOURS[i % len(_COLOURS)], "linestyle": dashes[i % len(dashes)],
@@ -56,9 +61,11 @@ def end_effector_path(results: Mapping[str, Result]):
     plt = _pyplot()
     figure, ax = plt.subplots(figsize=(5, 5))
     first = next(iter(results.values()))
-    ax.plot(first.ee_reference[:, 0], first.ee_reference[:, 1], **_REFERENCE_STYLE)
+    k = _thin(len(first))
+    ax.plot(first.ee_reference[k, 0], first.ee_reference[k, 1], **_REFERENCE_STYLE)
     for (label, result), style in zip(results.items(), _styles(len(results))):
-        ax.plot(result.ee[:, 0], result.ee[:, 1], label=label, **style)
+        k = _thin(len(result))
+        ax.plot(result.ee[k, 0], result.ee[k, 1], label=label, **style)
     ax.set(xlabel="x [m]", ylabel="y [m]", title="End-effector path")
     ax.set_aspect("equal", adjustable="datalim")
     ax.grid(alpha=0.3)
@@ -83,9 +90,11 @@ def time_series(results: Mapping[str, Result], quantity: str, index: int, *, tit
     figure, ax = plt.subplots(figsize=(7, 3.4))
     first = next(iter(results.values()))
     if quantity in references:
-        ax.plot(first.t, getattr(first, references[quantity])[:, index], **_REFERENCE_STYLE)
+        k = _thin(len(first))
+        ax.plot(first.t[k], getattr(first, references[quantity])[k, index], **_REFERENCE_STYLE)
     for (label, result), style in zip(results.items(), _styles(len(results))):
-        ax.plot(result.t, getattr(result, quantity)[:, index], label=label, **style)
+        k = _thin(len(result))
+        ax.plot(result.t[k], getattr(result, quantity)[k, index], label=label, **style)
     axis = "xyz"[index] if quantity == "ee" else str(index + 1)
     ax.set(xlabel="time [s]", ylabel=f"{names[quantity]}{'' if quantity == 'ee' else '_'}{axis} "
            f"[{units[quantity]}]", title=title)
@@ -98,8 +107,9 @@ def torques(result: Result, *, title: str = "Control signal"):
     """Fig. 12: applied torque of every joint."""
     plt = _pyplot()
     figure, ax = plt.subplots(figsize=(7, 3.4))
+    k = _thin(len(result))
     for j, colour in zip(range(result.n), _COLOURS):
-        ax.plot(result.t, result.tau[:, j], color=colour, linewidth=1.0, label=f"tau_{j + 1}")
+        ax.plot(result.t[k], result.tau[k, j], color=colour, linewidth=1.0, label=f"tau_{j + 1}")
     ax.set(xlabel="time [s]", ylabel="torque [N m]", title=title)
     ax.grid(alpha=0.3)
     ax.legend(loc="best", fontsize=8)

@@ -194,7 +194,8 @@ class TwoLinkCircle(Reference):
         if not (self.radius > 0 and self.duration > 0 and self.hold >= 0):
             raise InvalidParameter("circle needs radius > 0, duration > 0 and hold >= 0")
         distance = np.linalg.norm(self.centre)
-        if not (abs(self.l1 - self.l2) < distance - self.radius and distance + self.radius < self.l1 + self.l2):
+        inner, outer = abs(self.l1 - self.l2), self.l1 + self.l2
+        if not (inner < distance - self.radius and distance + self.radius < outer):
             raise InvalidParameter(
                 f"the circle (centre {tuple(self.centre)}, radius {self.radius}) leaves the "
                 f"workspace of the arm (reach {abs(self.l1 - self.l2)}..{self.l1 + self.l2} m)"

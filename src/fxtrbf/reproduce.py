@@ -193,8 +193,11 @@ def reproduce(
 def _run_all(path: str, requests: list[RunRequest], duration: float | None, jobs: int,
              bar: _Progress, first: int,
              first_done: Callable[[list[RunOutcome]], None]) -> list[RunOutcome]:
-    """Run every request; ``first_done`` gets the first ``first`` outcomes as soon as they are in
-    (the parent process draws with them while the workers go on)."""
+    """Run every request, in worker processes when ``jobs > 1``.
+
+    ``first_done`` gets the first ``first`` outcomes as soon as they are in (the parent process
+    draws with them while the workers go on).
+    """
     from .kernels import warm_up
 
     warm_up()  # compile or load the kernels once, before the workers fork
@@ -400,9 +403,10 @@ def _write_summary(out: Path, sc: Scenario, report: Report, duration: float | No
         lines += [f"**Smoke run: every run was shortened to {duration:g} s; the numbers below are "
                   "not the paper's experiment.**", ""]
     if report.rows:
+        baselines = [c for c in sc.tables.controllers if not c.startswith("fxtsmc_rbf")]
         lines += ["## The paper's claim, measured", "",
                   "Rows of Tables 2-3 where the controller has the lowest RMSE on both joints "
-                  f"against {', '.join(labels[c] for c in sc.tables.controllers if not c.startswith('fxtsmc_rbf'))}:",
+                  f"against {', '.join(labels[c] for c in baselines)}:",
                   ""]
         for variant, count in report.wins.items():
             lines.append(f"- **{labels[variant]}**: {count} of {report.rows} rows")
@@ -464,8 +468,9 @@ def _choices(sc: Scenario) -> list[str]:
                      f"{'on' if sc.tables.mass_ramp else 'off'}; a length change scales the "
                      "joint offset, the centre of mass and the inertia about it (by factor^2).")
     for spec in sc.controllers:
-        gains = {k: v for k, v in spec.gains.__dict__.items()}
-        text = f"- {spec.label} (`{spec.type}`{', mode ' + spec.mode if spec.type == 'fxtsmc_rbf' else ''}): gains {gains}"
+        gains = dict(spec.gains.__dict__)
+        mode = f", mode {spec.mode}" if spec.type == "fxtsmc_rbf" else ""
+        text = f"- {spec.label} (`{spec.type}`{mode}): gains {gains}"
         if spec.rbf is not None:
             rbf = {k: v for k, v in spec.rbf.__dict__.items() if v is not None}
             text += f"; RBF {rbf}, W(0) = 0, update +F_W phi s^T"

@@ -23,7 +23,6 @@ from . import metrics
 from .controllers import (
     ComputedTorque,
     Controller,
-    FixedTimeGains,
     FixedTimeSMC,
     FixedTimeSMCRBF,
     SlidingModeControl,

@@ -1,7 +1,7 @@
 """Controllers sharing one interface: ``tau = controller(t, q, v, q_d, qd_d, qdd_d)``."""
 
 from .base import Controller, TorqueSaturationWarning, gain_scale, unit_direction
-from .ctc import CTCGains, ComputedTorque
+from .ctc import ComputedTorque, CTCGains
 from .fxtsmc import FixedTimeGains, FixedTimeSMC
 from .fxtsmc_rbf import FixedTimeSMCRBF
 from .smc import SlidingModeControl, SMCGains

@@ -1,6 +1,8 @@
 """Computed-torque control with a PD loop, on the nominal model.
 
-.. math::  \\tau = \\hat M(q)(\\ddot q_d - K_d \\dot e - K_p e) + \\hat C \\dot q + \\hat G + \\hat F_v \\dot q
+.. math::
+    \\tau = \\hat M(q)(\\ddot q_d - K_d \\dot e - K_p e)
+           + \\hat C \\dot q + \\hat G + \\hat F_v \\dot q
 
 The gains are accelerations already, so they transfer between robots without a scale.
 """

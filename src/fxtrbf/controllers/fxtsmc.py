@@ -18,8 +18,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InvalidParameter
-from ..model import RobotModel
 from ..kernels import fixed_time_tick
+from ..model import RobotModel
 from ..surface import FixedTimeSurface, check_mu
 from .base import (
     Controller,
