@@ -134,3 +134,32 @@ def test_ur5_replay_uses_collision_geometry(tmp_path):
     assert playback.default_geometry(robot) == "collision"
     path = playback.export_html(result, tmp_path / "ur5.html")
     assert path.stat().st_size > 1e5
+
+
+def test_ctrl_c_ends_live_playback_and_frees_the_server(paper_run, tmp_path):
+    """`fxtrbf play` prints its URL, and Ctrl-C (SIGINT) ends it with status 130, server gone."""
+    import signal
+    import sys
+    import time
+    import urllib.error
+    import urllib.request
+
+    path = paper_run.save(tmp_path / "run")
+    process = subprocess.Popen(
+        [sys.executable, "-m", "fxtrbf.cli", "play", str(path), "--wait", "60"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )
+    try:
+        line = process.stdout.readline()
+        assert "meshcat viewer: http://127.0.0.1:" in line
+        url = line.split()[2]
+        with urllib.request.urlopen(url, timeout=10) as response:  # the live server answers
+            assert response.status == 200
+        process.send_signal(signal.SIGINT)
+        assert process.wait(timeout=30) == 130
+    finally:
+        if process.poll() is None:
+            process.kill()
+    time.sleep(0.5)
+    with pytest.raises(urllib.error.URLError):
+        urllib.request.urlopen(url, timeout=5)

@@ -21,27 +21,41 @@ from numba import njit
 LEAK_NONE, LEAK_SIGMA, LEAK_E = 0, 1, 2
 
 
+#: Entries of the ``scalars`` argument of :func:`fixed_time_tick`.
+(MU, KA, KB, DELTA, V1, V2, BOUNDARY_LAYER, ROBUST_AS_ACCELERATION, RATE, DT, LEAK_KIND,
+ SIGMA, N_SCALARS) = range(13)
+#: Rows of the ``gains`` argument (one column per joint).
+C1, C2, K1, K2, K3, D_SCALE, FRICTION_GAIN, N_GAINS = range(8)
+#: Rows of the ``out`` argument.
+S_OUT, A_REF_OUT, TORQUE_OUT, ESTIMATE_OUT, N_OUT = range(5)
+
+
 @njit(cache=True)
 def fixed_time_tick(
-    q, v, q_d, qd_d, qdd_d,
-    c1, c2, mu, ka, kb, delta,
-    k1, k2, k3, v1, v2, boundary_layer, robust_as_acceleration,
-    offset, inv_scale, centres, inv_two_b2, weights, rate, d_scale, dt, leak_kind, sigma,
-    friction, s_out, a_ref_out, torque_out, estimate_out, phi,
+    q, v, q_d, qd_d, qdd_d, scalars, gains, input_map, centres, inv_two_b2, weights, out, phi
 ):  # pragma: no cover - compiled; covered through the controllers' tests
-    """One tick of FxTSMC(-RBF); writes into the ``*_out`` buffers and updates ``weights``.
+    """One tick of FxTSMC(-RBF); writes into ``out`` and updates ``weights`` in place.
 
-    Outputs: ``s_out`` (19); ``a_ref_out = qdd_d - d`` with ``d`` the known part of (20), at which
-    the rigid-body inverse dynamics (RNEA) plus ``friction * v`` is ``-eta`` (26);
-    ``estimate_out = W^T phi(x)`` (28) before the update; and ``torque_out = friction * v -
-    robust - estimate``, where ``robust`` is the reaching law of (25) with scaled gains. So the
-    torque is ``rnea(q, v, a_ref) + torque_out`` with the model, or ``torque_out`` without it
-    (pass zero friction). With ``robust_as_acceleration`` the reaching law is an acceleration
-    applied through M(q): it is subtracted from ``a_ref_out`` instead of ``torque_out``. A
-    network with zero nodes gives ``estimate_out = 0``. Returns the Frobenius norm of the
-    updated weights (0 without a network).
+    Arguments are packed to keep the call cheap: ``scalars`` (indices ``MU`` ... ``SIGMA``),
+    ``gains`` rows ``C1, C2, K1, K2, K3`` (scaled), ``D_SCALE`` (the adaptation scale D) and
+    ``FRICTION_GAIN``; ``input_map`` rows = offset and 1/scale of the network input (30).
+
+    Rows of ``out``: ``S_OUT`` (19); ``A_REF_OUT = qdd_d - d`` with ``d`` the known part of
+    (20), at which the rigid-body inverse dynamics (RNEA) plus ``friction * v`` is ``-eta``
+    (26); ``ESTIMATE_OUT = W^T phi(x)`` (28) before the update; ``TORQUE_OUT = friction * v -
+    robust - estimate``, where ``robust`` is the reaching law of (25). So the torque is
+    ``rnea(q, v, a_ref) + torque`` with the model, or ``torque`` without it (pass zero
+    friction). With ``ROBUST_AS_ACCELERATION`` the reaching law is an acceleration applied
+    through M(q): it is subtracted from the reference acceleration instead. A network with
+    zero nodes gives ``estimate = 0``. Returns the Frobenius norm of the updated weights.
     """
     n = q.shape[0]
+    mu, ka, kb, delta = scalars[MU], scalars[KA], scalars[KB], scalars[DELTA]
+    v1, v2, boundary_layer = scalars[V1], scalars[V2], scalars[BOUNDARY_LAYER]
+    c1, c2, k1, k2, k3 = gains[C1], gains[C2], gains[K1], gains[K2], gains[K3]
+    friction = gains[FRICTION_GAIN]
+    s_out, a_ref_out, torque_out, estimate_out = (
+        out[S_OUT], out[A_REF_OUT], out[TORQUE_OUT], out[ESTIMATE_OUT])
     log_mu = math.log(mu)
     norm2 = 0.0
     for i in range(n):
@@ -74,7 +88,7 @@ def fixed_time_tick(
             fractional = a**v2 * sign
         unit = s / denominator if denominator > 0.0 else 0.0
         robust = k1[i] * a**v1 * sign + k2[i] * fractional + k3[i] * unit
-        if robust_as_acceleration:
+        if scalars[ROBUST_AS_ACCELERATION] != 0.0:
             a_ref_out[i] -= robust
             torque_out[i] = friction[i] * v[i]
         else:
@@ -86,6 +100,9 @@ def fixed_time_tick(
     if nodes == 0:
         return 0.0
     dim = centres.shape[1]
+    offset, inv_scale = input_map[0], input_map[1]
+    rate, dt, sigma, d_scale = scalars[RATE], scalars[DT], scalars[SIGMA], gains[D_SCALE]
+    leak_kind = int(scalars[LEAK_KIND])
     for j in range(nodes):
         distance2 = 0.0
         for k in range(dim):
@@ -122,14 +139,13 @@ def fixed_time_tick(
 
 
 def warm_up() -> None:
-    """Compile (or load from the cache) the kernel on tiny inputs."""
+    """Compile (or load from the cache) every kernel on tiny inputs."""
     one = np.zeros(1)
-    fixed_time_tick(
-        one, one, one, one, one, np.ones(1), np.ones(1), 0.1, 1.0, 1.0, 1.5,
-        np.ones(1), np.ones(1), np.ones(1), 1.5, 0.5, 0.05, False,
-        np.zeros(5), np.ones(5), np.zeros((1, 5)), np.ones(1), np.zeros((1, 1)), 1.0, np.ones(1),
-        1e-3, 0, 0.0, np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(1),
-    )
+    scalars = np.zeros(N_SCALARS)
+    scalars[MU], scalars[DELTA], scalars[V1], scalars[V2] = 0.1, 1.5, 1.5, 0.5
+    fixed_time_tick(one, one, one, one, one, scalars, np.ones((N_GAINS, 1)), np.ones((2, 5)),
+                    np.zeros((1, 5)), np.ones(1), np.zeros((1, 1)), np.zeros((N_OUT, 1)),
+                    np.zeros(1))
     clip_in_place(np.zeros(1), np.ones(1))
     state_error(np.zeros(1), np.zeros(1), np.zeros(1))
     work, x = np.zeros((RK4_ROWS, 1)), np.zeros(1)
@@ -159,7 +175,7 @@ def clip_in_place(tau, limit):  # pragma: no cover - compiled
 
 # Rows of the Runge-Kutta work array (shape (ROWS, n)): the three stage points, the torque
 # handed to ABA, the friction coefficients.
-Q2, V2, Q3, V3, Q4, V4, TAU_S, FRICTION, RK4_ROWS = 0, 1, 2, 3, 4, 5, 6, 7, 8
+RK4_Q2, RK4_V2, RK4_Q3, RK4_V3, RK4_Q4, RK4_V4, RK4_TAU, RK4_FRICTION, RK4_ROWS = range(9)
 
 
 @njit(cache=True)
@@ -172,14 +188,14 @@ def rk4_point(work, stage, q, v, a_prev, c, tau):  # pragma: no cover
     n = q.shape[0]
     if stage == 0:
         for i in range(n):
-            work[TAU_S, i] = tau[i] - work[FRICTION, i] * v[i]
+            work[RK4_TAU, i] = tau[i] - work[RK4_FRICTION, i] * v[i]
         return
     qs, vs = 2 * (stage - 1), 2 * (stage - 1) + 1
     for i in range(n):
         v_prev = v[i] if stage == 1 else work[vs - 2, i]
         work[qs, i] = q[i] + c * v_prev
         work[vs, i] = v[i] + c * a_prev[i]
-        work[TAU_S, i] = tau[i] - work[FRICTION, i] * work[vs, i]
+        work[RK4_TAU, i] = tau[i] - work[RK4_FRICTION, i] * work[vs, i]
 
 
 @njit(cache=True)
@@ -187,7 +203,7 @@ def rk4_finish(q, v, work, a1, a2, a3, a4, h):  # pragma: no cover
     """The RK4 update of ``(q, v)`` in place from the four stage slopes."""
     sixth = h / 6.0
     for i in range(q.shape[0]):
-        q[i] += sixth * (v[i] + 2.0 * (work[V2, i] + work[V3, i]) + work[V4, i])
+        q[i] += sixth * (v[i] + 2.0 * (work[RK4_V2, i] + work[RK4_V3, i]) + work[RK4_V4, i])
         v[i] += sixth * (a1[i] + 2.0 * (a2[i] + a3[i]) + a4[i])
 
 

@@ -166,11 +166,12 @@ class RBFNetwork:
         """Network output ``W^T phi`` (28), one value per joint."""
         return self.weights.T @ phi
 
-    def kernel_arguments(self, scale: np.ndarray, dt: float) -> tuple:
-        """The network's arrays in the order :func:`fxtrbf.kernels.fixed_time_tick` takes them."""
+    def kernel_arguments(self) -> dict:
+        """The network's arrays for :func:`fxtrbf.kernels.fixed_time_tick` (weights live)."""
         leak = {"none": 0, "sigma": 1, "e": 2}[self.params.leakage]
-        return (self.offset, 1.0 / self.scale, self.centres, self._inv_two_b2, self.weights,
-                self._rate, scale, dt, leak, self.params.sigma)
+        return {"input_map": np.vstack([self.offset, 1.0 / self.scale]), "centres": self.centres,
+                "inv_two_b2": self._inv_two_b2, "weights": self.weights, "rate": self._rate,
+                "leak": leak, "sigma": self.params.sigma}
 
     def update(self, phi: np.ndarray, s: np.ndarray, scale: np.ndarray, dt: float) -> None:
         """Advance the weights by one control period (explicit Euler of the update law).

@@ -22,15 +22,15 @@ import numpy as np
 from .controllers.base import Controller
 from .errors import InvalidParameter, SimulationDiverged
 from .kernels import (
-    FRICTION,
-    Q2,
-    Q3,
-    Q4,
+    RK4_FRICTION,
+    RK4_Q2,
+    RK4_Q3,
+    RK4_Q4,
     RK4_ROWS,
-    TAU_S,
-    V2,
-    V3,
-    V4,
+    RK4_TAU,
+    RK4_V2,
+    RK4_V3,
+    RK4_V4,
     rk4_finish,
     rk4_point,
     state_error,
@@ -280,15 +280,16 @@ class _RK4:
         self.h = h
         self.work = np.zeros((RK4_ROWS, n))
         rows = list(self.work)  # row views, made once
-        self._points = [(rows[Q2], rows[V2]), (rows[Q3], rows[V3]), (rows[Q4], rows[V4])]
-        self._tau = rows[TAU_S]
+        self._points = [(rows[RK4_Q2], rows[RK4_V2]), (rows[RK4_Q3], rows[RK4_V3]),
+                        (rows[RK4_Q4], rows[RK4_V4])]
+        self._tau = rows[RK4_TAU]
         self._friction_of: int | None = None
 
     def step(self, model: RobotModel, q, v, tau, t, disturbances) -> None:
         h, half = self.h, 0.5 * self.h
         work, tau_s = self.work, self._tau
         if self._friction_of != id(model):
-            work[FRICTION] = model._friction
+            work[RK4_FRICTION] = model._friction
             self._friction_of = id(model)
         aba, pin_model, pin_data = model._aba_call()
         (q2, v2), (q3, v3), (q4, v4) = self._points

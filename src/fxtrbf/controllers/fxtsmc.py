@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InvalidParameter
-from ..kernels import fixed_time_tick
+from .. import kernels
 from ..model import RobotModel
 from ..surface import FixedTimeSurface, check_mu
 from .base import (
@@ -124,8 +124,8 @@ class FixedTimeSMC(Controller):
         #: Whether the nominal model's eta (26) enters the law (False in the model-free mode).
         self.uses_model = True
         self.fast = fast
-        self._s, self._a_ref = np.zeros(n), np.zeros(n)
-        self._partial, self._estimate = np.zeros(n), np.zeros(n)
+        self._out = np.zeros((kernels.N_OUT, n))  # the kernel's outputs; rows are views below
+        self._s, self._a_ref, self._partial, self._estimate = self._out
         self._arguments: tuple | None = None  # the kernel's arguments, built on first use
         phi = g.boundary_layer
         if phi > 0:
@@ -171,24 +171,33 @@ class FixedTimeSMC(Controller):
             tau += self.model._inverse_dynamics(q, v, a_ref)
         return tau
 
-    def _kernel_network(self) -> tuple:
+    def _kernel_network(self) -> dict:
         """Network arguments of the kernel: none for plain FxTSMC."""
         n = self.n
-        return (np.zeros(5 * n), np.ones(5 * n), np.zeros((0, 5 * n)), np.ones(0),
-                np.zeros((0, n)), 0.0, np.ones(n), self.period, 0, 0.0)
+        return {"input_map": np.vstack([np.zeros(5 * n), np.ones(5 * n)]),
+                "centres": np.zeros((0, 5 * n)), "inv_two_b2": np.ones(0),
+                "weights": np.zeros((0, n)), "rate": 0.0, "leak": 0, "sigma": 0.0}
 
     def _kernel_arguments(self) -> tuple:
-        g, sf = self.gains, self.surface
+        """The packed arguments of :func:`fixed_time_tick` after the five state vectors."""
+        g, sf, net = self.gains, self.surface, self._kernel_network()
+        scalars = np.zeros(kernels.N_SCALARS)
+        scalars[[kernels.MU, kernels.KA, kernels.KB, kernels.DELTA, kernels.V1, kernels.V2,
+                 kernels.BOUNDARY_LAYER, kernels.ROBUST_AS_ACCELERATION, kernels.RATE,
+                 kernels.DT, kernels.LEAK_KIND, kernels.SIGMA]] = [
+            g.mu, sf.ka, sf.kb, g.delta, g.v1, g.v2, g.boundary_layer,
+            float(self.robust_as_acceleration), net["rate"], self.period, net["leak"],
+            net["sigma"]]
         friction = self.model.friction if self.uses_model else np.zeros(self.n)
-        return (sf.c1, sf.c2, g.mu, sf.ka, sf.kb, g.delta, self._k1, self._k2, self._k3, g.v1,
-                g.v2, g.boundary_layer, self.robust_as_acceleration, *self._kernel_network(),
-                friction, self._s, self._a_ref, self._partial, self._estimate, self._phi)
+        gains = np.vstack([sf.c1, sf.c2, self._k1, self._k2, self._k3, self.scale, friction])
+        return (scalars, gains, net["input_map"], net["centres"], net["inv_two_b2"],
+                net["weights"], self._out, self._phi)
 
     def _torque(self, t, q, v, q_d, qd_d, qdd_d):
         if self.fast:
             if self._arguments is None:
                 self._arguments = self._kernel_arguments()
-            self.weight_norm = fixed_time_tick(q, v, q_d, qd_d, qdd_d, *self._arguments)
+            self.weight_norm = kernels.fixed_time_tick(q, v, q_d, qd_d, qdd_d, *self._arguments)
             self.sliding_variable = self._s
             if self.uses_model:
                 return self.model._rnea(q, v, self._a_ref) + self._partial

@@ -114,10 +114,10 @@ class FixedTimeSMCRBF(FixedTimeSMC):
         s, d = self.surface.evaluate(e, e_dot)
         phi = self.network.features(np.concatenate((e, e_dot, q_d, qd_d, qdd_d)))  # (30)
         estimate = self.network.output(phi)
-        self._estimate = estimate
+        self._estimate[:] = estimate
         self.network.update(phi, s, self.scale, self.period)
         self.weight_norm = float(np.linalg.norm(self.network.weights))
         return s, qdd_d - d, self.reaching_law(s), estimate
 
-    def _kernel_network(self) -> tuple:
-        return self.network.kernel_arguments(self.scale, self.period)
+    def _kernel_network(self) -> dict:
+        return self.network.kernel_arguments()
