@@ -147,11 +147,21 @@ def warm_up() -> None:
                     np.zeros((1, 5)), np.ones(1), np.zeros((1, 1)), np.zeros((N_OUT, 1)),
                     np.zeros(1))
     clip_in_place(np.zeros(1), np.ones(1))
+    all_finite(np.zeros(1))
     state_error(np.zeros(1), np.zeros(1), np.zeros(1))
     work, x = np.zeros((RK4_ROWS, 1)), np.zeros(1)
     for stage in range(4):
         rk4_point(work, stage, x, x, x, 0.1, x)
     rk4_finish(np.zeros(1), np.zeros(1), work, x, x, x, x, 0.1)
+
+
+@njit(cache=True)
+def all_finite(x):  # pragma: no cover - compiled
+    """Whether every entry of the 1-D array ``x`` is finite."""
+    for i in range(x.shape[0]):
+        if not math.isfinite(x[i]):
+            return False
+    return True
 
 
 @njit(cache=True)

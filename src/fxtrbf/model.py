@@ -22,6 +22,7 @@ import numpy as np
 import pinocchio as pin
 
 from .errors import InvalidState, LinkNotFound, ModelError, RobotNotFound
+from .kernels import all_finite
 
 #: Pinocchio joint kinds the controllers handle: one position and one velocity coordinate.
 _SUPPORTED_JOINTS = {
@@ -466,7 +467,7 @@ def check_vector(name: str, x: Any, n: int, *, owner: str = "robot") -> np.ndarr
         raise InvalidState(
             f"{name} must have shape ({n},) for {owner} ({n} joints), got shape {array.shape}"
         )
-    if not np.all(np.isfinite(array)):
+    if not all_finite(array):
         raise InvalidState(f"{name} has NaN or inf entries: {array}")
     return array
 

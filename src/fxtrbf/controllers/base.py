@@ -40,6 +40,8 @@ from ..model import RobotModel, check_vector
 
 Scaling = Literal["none", "inertia", "mass_matrix"]
 SCALINGS = ("none", "inertia", "mass_matrix")
+#: A diagonal gain: one number for every joint, or one per joint.
+Gain = float | tuple[float, ...]
 
 
 class TorqueSaturationWarning(UserWarning):

@@ -15,9 +15,7 @@ import numpy as np
 
 from ..errors import InvalidParameter
 from ..model import RobotModel
-from .base import Controller, check_positive_gain, per_joint
-
-Gain = float | tuple[float, ...]
+from .base import Controller, Gain, check_positive_gain, per_joint
 
 
 @dataclass(frozen=True)

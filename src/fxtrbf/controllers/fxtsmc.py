@@ -17,12 +17,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import InvalidParameter
 from .. import kernels
+from ..errors import InvalidParameter
 from ..model import RobotModel
 from ..surface import FixedTimeSurface, check_mu
 from .base import (
     Controller,
+    Gain,
     Scaling,
     check_positive_gain,
     check_scaling,
@@ -30,8 +31,6 @@ from .base import (
     per_joint,
     unit_direction,
 )
-
-Gain = float | tuple[float, ...]
 
 
 @dataclass(frozen=True)

@@ -19,14 +19,13 @@ from ..errors import InvalidParameter
 from ..model import RobotModel
 from .base import (
     Controller,
+    Gain,
     Scaling,
     check_positive_gain,
     check_scaling,
     gain_scale,
     per_joint,
 )
-
-Gain = float | tuple[float, ...]
 
 
 @dataclass(frozen=True)
