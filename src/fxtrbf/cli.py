@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 import warnings
 from collections.abc import Sequence
@@ -153,6 +154,9 @@ def _play(args: argparse.Namespace) -> int:
                                     ghost=not args.no_ghost, overwrite=args.force)
         print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB); open it in a browser")
         return 0
+    # Ctrl-C must end playback through KeyboardInterrupt (so that the server is stopped in a
+    # `finally`), even when this process inherited SIGINT ignored or set to the default action.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     playback.play(result, speed=args.speed, fps=args.fps, geometry=args.geometry,
                   ghost=not args.no_ghost, loops=args.loops,
                   on_url=lambda url: print(f"meshcat viewer: {url}  (Ctrl-C to stop)"),

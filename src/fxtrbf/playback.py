@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import FxtrbfError, OutputExists, ResultFileError
+from .errors import FxtrbfError, InvalidParameter, OutputExists, ResultFileError
 from .model import RobotModel
 from .result import Result
 
@@ -60,7 +60,7 @@ def robot_of(result: Result) -> RobotModel:
 def frame_indices(result: Result, fps: float) -> np.ndarray:
     """Indices of the samples shown at ``fps`` frames per simulated second."""
     if not (fps > 0 and math.isfinite(fps)):
-        raise ResultFileError(f"fps must be > 0, got {fps!r}")
+        raise InvalidParameter(f"fps must be a positive number of frames per second, got {fps!r}")
     duration = float(result.t[-1] - result.t[0]) if len(result) > 1 else 0.0
     count = max(1, int(math.floor(duration * fps)) + 1)
     times = result.t[0] + np.arange(count) / fps
@@ -251,7 +251,7 @@ def play(
         viewer: An existing ``meshcat.Visualizer`` to use instead of a new server (not closed).
     """
     if not (speed > 0 and math.isfinite(speed)):
-        raise ResultFileError(f"speed must be > 0, got {speed!r}")
+        raise InvalidParameter(f"speed must be > 0 (1 = real time), got {speed!r}")
     robot = robot_of(result)
     own = viewer is None
     viewer = viewer or _viewer()
