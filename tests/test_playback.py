@@ -156,7 +156,8 @@ def test_ctrl_c_ends_live_playback_and_frees_the_server(paper_run, tmp_path):
         with urllib.request.urlopen(url, timeout=10) as response:  # the live server answers
             assert response.status == 200
         process.send_signal(signal.SIGINT)
-        assert process.wait(timeout=30) == 130
+        code = process.wait(timeout=30)
+        assert code == 130, process.stderr.read()[-3000:]
     finally:
         if process.poll() is None:
             process.kill()

@@ -237,7 +237,8 @@ def play(
     """Play a run in a live meshcat viewer, in real time times ``speed``.
 
     The viewer's local server is started here and stopped when playback ends or on Ctrl-C
-    (KeyboardInterrupt propagates after the cleanup). Its URL goes to ``on_url`` first.
+    (KeyboardInterrupt propagates after the cleanup). Its URL goes to ``on_url`` once the
+    scene is loaded, before the playback starts.
 
     Args:
         result: The run to play.
@@ -256,8 +257,8 @@ def play(
     own = viewer is None
     viewer = viewer or _viewer()
     try:
-        on_url(viewer.url())
         scene = _Scene(viewer, robot, result, geometry or default_geometry(robot), ghost)
+        on_url(viewer.url())  # the scene is loaded: a browser that connects now sees it
         time.sleep(wait_for_browser)
         indices = frame_indices(result, fps)
         for _ in range(max(1, loops)):
