@@ -123,6 +123,25 @@ def test_fast_kernel_equals_the_equations_tick_by_tick(paper_arm, boundary_layer
     np.testing.assert_allclose(plain.weights, fast.weights, atol=1e-9, rtol=0)
 
 
+@pytest.mark.filterwarnings("ignore::fxtrbf.controllers.TorqueSaturationWarning")
+@pytest.mark.parametrize("scaling", ["mass_matrix", "inertia", "none"])
+def test_fast_smc_equals_its_equations_tick_by_tick(panda, scaling):
+    from fxtrbf.controllers import SMCGains
+
+    gains = SMCGains(scaling=scaling, kd=20.0 if scaling != "none" else 2.0,
+                     k=2.0 if scaling != "none" else 0.2)
+    plain = SlidingModeControl(panda, gains, fast=False)
+    fast = SlidingModeControl(panda, gains)
+    rng = np.random.default_rng(9)
+    centre = 0.5 * (panda.lower_position_limit + panda.upper_position_limit)
+    for _ in range(200):
+        q_d, qd_d, qdd_d = centre + rng.normal(0, 0.3, 7), rng.normal(size=7), rng.normal(size=7)
+        q, v = q_d + rng.normal(0, 0.05, 7), qd_d + rng.normal(0, 0.1, 7)
+        np.testing.assert_allclose(plain.step(0.0, q, v, q_d, qd_d, qdd_d),
+                                   fast.step(0.0, q, v, q_d, qd_d, qdd_d), atol=1e-9, rtol=0)
+        np.testing.assert_allclose(plain.sliding_variable, fast.sliding_variable, atol=1e-12)
+
+
 def test_result_round_trip(paper_arm, tmp_path):
     result = simulate(paper_arm, SlidingModeControl(paper_arm), SHORT_CIRCLE, duration=0.5,
                       metadata={"note": "hello"})

@@ -148,11 +148,39 @@ def warm_up() -> None:
                     np.zeros(1))
     clip_in_place(np.zeros(1), np.ones(1))
     all_finite(np.zeros(1))
+    smc_tick(one, one, one, one, one, np.ones((4, 1)), 0.05, True, np.zeros((3, 1)))
     state_error(np.zeros(1), np.zeros(1), np.zeros(1))
     work, x = np.zeros((RK4_ROWS, 1)), np.zeros(1)
     for stage in range(4):
-        rk4_point(work, stage, x, x, x, 0.1, x)
-    rk4_finish(np.zeros(1), np.zeros(1), work, x, x, x, x, 0.1)
+        rk4_point(work, stage, x, 0.1, x)
+    rk4_finish(work, x, x, x, x, 0.1)
+
+
+@njit(cache=True)
+def smc_tick(q, v, q_d, qd_d, qdd_d, gains, boundary_layer, through_mass, out):  # pragma: no cover
+    """One tick of the conventional SMC (:mod:`fxtrbf.controllers.smc`), written into ``out``.
+
+    ``gains`` rows: lam, kd, k (scaled), friction. ``out`` rows: s = e_dot + lam e; the
+    reference acceleration ``qdd_d - lam e_dot`` (minus the robust term when it goes through
+    M(q)); ``friction * v`` (minus the robust term when it is a torque). The torque is then
+    ``rnea(q, v, out[1]) + out[2]``.
+    """
+    for i in range(q.shape[0]):
+        e = q[i] - q_d[i]
+        e_dot = v[i] - qd_d[i]
+        s = e_dot + gains[0, i] * e
+        ratio = s / boundary_layer
+        saturated = 1.0 if ratio > 1.0 else (-1.0 if ratio < -1.0 else ratio)
+        robust = gains[1, i] * s + gains[2, i] * saturated
+        out[0, i] = s
+        a_ref = qdd_d[i] - gains[0, i] * e_dot
+        friction = gains[3, i] * v[i]
+        if through_mass:
+            out[1, i] = a_ref - robust
+            out[2, i] = friction
+        else:
+            out[1, i] = a_ref
+            out[2, i] = friction - robust
 
 
 @njit(cache=True)
@@ -183,38 +211,41 @@ def clip_in_place(tau, limit):  # pragma: no cover - compiled
     return clipped
 
 
-# Rows of the Runge-Kutta work array (shape (ROWS, n)): the three stage points, the torque
-# handed to ABA, the friction coefficients.
-RK4_Q2, RK4_V2, RK4_Q3, RK4_V3, RK4_Q4, RK4_V4, RK4_TAU, RK4_FRICTION, RK4_ROWS = range(9)
+# Rows of the Runge-Kutta work array (shape (RK4_ROWS, n)): the state, the three stage points,
+# the torque handed to ABA, the friction coefficients.
+(RK4_Q, RK4_V, RK4_Q2, RK4_V2, RK4_Q3, RK4_V3, RK4_Q4, RK4_V4, RK4_TAU, RK4_FRICTION,
+ RK4_ROWS) = range(11)
 
 
 @njit(cache=True)
-def rk4_point(work, stage, q, v, a_prev, c, tau):  # pragma: no cover
+def rk4_point(work, stage, a_prev, c, tau):  # pragma: no cover
     """Stage ``stage`` (0-3) of RK4, written into ``work``.
 
     The point ``(q, v) + c (v_prev, a_prev)`` and the torque ``tau - friction * v_stage`` that
-    the frictionless ABA needs there. Stage 0 is the start point itself (only the torque is computed).
+    the frictionless ABA needs there; stage 0 is the state itself (only the torque is set).
     """
-    n = q.shape[0]
+    n = work.shape[1]
     if stage == 0:
         for i in range(n):
-            work[RK4_TAU, i] = tau[i] - work[RK4_FRICTION, i] * v[i]
+            work[RK4_TAU, i] = tau[i] - work[RK4_FRICTION, i] * work[RK4_V, i]
         return
-    qs, vs = 2 * (stage - 1), 2 * (stage - 1) + 1
+    qs = RK4_Q2 + 2 * (stage - 1)
+    vs = qs + 1
+    v_prev_row = RK4_V if stage == 1 else vs - 2
     for i in range(n):
-        v_prev = v[i] if stage == 1 else work[vs - 2, i]
-        work[qs, i] = q[i] + c * v_prev
-        work[vs, i] = v[i] + c * a_prev[i]
+        work[qs, i] = work[RK4_Q, i] + c * work[v_prev_row, i]
+        work[vs, i] = work[RK4_V, i] + c * a_prev[i]
         work[RK4_TAU, i] = tau[i] - work[RK4_FRICTION, i] * work[vs, i]
 
 
 @njit(cache=True)
-def rk4_finish(q, v, work, a1, a2, a3, a4, h):  # pragma: no cover
-    """The RK4 update of ``(q, v)`` in place from the four stage slopes."""
+def rk4_finish(work, a1, a2, a3, a4, h):  # pragma: no cover
+    """The RK4 update of the state rows of ``work`` in place, from the four stage slopes."""
     sixth = h / 6.0
-    for i in range(q.shape[0]):
-        q[i] += sixth * (v[i] + 2.0 * (work[RK4_V2, i] + work[RK4_V3, i]) + work[RK4_V4, i])
-        v[i] += sixth * (a1[i] + 2.0 * (a2[i] + a3[i]) + a4[i])
+    for i in range(work.shape[1]):
+        work[RK4_Q, i] += sixth * (work[RK4_V, i] + 2.0 * (work[RK4_V2, i] + work[RK4_V3, i])
+                                   + work[RK4_V4, i])
+        work[RK4_V, i] += sixth * (a1[i] + 2.0 * (a2[i] + a3[i]) + a4[i])
 
 
 @njit(cache=True)

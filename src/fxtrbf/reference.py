@@ -31,9 +31,14 @@ class Reference(ABC):
         q, qd, qdd = self.tabulate(np.array([float(t)]))
         return q[0], qd[0], qdd[0]
 
-    def check_limits(self, robot: RobotModel, times: np.ndarray, *, margin: float = 0.0) -> None:
-        """Raise :class:`InvalidParameter` if the reference leaves the joint or speed limits."""
-        q, qd, _ = self.tabulate(times)
+    def check_limits(
+        self, robot: RobotModel, times: np.ndarray, *, margin: float = 0.0, table=None
+    ) -> None:
+        """Raise :class:`InvalidParameter` if the reference leaves the joint or speed limits.
+
+        ``table`` is ``tabulate(times)`` when the caller has it already.
+        """
+        q, qd, _ = table if table is not None else self.tabulate(times)
         low, high = robot.lower_position_limit + margin, robot.upper_position_limit - margin
         for name, bad in (("below the lower", q < low), ("above the upper", q > high)):
             if np.any(bad):

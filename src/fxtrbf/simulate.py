@@ -23,11 +23,13 @@ from .controllers.base import Controller
 from .errors import InvalidParameter, SimulationDiverged
 from .kernels import (
     RK4_FRICTION,
+    RK4_Q,
     RK4_Q2,
     RK4_Q3,
     RK4_Q4,
     RK4_ROWS,
     RK4_TAU,
+    RK4_V,
     RK4_V2,
     RK4_V3,
     RK4_V4,
@@ -157,7 +159,7 @@ def simulate(
     times = np.arange(ticks) * dt
     q_ref, qd_ref, qdd_ref = reference.tabulate(times)
     if check_limits:
-        reference.check_limits(controller.model, times)
+        reference.check_limits(controller.model, times, table=(q_ref, qd_ref, qdd_ref))
     # rows as lists of views: a list lookup per tick is cheaper than slicing an array
     q_rows, qd_rows, qdd_rows = list(q_ref), list(qd_ref), list(qdd_ref)
     q = q_ref[0].copy() if q0 is None else check_vector("q0", q0, n).copy()
@@ -174,7 +176,8 @@ def simulate(
     record_s = np.empty((ticks, n))
     record_w = np.zeros(ticks)
     record_sat = np.zeros(ticks, dtype=bool)
-    integrator = _RK4(n, dt / substeps)
+    integrator = _RK4(n, dt / substeps, q, v)
+    q, v = integrator.q, integrator.v  # views of the integrator's state, updated in place
     report_every = max(1, ticks // 100)
     step = controller.step
     advance = integrator.step
@@ -203,7 +206,7 @@ def simulate(
         for i in range(substeps):
             if time_varying:
                 model = plant.at(t + i * h)
-            advance(model, q, v, tau, t + i * h, disturbances)
+            advance(model, tau, t + i * h, disturbances)
         worst = state_error(q, v, q_rows[k + 1] if k + 1 < ticks else q_rows[k])
         if not worst <= error_bound:
             if math.isfinite(worst):
@@ -271,23 +274,25 @@ class _RK4:
 
     With ``f(q, v) = ABA(q, v, tau + d(t) - F_v v)``:
     ``k1 = (v, f(q, v))``, ``k2`` at ``(q, v) + h/2 k1``, ``k3`` at ``(q, v) + h/2 k2``,
-    ``k4`` at ``(q, v) + h k3``, and ``(q, v) += h/6 (k1 + 2 k2 + 2 k3 + k4)``. The stage
-    arithmetic runs in small compiled kernels on one work array (:func:`rk4_point`); the ABA
-    calls are Pinocchio's. The state is updated in place.
+    ``k4`` at ``(q, v) + h k3``, and ``(q, v) += h/6 (k1 + 2 k2 + 2 k3 + k4)``. The integrator
+    owns the state: :attr:`q` and :attr:`v` are rows of one work array, updated in place by small
+    compiled kernels (:func:`rk4_point`, :func:`rk4_finish`) around Pinocchio's ABA calls.
     """
 
-    def __init__(self, n: int, h: float) -> None:
+    def __init__(self, n: int, h: float, q0: np.ndarray, v0: np.ndarray) -> None:
         self.h = h
         self.work = np.zeros((RK4_ROWS, n))
         rows = list(self.work)  # row views, made once
+        self.q, self.v = rows[RK4_Q], rows[RK4_V]
+        self.q[:], self.v[:] = q0, v0
         self._points = [(rows[RK4_Q2], rows[RK4_V2]), (rows[RK4_Q3], rows[RK4_V3]),
                         (rows[RK4_Q4], rows[RK4_V4])]
         self._tau = rows[RK4_TAU]
         self._friction_of: int | None = None
 
-    def step(self, model: RobotModel, q, v, tau, t, disturbances) -> None:
+    def step(self, model: RobotModel, tau, t, disturbances) -> None:
         h, half = self.h, 0.5 * self.h
-        work, tau_s = self.work, self._tau
+        work, tau_s, q, v = self.work, self._tau, self.q, self.v
         if self._friction_of != id(model):
             work[RK4_FRICTION] = model._friction
             self._friction_of = id(model)
@@ -298,15 +303,15 @@ class _RK4:
                                   for ts in (t, t + half, t + h))
         else:
             start = middle = end = tau
-        rk4_point(work, 0, q, v, v, 0.0, start)
+        rk4_point(work, 0, v, 0.0, start)
         a1 = aba(pin_model, pin_data, q, v, tau_s)
-        rk4_point(work, 1, q, v, a1, half, middle)
+        rk4_point(work, 1, a1, half, middle)
         a2 = aba(pin_model, pin_data, q2, v2, tau_s)
-        rk4_point(work, 2, q, v, a2, half, middle)
+        rk4_point(work, 2, a2, half, middle)
         a3 = aba(pin_model, pin_data, q3, v3, tau_s)
-        rk4_point(work, 3, q, v, a3, h, end)
+        rk4_point(work, 3, a3, h, end)
         a4 = aba(pin_model, pin_data, q4, v4, tau_s)
-        rk4_finish(q, v, work, a1, a2, a3, a4, h)
+        rk4_finish(work, a1, a2, a3, a4, h)
 
 
 def _check_stiffness(model: RobotModel, q: np.ndarray, h: float, substeps: int) -> None:

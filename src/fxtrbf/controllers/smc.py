@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InvalidParameter
+from ..kernels import smc_tick
 from ..model import RobotModel
 from .base import (
     Controller,
@@ -57,7 +58,11 @@ class SMCGains:
 
 
 class SlidingModeControl(Controller):
-    """Conventional SMC with a boundary layer."""
+    """Conventional SMC with a boundary layer.
+
+    ``fast=False`` runs the readable numpy statement of the law below instead of the compiled
+    kernel; both give the same torques (tested to 1e-9).
+    """
 
     kind = "smc"
 
@@ -68,9 +73,11 @@ class SlidingModeControl(Controller):
         period: float = 1e-3,
         *,
         saturate: bool = True,
+        fast: bool = True,
     ) -> None:
         super().__init__(model, period, saturate=saturate)
         self.gains = g = gains or SMCGains()
+        self.fast = fast
         n = model.n
         self._lam = per_joint("lam", g.lam, n)
         self._through_mass = g.scaling == "mass_matrix"
@@ -78,8 +85,16 @@ class SlidingModeControl(Controller):
         self._kd = scale * per_joint("kd", g.kd, n, allow_zero=True)
         self._k = scale * per_joint("k", g.k, n)
         self._check_period(self._kd + self._k / g.boundary_layer, g.scaling)
+        self._packed = np.vstack([self._lam, self._kd, self._k, model.friction])
+        self._out = np.zeros((3, n))
 
     def _torque(self, t, q, v, q_d, qd_d, qdd_d):
+        if self.fast:  # the same arithmetic, compiled (fxtrbf.kernels.smc_tick)
+            out = self._out
+            smc_tick(q, v, q_d, qd_d, qdd_d, self._packed, self.gains.boundary_layer,
+                     self._through_mass, out)
+            self.sliding_variable = out[0]
+            return self.model._rnea(q, v, out[1]) + out[2]
         e, e_dot = q - q_d, v - qd_d
         s = e_dot + self._lam * e
         self.sliding_variable = s
