@@ -84,7 +84,7 @@ def _factor_map(items: Sequence[str] | None, option: str) -> dict[str, float]:
 
 def _track(args: argparse.Namespace) -> int:
     from . import perturb, track
-    from .reference import CartesianCircle, QuinticMove
+    from .reference import CartesianCircle, QuinticMove, Reference
 
     robot = _load_robot(args.robot, args.gravity)
     plant = robot
@@ -101,6 +101,7 @@ def _track(args: argparse.Namespace) -> int:
         plant = perturb.scale_link_length(plant, link, factor)
         notes.append(f"l({link}) x{factor:g}")
     centre = track.joint_centre(robot)
+    reference: Reference
     if args.reference == "sinusoid":
         reference = track.default_sinusoid(robot, amplitude=args.amplitude,
                                            frequency=args.frequency)

@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 import pinocchio as pin
+from numpy.typing import ArrayLike
 
 from .errors import InvalidState, LinkNotFound, ModelError, RobotNotFound
 from .kernels import all_finite
@@ -102,7 +103,7 @@ class RobotModel:
         *,
         name: str = "robot",
         ee_frame: str | None = None,
-        friction: Sequence[float] | None = None,
+        friction: ArrayLike | None = None,
         source: ModelSource | None = None,
         geometry_loader: Callable[[], tuple[Any, Any]] | None = None,
     ) -> None:
@@ -138,8 +139,7 @@ class RobotModel:
         if name in OWN_ROBOTS:
             from .paper_arm import paper_arm
 
-            convention = "paper" if name.endswith("paper_convention") else "rigid"
-            robot = paper_arm(convention=convention)
+            robot = paper_arm(convention="paper" if name.endswith("paper_convention") else "rigid")
             robot.source = ModelSource("name", name, gravity=robot.source.gravity)
             return robot
         import example_robot_data as erd
@@ -170,7 +170,7 @@ class RobotModel:
         gravity: Sequence[float] = (0.0, 0.0, -9.81),
         locked_joints: Iterable[str] = (),
         ee_frame: str | None = None,
-        friction: Sequence[float] | None = None,
+        friction: ArrayLike | None = None,
     ) -> RobotModel:
         """Build a model from a URDF file.
 
@@ -191,13 +191,13 @@ class RobotModel:
             raise ModelError(f"URDF file not found: {path} (give the path to an existing .urdf)")
         text = path.read_text()
         model = _build_from_xml(text, str(path))
-        package_dirs = tuple(str(p) for p in package_dirs) or (str(path.parent),)
+        dirs: tuple[str, ...] = tuple(str(p) for p in package_dirs) or (str(path.parent),)
         to_lock = list(locked_joints)
 
         def geometry() -> tuple[Any, Any]:
             full = _build_from_xml(text, str(path))
             geoms = [
-                pin.buildGeomFromUrdf(full, str(path), kind, list(package_dirs))
+                pin.buildGeomFromUrdf(full, str(path), kind, list(dirs))
                 for kind in (pin.GeometryType.VISUAL, pin.GeometryType.COLLISION)
             ]
             if to_lock:
@@ -208,8 +208,7 @@ class RobotModel:
             _validate_joint_names(model, to_lock)
             model, _ = _reduce(model, [], to_lock)
         model.gravity.linear = _gravity_vector(gravity)
-        source = ModelSource("urdf", str(path.resolve()), package_dirs, tuple(to_lock),
-                             tuple(float(g) for g in model.gravity.linear))
+        source = ModelSource("urdf", str(path.resolve()), dirs, tuple(to_lock), _gravity_of(model))
         return cls(model, name=path.stem, ee_frame=ee_frame, friction=friction, source=source,
                    geometry_loader=geometry)
 
@@ -221,7 +220,7 @@ class RobotModel:
         name: str = "robot",
         gravity: Sequence[float] = (0.0, 0.0, -9.81),
         ee_frame: str | None = None,
-        friction: Sequence[float] | None = None,
+        friction: ArrayLike | None = None,
     ) -> RobotModel:
         """Build a model from a URDF document held in a string (meshes are not resolved)."""
         model = _build_from_xml(urdf, name)
@@ -235,7 +234,7 @@ class RobotModel:
                 geoms.append(geom)
             return geoms[0], geoms[1]
 
-        source = ModelSource("urdf_string", name, gravity=tuple(float(g) for g in gravity))
+        source = ModelSource("urdf_string", name, gravity=_gravity_of(model))
         return cls(model, name=name, ee_frame=ee_frame, friction=friction, source=source,
                    geometry_loader=geometry)
 
@@ -252,7 +251,7 @@ class RobotModel:
                            geometry_loader=self._geometry.loader)
         return clone
 
-    def with_friction(self, friction: Sequence[float]) -> RobotModel:
+    def with_friction(self, friction: ArrayLike) -> RobotModel:
         """Return a copy with another viscous friction per joint [N m s/rad]."""
         clone = self.modified(lambda model: None)
         clone._friction = clone._vector("friction", friction, self.n)

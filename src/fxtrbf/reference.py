@@ -12,6 +12,7 @@ from abc import ABC, abstractmethod
 from collections.abc import Sequence
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .errors import InvalidParameter
 from .model import RobotModel
@@ -303,7 +304,7 @@ class CartesianCircle(Tabulated):
     def __init__(
         self,
         robot: RobotModel,
-        q_start: Sequence[float],
+        q_start: ArrayLike,
         radius: float = 0.1,
         normal: Sequence[float] = (1.0, 0.0, 0.0),
         hold: float = 1.0,

@@ -64,7 +64,7 @@ class Report:
 
     out: Path
     section51: dict[str, RunOutcome]
-    tables: dict[tuple[str, float, str], RunOutcome]
+    tables: dict[tuple[str | None, float | None, str], RunOutcome]
     wins: dict[str, int]
     rows: int
     wall_time: float
@@ -175,8 +175,9 @@ def reproduce(
 
     outcomes = _run_all(str(sc.path), requests, duration, jobs, bar, len(sc.controllers),
                         section51_done)
-    tables = {(o.request.row, o.request.factor, o.request.controller): o
-              for o in outcomes if o.request.row is not None}
+    tables: dict[tuple[str | None, float | None, str], RunOutcome] = {
+        (o.request.row, o.request.factor, o.request.controller): o
+        for o in outcomes if o.request.row is not None}
     files += _write_table_figures(out, sc, tables)
     wins, rows = _claim(sc, tables)
     if sc.tables is not None:
@@ -317,12 +318,15 @@ def _claim(sc: Scenario, tables) -> tuple[dict[str, int], int]:
 
 
 def _write_tables(out: Path, sc: Scenario, tables) -> list[Path]:
+    spec = sc.tables
+    if spec is None:
+        return []
     labels = _labels(sc)
     files = []
-    for number, factor in zip((2, 3), sc.tables.factors):
+    for number, factor in zip((2, 3), spec.factors):
         word = "decrease" if factor < 1 else "increase"
         header = ["Parameters"]
-        for c in sc.tables.controllers:
+        for c in spec.controllers:
             header += [f"{labels[c]} e1", f"{labels[c]} e2"]
         lines = [
             f"# Table {number}: RMSE [1e-3 rad] when parameters {word} by "
@@ -336,11 +340,11 @@ def _write_tables(out: Path, sc: Scenario, tables) -> list[Path]:
             "|" + "---|" * len(header),
         ]
         rows_csv = []
-        for row in sc.tables.rows:
-            values = {c: tables[(row.label, factor, c)].rmse * 1e3 for c in sc.tables.controllers}
-            best = [min(values[c][j] for c in sc.tables.controllers) for j in (0, 1)]
+        for row in spec.rows:
+            values = {c: tables[(row.label, factor, c)].rmse * 1e3 for c in spec.controllers}
+            best = [min(values[c][j] for c in spec.controllers) for j in (0, 1)]
             cells = [row.label]
-            for c in sc.tables.controllers:
+            for c in spec.controllers:
                 paper = _paper_value(row, factor, c)
                 mark = row.marks.get(factor, {}).get(c, "")
                 for j in (0, 1):
@@ -353,7 +357,7 @@ def _write_tables(out: Path, sc: Scenario, tables) -> list[Path]:
                                      "" if paper is None else paper[j], mark if j == 0 else ""])
             lines.append("| " + " | ".join(cells) + " |")
         notes = [f"† {row.label}, {labels.get(c, c)}: {text}"
-                 for row in sc.tables.rows for c, text in row.marks.get(factor, {}).items()]
+                 for row in spec.rows for c, text in row.marks.get(factor, {}).items()]
         if notes:
             lines += [""] + notes
         md = out / f"table{number}.md"
@@ -402,8 +406,9 @@ def _write_summary(out: Path, sc: Scenario, report: Report, duration: float | No
     if duration:
         lines += [f"**Smoke run: every run was shortened to {duration:g} s; the numbers below are "
                   "not the paper's experiment.**", ""]
-    if report.rows:
-        baselines = [c for c in sc.tables.controllers if not c.startswith("fxtsmc_rbf")]
+    spec = sc.tables
+    if report.rows and spec is not None:
+        baselines = [c for c in spec.controllers if not c.startswith("fxtsmc_rbf")]
         lines += ["## The paper's claim, measured", "",
                   "Rows of Tables 2-3 where the controller has the lowest RMSE on both joints "
                   f"against {', '.join(labels[c] for c in baselines)}:",
@@ -413,11 +418,11 @@ def _write_summary(out: Path, sc: Scenario, report: Report, duration: float | No
         lines.append("")
         lines += ["## Lowest RMSE per row", "", "| Table | Parameters | lowest e1 | lowest e2 |",
                   "|---|---|---|---|"]
-        for number, factor in zip((2, 3), sc.tables.factors):
-            for row in sc.tables.rows:
+        for number, factor in zip((2, 3), spec.factors):
+            for row in spec.rows:
                 cells = []
                 for j in (0, 1):
-                    best = min(sc.tables.controllers,
+                    best = min(spec.controllers,
                                key=lambda c: report.tables[(row.label, factor, c)].rmse[j])
                     value = report.tables[(row.label, factor, best)].rmse[j] * 1e3
                     cells.append(f"{labels[best]} ({_fmt(value / 1e3)} rad)")
@@ -430,6 +435,8 @@ def _write_summary(out: Path, sc: Scenario, report: Report, duration: float | No
               "|---|---|---|---|---|---|---|---|"]
     for name, outcome in report.section51.items():
         result = outcome.result
+        if result is None:
+            continue
         paper = PAPER_WALL_TIME.get(name if name in PAPER_WALL_TIME else name.split("_residual")[0])
         if outcome.diverged:
             lines.append(f"| {labels[name]} | diverged: {outcome.diverged} |||||||")

@@ -221,19 +221,19 @@ class PlantSpec:
 
     def build(self, nominal: RobotModel):
         """The plant: a perturbed (and possibly time-varying) copy of ``nominal``."""
-        plant = nominal
+        robot = nominal
         for link, factor in self.mass_scale.items():
-            plant = scale_link_mass(plant, link, factor)
+            robot = scale_link_mass(robot, link, factor)
         for link, factor in self.length_scale.items():
-            plant = scale_link_length(plant, link, factor)
+            robot = scale_link_length(robot, link, factor)
         for payload in self.payloads:
-            plant = add_payload(plant, payload["link"], payload["mass"], payload["com"])
+            robot = add_payload(robot, payload["link"], payload["mass"], payload["com"])
         if self.mass_ramp:
             ramp = self.mass_ramp
-            plant = TimeVaryingMass(
-                plant, ramp["link"], LinearRamp(ramp["start"], ramp["end"], ramp["t0"], ramp["t1"])
+            return TimeVaryingMass(
+                robot, ramp["link"], LinearRamp(ramp["start"], ramp["end"], ramp["t0"], ramp["t1"])
             )
-        return plant
+        return robot
 
     def describe(self) -> str:
         """A short text for reports."""
@@ -471,7 +471,8 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     duration = run.number("duration", low=0.0, strict_low=True)
     dt = run.number("dt", 1e-3, low=0.0, strict_low=True, high=0.1)
     substeps = run.integer("substeps", 1, low=1)
-    window = run.numbers("metric_window", None, length=2)
+    numbers = run.numbers("metric_window", None, length=2)
+    window = (numbers[0], numbers[1]) if numbers else None
     error_bound = run.number("error_bound", math.pi, low=0.0, strict_low=True)
     run.done()
 
@@ -592,7 +593,7 @@ def _read_plant(table: _Table) -> PlantSpec:
             "t0": r.number("t0", low=0.0),
             "t1": r.number("t1", low=0.0),
         }
-        if not ramp["t1"] > ramp["t0"]:
+        if not r.data["t1"] > r.data["t0"]:
             raise r.error("t1", f"must be > t0 ({ramp['t0']}), got {ramp['t1']}")
         r.done()
     table.done()
@@ -608,6 +609,10 @@ def _read_disturbance(table: _Table):
         disturbance = StepDisturbance(table.numbers("torque"), table.number("t0", 0.0, low=0.0))
     table.done()
     return disturbance
+
+
+def _pair(values: tuple[float, ...]) -> tuple[float, float]:
+    return values[0], values[1]
 
 
 def _read_tables(table: _Table, controller_names: list[str]) -> Tables:
@@ -626,7 +631,7 @@ def _read_tables(table: _Table, controller_names: list[str]) -> Tables:
         marks: dict[float, dict[str, str]] = {}
         for key, factor in (("paper_decrease", 0.9), ("paper_increase", 1.1)):
             values = item.table(key)
-            paper[factor] = {c: values.numbers(c, length=2) for c in list(values.data)}
+            paper[factor] = {c: _pair(values.numbers(c, length=2)) for c in list(values.data)}
             values.done()
         for key, factor in (("paper_decrease_marks", 0.9), ("paper_increase_marks", 1.1)):
             note = item.table(key)

@@ -18,6 +18,7 @@ from dataclasses import dataclass
 from typing import Any, Protocol
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .controllers.base import Controller
 from .errors import InvalidParameter, SimulationDiverged
@@ -103,8 +104,8 @@ def simulate(
     reference: Reference,
     *,
     duration: float,
-    q0: Sequence[float] | None = None,
-    v0: Sequence[float] | None = None,
+    q0: ArrayLike | None = None,
+    v0: ArrayLike | None = None,
     substeps: int = 1,
     disturbances: Sequence[Disturbance] = (),
     noise: MeasurementNoise | None = None,
@@ -191,7 +192,7 @@ def simulate(
         t = k * dt
         record_q[k] = q
         record_v[k] = v
-        if rng is not None:
+        if rng is not None and noise is not None:
             q_meas = q + rng.normal(0.0, noise.position_std, n)
             v_meas = v + rng.normal(0.0, noise.velocity_std, n)
         else:

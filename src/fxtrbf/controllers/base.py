@@ -196,7 +196,7 @@ class Controller(ABC):
     def save_state(self, path: str | Path) -> Path:
         """Write :meth:`get_state` to a ``.npz`` file."""
         path = Path(path)
-        np.savez(path, **self.get_state())
+        np.savez(path, **self.get_state())  # type: ignore[arg-type]  # numpy stub: allow_pickle
         return path
 
     def load_state(self, path: str | Path) -> None:
