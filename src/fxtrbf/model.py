@@ -421,10 +421,6 @@ class RobotModel:
         """``(pinocchio.aba, model, data)`` for integrators that call ABA in a tight loop."""
         return pin.aba, self._model, self._data
 
-    def _aba(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
-        """Rigid-body forward dynamics without friction (for integrators that add it)."""
-        return pin.aba(self._model, self._data, q, v, tau)
-
     def _inverse_dynamics(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
         return pin.rnea(self._model, self._data, q, v, a) + self._friction * v
 

@@ -168,7 +168,9 @@ class RBFNetwork:
 
     def kernel_arguments(self) -> dict:
         """The network's arrays for :func:`fxtrbf.kernels.fixed_time_tick` (weights live)."""
-        leak = {"none": 0, "sigma": 1, "e": 2}[self.params.leakage]
+        from .kernels import LEAK_E, LEAK_NONE, LEAK_SIGMA
+
+        leak = {"none": LEAK_NONE, "sigma": LEAK_SIGMA, "e": LEAK_E}[self.params.leakage]
         return {"input_map": np.vstack([self.offset, 1.0 / self.scale]), "centres": self.centres,
                 "inv_two_b2": self._inv_two_b2, "weights": self.weights, "rate": self._rate,
                 "leak": leak, "sigma": self.params.sigma}
