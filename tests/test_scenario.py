@@ -9,11 +9,13 @@ from fxtrbf.perturb import TimeVaryingMass
 from fxtrbf.scenario import load_scenario, packaged_scenarios, scenario_path
 
 
-def test_packaged_scenarios_load():
-    assert "section5" in packaged_scenarios()
+def test_packaged_scenarios_load_and_run():
+    assert {"section5", "ur5_payload"} <= set(packaged_scenarios())
     for name in packaged_scenarios():
         scenario = load_scenario(name)
-        assert scenario.controllers
+        for spec in scenario.controllers:
+            result = scenario.run(spec.name, duration=0.2)
+            assert len(result) == 200 and np.all(np.isfinite(result.q)), (name, spec.name)
 
 
 def test_section5_describes_the_paper_case():
