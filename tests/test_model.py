@@ -9,7 +9,7 @@ import yourdfpy
 from fxtrbf import closed_form
 from fxtrbf.errors import InvalidState, LinkNotFound, ModelError, RobotNotFound
 from fxtrbf.model import RobotModel
-from fxtrbf.paper_arm import TwoLinkParameters, paper_arm, paper_arm_urdf
+from fxtrbf.paper_arm import TwoLinkParameters, paper_arm, paper_arm_urdf, write_paper_arm_urdf
 
 from .conftest import random_states
 
@@ -17,8 +17,11 @@ ROOT = Path(__file__).resolve().parents[1]
 TABLE1 = TwoLinkParameters()
 
 
-def test_committed_urdf_is_what_the_code_writes():
-    assert (ROOT / "urdf" / "paper_arm.urdf").read_text() == paper_arm_urdf()
+def test_committed_urdf_is_what_the_code_writes(tmp_path):
+    written = write_paper_arm_urdf(tmp_path / "arm.urdf")
+    assert (ROOT / "urdf" / "paper_arm.urdf").read_text() == written.read_text() == paper_arm_urdf()
+    heavier = paper_arm_urdf(TwoLinkParameters(m2=10.0))
+    assert '<mass value="10.0"/>' in heavier and heavier != paper_arm_urdf()
 
 
 def test_committed_urdf_validates_with_yourdfpy():

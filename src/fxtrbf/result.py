@@ -80,11 +80,6 @@ class Result:
     def __len__(self) -> int:
         return len(self.t)
 
-    def truncated(self, count: int) -> Result:
-        """The first ``count`` samples (used for the partial record of a diverged run)."""
-        arrays = {name: getattr(self, name)[:count] for name in _ARRAYS}
-        return Result(**arrays, metadata=dict(self.metadata))
-
     # ------------------------------------------------------------------ files
     def save(self, path: str | Path, *, overwrite: bool = False) -> Path:
         """Write ``PATH.npz`` (arrays) and ``PATH.json`` (metadata); returns the ``.npz`` path.
