@@ -164,3 +164,17 @@ def test_ctrl_c_ends_live_playback_and_frees_the_server(paper_run, tmp_path):
     time.sleep(0.5)
     with pytest.raises(urllib.error.URLError):
         urllib.request.urlopen(url, timeout=5)
+
+
+def test_stl_normals_are_recomputed_when_the_file_has_none(tmp_path):
+    record = np.dtype([("normal", "<f4", 3), ("vertices", "<f4", (3, 3)), ("attribute", "<u2")])
+    faces = np.zeros(2, dtype=record)
+    faces["vertices"][0] = [[0, 0, 0], [1, 0, 0], [0, 1, 0]]  # normal +z
+    faces["vertices"][1] = [[0, 0, 0], [0, 0, 1], [1, 0, 0]]  # normal +y
+    path = tmp_path / "zero_normals.stl"
+    path.write_bytes(b"\0" * 80 + np.uint32(2).tobytes() + faces.tobytes())
+    fixed = np.frombuffer(playback.stl_with_normals(str(path))[84:], dtype=record)
+    np.testing.assert_allclose(fixed["normal"], [[0, 0, 1], [0, 1, 0]], atol=1e-7)
+    np.testing.assert_array_equal(fixed["vertices"], faces["vertices"])
+    path.write_bytes(b"\0" * 80 + np.uint32(2).tobytes() + fixed.tobytes())
+    assert playback.stl_with_normals(str(path)) is None  # already has normals: left alone

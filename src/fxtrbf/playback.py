@@ -84,11 +84,13 @@ class _Scene:
         # collision meshes carry no colour (they would draw black): give them a light grey
         colour = None if geometry == "visual" else [0.75, 0.75, 0.8, 1.0]
         self.arm.loadViewerModel(rootNodeName="arm", visual_color=colour)
+        _reload_stl_with_normals(self.arm, colour)
         self.ghost = None
         if ghost:
             self.ghost = MeshcatVisualizer(model, shown, shown)
             self.ghost.initViewer(viewer=viewer)
             self.ghost.loadViewerModel(rootNodeName="ghost", visual_color=[0.6, 0.6, 0.6, 0.3])
+            _reload_stl_with_normals(self.ghost, [0.6, 0.6, 0.6, 0.3])
         self.geometry_type = pin.GeometryType.VISUAL
         self._draw_paths(result)
         self._set_camera(result)
@@ -145,6 +147,52 @@ class _Scene:
         marker = np.eye(4)
         marker[:3, 3] = result.ee_reference[k]
         target["overlays/target"].set_transform(marker)
+
+
+def stl_with_normals(path: str) -> bytes | None:
+    """A binary STL file with its face normals computed, or None if it needs no fix.
+
+    Some URDF packages ship STL meshes whose stored normals are all zero (UR5's collision meshes);
+    three.js lights them as black. Normals are recomputed from the vertices (right-hand rule).
+    ASCII STL files are left alone.
+    """
+    data = Path(path).read_bytes()
+    if len(data) < 84 or data[:5].lower() == b"solid" and b"facet" in data[:512]:
+        return None
+    count = int(np.frombuffer(data[80:84], dtype="<u4")[0])
+    record = np.dtype([("normal", "<f4", 3), ("vertices", "<f4", (3, 3)), ("attribute", "<u2")])
+    if len(data) < 84 + count * record.itemsize:
+        return None
+    faces = np.frombuffer(data[84:84 + count * record.itemsize], dtype=record).copy()
+    if np.any(faces["normal"] != 0):
+        return None
+    v = faces["vertices"].astype(float)
+    normals = np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0])
+    length = np.linalg.norm(normals, axis=1, keepdims=True)
+    faces["normal"] = np.divide(normals, length, out=np.zeros_like(normals), where=length > 0)
+    return data[:84] + faces.tobytes()
+
+
+def _reload_stl_with_normals(visualizer, colour) -> None:
+    """Replace the STL meshes that would render black by copies with normals (same material)."""
+    import io
+
+    import meshcat.geometry as g
+    import pinocchio as pin
+
+    for obj in visualizer.visual_model.geometryObjects:
+        path = str(obj.meshPath)
+        if not path.lower().endswith(".stl"):
+            continue
+        contents = stl_with_normals(path)
+        if contents is None:
+            continue
+        rgba = colour if colour is not None else list(obj.meshColor)
+        rgb = [int(255 * float(c)) for c in rgba[:3]]
+        material = g.MeshPhongMaterial(color=(rgb[0] << 16) + (rgb[1] << 8) + rgb[2],
+                                       transparent=float(rgba[3]) < 1.0, opacity=float(rgba[3]))
+        node = visualizer.viewer[visualizer.getViewerNodeName(obj, pin.GeometryType.VISUAL)]
+        node.set_object(g.StlMeshGeometry.from_stream(io.BytesIO(contents)), material)
 
 
 def _viewer():
