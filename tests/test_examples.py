@@ -43,3 +43,12 @@ def test_readme_starts_with_the_two_commands():
     ci = (ROOT / ".ci" / "run").read_text()
     assert 'pip install -q -e ".[test]"' in ci and "python -m pytest" in ci
     assert 'pip install -e ".[test]"' in commands[1] and "python -m pytest" in commands[1]
+
+
+def test_every_relative_link_in_the_docs_resolves():
+    broken = []
+    for page in [*ROOT.glob("*.md"), *(ROOT / "docs").rglob("*.md")]:
+        for link in re.findall(r"\]\(([^)#]+)", page.read_text()):
+            if not link.startswith("http") and not (page.parent / link).exists():
+                broken.append(f"{page.relative_to(ROOT)} -> {link}")
+    assert not broken, broken
