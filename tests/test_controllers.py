@@ -266,6 +266,8 @@ def test_bad_state_to_a_controller(paper_arm):
         controller(0.0, [np.nan, 0.0], zero, zero, zero, zero)
     with pytest.raises(InvalidState, match="shape"):
         controller(0.0, zero, [0.0], zero, zero, zero)
+    with pytest.raises(InvalidState, match="finite time"):
+        controller(float("nan"), zero, zero, zero, zero, zero)
 
 
 def test_bad_period(paper_arm):

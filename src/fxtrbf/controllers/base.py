@@ -124,6 +124,8 @@ class Controller(ABC):
             qdd_d: Reference acceleration [rad/s^2].
         """
         n = self.model.n
+        if not (isinstance(t, (int, float)) and math.isfinite(t)):
+            raise InvalidState(f"t must be a finite time in seconds, got {t!r}")
         args = [check_vector(name, x, n, owner=self.model.name)
                 for name, x in (("q", q), ("v", v), ("q_d", q_d), ("qd_d", qd_d), ("qdd_d", qdd_d))]
         return self.step(float(t), *args)
