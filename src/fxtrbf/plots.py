@@ -73,7 +73,8 @@ def end_effector_path(results: Mapping[str, Result]):
     return figure
 
 
-def time_series(results: Mapping[str, Result], quantity: str, index: int, *, title: str = ""):
+def time_series(results: Mapping[str, Result], quantity: str, index: int, *, title: str = "",
+                with_error: bool | None = None):
     """Figs. 6-12, 14-17: one joint (or axis) against time, with its reference if it has one.
 
     Args:
@@ -81,25 +82,46 @@ def time_series(results: Mapping[str, Result], quantity: str, index: int, *, tit
         quantity: ``"q"``, ``"v"``, ``"tau"``, ``"e"``, ``"s"`` or ``"ee"`` (end-effector axis).
         index: Joint index (or axis 0/1/2 for ``"ee"``).
         title: Figure title.
+        with_error: Add a lower panel with the deviation from the reference, where tracking
+            errors are too small to see on the upper one (default: for quantities that have a
+            reference).
     """
     plt = _pyplot()
     units = {"q": "rad", "v": "rad/s", "tau": "N m", "e": "rad", "s": "rad/s", "ee": "m"}
     names = {"q": "angle q", "v": "velocity qd", "tau": "torque tau", "e": "error e",
              "s": "sliding variable s", "ee": "position"}
     references = {"q": "q_d", "v": "qd_d", "ee": "ee_reference"}
-    figure, ax = plt.subplots(figsize=(7, 3.4))
+    reference = references.get(quantity)
+    if with_error is None:
+        with_error = reference is not None
+    if with_error and reference is not None:
+        figure, (ax, lower) = plt.subplots(2, 1, figsize=(7, 5.0), sharex=True,
+                                           gridspec_kw={"height_ratios": [2, 1]})
+    else:
+        figure, ax = plt.subplots(figsize=(7, 3.4))
+        lower = None
     first = next(iter(results.values()))
-    if quantity in references:
+    if reference is not None:
         k = _thin(len(first))
-        ax.plot(first.t[k], getattr(first, references[quantity])[k, index], **_REFERENCE_STYLE)
+        ax.plot(first.t[k], getattr(first, reference)[k, index], **_REFERENCE_STYLE)
     for (label, result), style in zip(results.items(), _styles(len(results))):
         k = _thin(len(result))
-        ax.plot(result.t[k], getattr(result, quantity)[k, index], label=label, **style)
+        values = getattr(result, quantity)[:, index]
+        ax.plot(result.t[k], values[k], label=label, **style)
+        if lower is not None and reference is not None:
+            deviation = values - getattr(result, reference)[:, index]
+            lower.plot(result.t[k], deviation[k], label=label, **style)
     axis = "xyz"[index] if quantity == "ee" else str(index + 1)
-    ax.set(xlabel="time [s]", ylabel=f"{names[quantity]}{'' if quantity == 'ee' else '_'}{axis} "
-           f"[{units[quantity]}]", title=title)
-    ax.grid(alpha=0.3)
+    name = f"{names[quantity]}{'' if quantity == 'ee' else '_'}{axis}"
+    ax.set(ylabel=f"{name} [{units[quantity]}]", title=title)
     ax.legend(loc="best", fontsize=8)
+    ax.grid(alpha=0.3)
+    if lower is not None:
+        lower.set(xlabel="time [s]", ylabel=f"deviation [{units[quantity]}]")
+        lower.grid(alpha=0.3)
+        lower.ticklabel_format(axis="y", style="sci", scilimits=(-2, 2))
+    else:
+        ax.set_xlabel("time [s]")
     return figure
 
 
