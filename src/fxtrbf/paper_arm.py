@@ -26,9 +26,6 @@ if TYPE_CHECKING:
 
 Convention = Literal["rigid", "paper"]
 
-#: Gravity of the paper's arm in the base frame [m/s^2]: 9.81 along -y.
-PAPER_GRAVITY = (0.0, -9.81, 0.0)
-
 
 @dataclass(frozen=True)
 class TwoLinkParameters:

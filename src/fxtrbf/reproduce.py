@@ -17,9 +17,8 @@ import sys
 import time
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
@@ -30,9 +29,6 @@ from .scenario import PlantSpec, Scenario, load_scenario
 
 #: The paper's reported wall time of one simulation [s] (Section 5.2, MATLAB).
 PAPER_WALL_TIME = {"fxtsmc_rbf": 35.86, "fxtsmc": 21.56, "smc": 8.28}
-
-#: The files reproduce writes (figures are listed by :func:`_figures`).
-TABLE_FILES = ("table2.md", "table2.csv", "table3.md", "table3.csv", "summary.md")
 
 
 @dataclass(frozen=True)
@@ -55,7 +51,6 @@ class RunOutcome:
     wall_time: float
     diverged: str = ""
     result: Result | None = None
-    extra: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass

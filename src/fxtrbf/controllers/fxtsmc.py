@@ -125,6 +125,7 @@ class FixedTimeSMC(Controller):
         self.fast = fast
         self._out = np.zeros((kernels.N_OUT, n))  # the kernel's outputs; rows are views below
         self._s, self._a_ref, self._partial, self._estimate = self._out
+        self._phi = np.zeros(0)  # RBF features (none without a network)
         self._arguments: tuple | None = None  # the kernel's arguments, built on first use
         phi = g.boundary_layer
         if phi > 0:
@@ -204,5 +205,3 @@ class FixedTimeSMC(Controller):
         s, a_ref, robust, estimate = self._equations(q, v, q_d, qd_d, qdd_d)
         self.sliding_variable = s
         return self._combine(q, v, a_ref, robust, estimate)
-
-    _phi = np.zeros(0)
