@@ -39,9 +39,9 @@ from fxtrbf import (
     load_scenario,
     simulate,
 )
-from fxtrbf.kernels import warm_up
-from fxtrbf.reproduce import PAPER_WALL_TIME
-from fxtrbf.track import default_sinusoid, joint_centre
+from fxtrbf.app.reproduce import PAPER_WALL_TIME
+from fxtrbf.jit import warm_up
+from fxtrbf.reference import default_sinusoid, joint_centre
 
 COMMAND = "python benchmarks/run.py"
 
@@ -152,7 +152,7 @@ def panda_second(repeat: int) -> dict:
 
 def reproduce_command(repeat: int) -> dict:
     samples, peaks = [], []
-    exe = shutil.which("fxtrbf") or f"{sys.executable} -m fxtrbf.cli"
+    exe = shutil.which("fxtrbf") or f"{sys.executable} -m fxtrbf.app.cli"
     for _ in range(repeat):
         with tempfile.TemporaryDirectory() as folder:
             start = time.perf_counter()

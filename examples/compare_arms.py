@@ -13,8 +13,10 @@ from pathlib import Path
 import numpy as np
 
 from fxtrbf import RBFParameters, RobotModel, SimulationDiverged, simulate
+from fxtrbf.app.track import compare, metrics_table
 from fxtrbf.controllers import FixedTimeGains, FixedTimeSMCRBF
-from fxtrbf.track import compare, default_sinusoid, metrics_table, payload_plant
+from fxtrbf.perturb import payload_plant
+from fxtrbf.reference import default_sinusoid
 
 parser = argparse.ArgumentParser()
 parser.add_argument("--duration", type=float, default=10.0, help="simulated time per run [s]")

@@ -7,7 +7,9 @@ import argparse
 from pathlib import Path
 
 from fxtrbf import RobotModel
-from fxtrbf.track import compare, default_sinusoid, metrics_table, payload_plant
+from fxtrbf.app.track import compare, metrics_table
+from fxtrbf.perturb import payload_plant
+from fxtrbf.reference import default_sinusoid
 
 parser = argparse.ArgumentParser()
 parser.add_argument("--duration", type=float, default=8.0, help="simulated time [s]")

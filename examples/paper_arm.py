@@ -12,7 +12,7 @@ parser = argparse.ArgumentParser()
 parser.add_argument("--duration", type=float, default=None, help="shorten the run [s]")
 args = parser.parse_args()
 
-scenario = load_scenario("section5")  # fxtrbf/scenarios/section5.toml: every choice documented
+scenario = load_scenario("section5")  # fxtrbf/app/scenarios/section5.toml: every choice documented
 window = scenario.metric_window if args.duration is None else None
 for name in ("fxtsmc_rbf", "fxtsmc", "smc"):
     result = scenario.run(name, duration=args.duration)

@@ -13,7 +13,7 @@ from pathlib import Path
 
 from fxtrbf import FixedTimeSMCRBF, RobotModel, load_scenario, simulate
 from fxtrbf.playback import export_html
-from fxtrbf.track import default_sinusoid
+from fxtrbf.reference import default_sinusoid
 
 parser = argparse.ArgumentParser()
 parser.add_argument("--duration", type=float, default=25.0, help="simulated time per run [s]")

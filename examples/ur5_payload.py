@@ -6,7 +6,8 @@
 import argparse
 
 from fxtrbf import RobotModel, add_payload
-from fxtrbf.track import compare, default_sinusoid, metrics_table
+from fxtrbf.app.track import compare, metrics_table
+from fxtrbf.reference import default_sinusoid
 
 parser = argparse.ArgumentParser()
 parser.add_argument("--duration", type=float, default=10.0, help="simulated time [s]")

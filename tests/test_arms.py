@@ -6,17 +6,13 @@ import numpy as np
 import pytest
 
 from fxtrbf import metrics
+from fxtrbf.app.track import compare, metrics_table
+from fxtrbf.controllers import build_controller
 from fxtrbf.errors import InvalidParameter, LinkNotFound, ModelError
 from fxtrbf.model import RobotModel
-from fxtrbf.simulate import simulate
-from fxtrbf.track import (
-    ReferenceAdjusted,
-    compare,
-    default_sinusoid,
-    make_controller,
-    metrics_table,
-    payload_plant,
-)
+from fxtrbf.perturb import payload_plant
+from fxtrbf.reference import ReferenceAdjusted, default_sinusoid
+from fxtrbf.simulator import simulate
 
 
 @pytest.mark.parametrize("name", ["ur5", "panda", "z1"])
@@ -47,7 +43,7 @@ def test_reference_outside_the_limits_is_refused_by_simulate(ur5):
 
     reference = JointSinusoid(ur5.neutral(), 7.0, 0.1)
     with pytest.raises(InvalidParameter, match="position limit"):
-        simulate(ur5, make_controller("fxtsmc", ur5), reference, duration=5.0)
+        simulate(ur5, build_controller("fxtsmc", ur5), reference, duration=5.0)
 
 
 def test_continuous_joints_are_refused_by_name():
@@ -57,14 +53,14 @@ def test_continuous_joints_are_refused_by_name():
 
 def test_a_plant_too_stiff_for_the_step_is_refused():
     robot = RobotModel.load("xarm7")
-    controller = make_controller("fxtsmc", robot)
+    controller = build_controller("fxtsmc", robot)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         reference = default_sinusoid(robot)
     with pytest.raises(InvalidParameter, match=r"substeps >= 6"):
         simulate(robot, controller, reference, duration=0.1)
     softer = robot.with_friction(np.full(robot.n, 0.01))
-    result = simulate(softer, make_controller("fxtsmc", softer), reference, duration=0.5)
+    result = simulate(softer, build_controller("fxtsmc", softer), reference, duration=0.5)
     assert np.abs(result.e).max() < 1e-3
 
 

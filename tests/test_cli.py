@@ -2,7 +2,7 @@
 
 import pytest
 
-from fxtrbf.cli import main
+from fxtrbf.app.cli import main
 
 
 def test_reproduce_smoke_writes_its_files_and_refuses_to_overwrite(tmp_path, capsys):
@@ -16,7 +16,7 @@ def test_reproduce_smoke_writes_its_files_and_refuses_to_overwrite(tmp_path, cap
                  "figures/fig17_q2_increase.png", "results/section5_1_fxtsmc_rbf.npz"):
         assert (out / name).is_file(), name
     summary = (out / "summary.md").read_text()
-    assert "of 10 rows" in summary and "Smoke run" in summary
+    assert "of 10 cells" in summary and "Smoke run" in summary
     assert "0.53†" in (out / "table2.md").read_text()
     assert main(["reproduce", "--out", str(out), "--duration", "0.3", "--quiet", "--no-html"]) == 2
     assert "already holds a reproduction" in capsys.readouterr().err

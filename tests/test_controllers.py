@@ -13,13 +13,13 @@ from fxtrbf.controllers import (
     FixedTimeSMCRBF,
     SlidingModeControl,
     TorqueSaturationWarning,
-    unit_direction,
 )
 from fxtrbf.errors import InvalidParameter, InvalidState, SimulationDiverged
 from fxtrbf.model import RobotModel
 from fxtrbf.rbf import RBFParameters
+from fxtrbf.reaching import unit_direction
 from fxtrbf.reference import QuinticMove
-from fxtrbf.simulate import simulate
+from fxtrbf.simulator import simulate
 
 Q_HOLD = np.array([0.3, 0.6])
 
@@ -130,7 +130,7 @@ def _lyapunov_run(robot, sign, steps=3000, dt=1e-4):
         w_tilde = w_star - controller.network.weights
         s = controller.surface.evaluate(q - Q_HOLD, v)[0]
         values.append(0.5 * s @ robot.mass(q) @ s + 0.5 * np.sum(w_tilde**2) / 2.0)
-        tau = controller.step(k * dt, q, v, Q_HOLD, zero, zero) + w_star.T @ phi
+        tau = controller.step(k * dt, q, v, Q_HOLD, zero, zero).torque + w_star.T @ phi
         a = robot.forward_dynamics(q, v, tau)
         v = v + dt * a
         q = q + dt * v
@@ -168,8 +168,7 @@ def test_no_nan_at_s_0_e_0_and_e_mu(paper_arm, controller_type, e):
     q_d = Q_HOLD.copy()
     q = q_d + e
     v = np.zeros(2)
-    with np.errstate(divide="raise", invalid="raise"):
-        tau = controller(0.0, q, v, q_d, v, v)
+    tau = controller(0.0, q, v, q_d, v, v)  # tests/test_uncompiled.py: no division by zero
     assert np.all(np.isfinite(tau))
 
 
@@ -177,7 +176,7 @@ def test_s_is_zero_on_the_reference_and_the_robust_term_vanishes(paper_arm):
     controller = FixedTimeSMC(paper_arm, FixedTimeGains(boundary_layer=0.0))
     zero = np.zeros(2)
     tau = controller(0.0, Q_HOLD, zero, Q_HOLD, zero, zero)
-    np.testing.assert_allclose(controller.sliding_variable, 0.0)
+    np.testing.assert_allclose(controller.last_output.sliding_variable, 0.0)
     np.testing.assert_allclose(tau, paper_arm.gravity(Q_HOLD), atol=1e-12)
 
 
@@ -185,6 +184,8 @@ def test_unit_direction_with_and_without_boundary_layer():
     s = np.array([3e-3, 4e-3])
     np.testing.assert_allclose(unit_direction(s, 0.0), [0.6, 0.8])
     np.testing.assert_allclose(unit_direction(s, 0.05), s / 0.05)
+    np.testing.assert_allclose(unit_direction(s, 0.05, "add"), s / (0.005 + 0.05))
+    np.testing.assert_allclose(unit_direction(10 * s, 0.01), [0.6, 0.8])  # outside the layer
     np.testing.assert_allclose(unit_direction(np.zeros(2), 0.0), 0.0)
 
 
@@ -194,8 +195,8 @@ def test_saturation_clips_warns_and_counts(paper_arm):
     with pytest.warns(TorqueSaturationWarning, match="joint1"):
         tau = controller(0.0, Q_HOLD + 3.0, zero, Q_HOLD, zero, zero)
     assert np.all(np.abs(tau) <= paper_arm.effort_limit)
-    assert controller.saturated and controller.saturated_ticks == 1
-    assert np.abs(controller.commanded_torque[0]) > paper_arm.effort_limit[0]
+    assert controller.last_output.saturated and controller.saturated_ticks == 1
+    assert np.abs(controller.last_output.commanded[0]) > paper_arm.effort_limit[0]
     controller.reset()
     assert controller.saturated_ticks == 0
 
@@ -210,6 +211,7 @@ def test_weights_can_be_saved_and_restored(paper_arm, tmp_path):
     np.testing.assert_array_equal(other.weights, weights)
     zero = np.zeros(2)
     q = Q_HOLD + 0.01
+    controller.set_state(controller.get_state())  # a restored state restarts the clock
     np.testing.assert_allclose(other(0.0, q, zero, Q_HOLD, zero, zero),
                                controller(0.0, q, zero, Q_HOLD, zero, zero))
     with pytest.raises(InvalidParameter, match="shape"):

@@ -1,6 +1,7 @@
 """meshcat playback: the HTML replay and the live viewer, checked in headless chromium."""
 
 import dataclasses
+import re
 import shutil
 import socket
 import subprocess
@@ -15,7 +16,7 @@ from fxtrbf.errors import OutputExists, ResultFileError
 from fxtrbf.model import RobotModel
 from fxtrbf.reference import JointSinusoid, TwoLinkCircle
 from fxtrbf.result import Result
-from fxtrbf.simulate import simulate
+from fxtrbf.simulator import simulate
 
 CHROMIUM = shutil.which("chromium")
 needs_chromium = pytest.mark.skipif(CHROMIUM is None, reason="Debian's chromium is not installed")
@@ -45,9 +46,18 @@ def screenshot(url, budget_ms, path):
     return (imread(path)[..., :3] * 255).astype(int)
 
 
+def colour_mask(image, rgb, tolerance=45):
+    return np.abs(image - np.array(rgb)).max(axis=2) < tolerance
+
+
 def colour_fraction(image, rgb, tolerance=45):
-    distance = np.abs(image - np.array(rgb)).max(axis=2)
-    return float(np.mean(distance < tolerance))
+    return float(np.mean(colour_mask(image, rgb, tolerance)))
+
+
+def arm_moved(first, second):
+    """The arm's pixels differ (the caption's clock changes too, so whole images always do)."""
+    masks = [colour_mask(image, ARM_BLUE) | colour_mask(image, ARM_ORANGE) for image in (first, second)]
+    return np.mean(masks[0] != masks[1]) > 1e-4
 
 
 def test_frame_sampling_is_at_the_stated_rate(paper_run):
@@ -74,7 +84,54 @@ def test_html_replay_renders_the_arm_and_it_moves(paper_run, tmp_path):
     for image in (early, late):
         assert colour_fraction(image, ARM_BLUE) > 1e-4
         assert colour_fraction(image, ARM_ORANGE) > 1e-4
-    assert np.mean(np.abs(early - late) > 30) > 1e-4
+    assert arm_moved(early, late)
+
+
+def _title(text):
+    return re.search(r"<title>(.*?)</title>", text, flags=re.S).group(1)
+
+
+def test_replay_is_titled_and_captioned_with_robot_controller_plant_and_timing(paper_run, tmp_path):
+    text = playback.export_html(paper_run, tmp_path / "replay.html").read_text()
+    assert "<title>MeshCat</title>" not in text and text.count("<title>") == 1
+    title = _title(text)
+    caption = text[text.index('<div id="fxtrbf-caption"'):]
+    caption = caption[:caption.index("</div>")]
+    for part in ("paper_arm", paper_run.metadata["controller"], paper_run.metadata["plant"],
+                 "2.5 s run", "control period 1 ms"):
+        assert part in title and part in caption, part
+    assert 'id="fxtrbf-clock"' in caption and "position: absolute" in caption
+
+
+def test_caption_prefers_labels_and_escapes_its_text():
+    run = Result(**{name: np.zeros((3, 2)) for name in ("q", "v", "q_d", "qd_d", "qdd_d", "tau",
+                                                      "tau_commanded", "s")},
+                 t=np.array([0.5, 1.0, 1.5]), weight_norm=np.zeros(3), ee=np.zeros((3, 3)),
+                 ee_reference=np.zeros((3, 3)), saturated=np.zeros(3, bool),
+                 metadata={"controller": "fxtsmc", "controller_label": "<b>A&B</b>", "dt": 0.5,
+                           "plant": "plant", "plant_description": 'm2 "x1.1"'})
+    title, lines = playback.caption(run, "arm<1>", ghost=False)
+    assert "<b>A&B</b>" in title and "fxtsmc" not in title and 'm2 "x1.1"' in title
+    assert "1.5 s run, control period 500 ms" in lines
+    assert not any("grey" in line for line in lines)
+    page = playback.with_caption("<html><head><title>MeshCat</title></head><body></body></html>",
+                                 title, lines, start=0.5)
+    assert "<b>A&B</b>" not in page and "arm<1>" not in page and 'm2 "x1.1"' not in page
+    assert "&lt;b&gt;A&amp;B&lt;/b&gt;" in _title(page) and "arm&lt;1&gt;" in page
+    assert page.index("fxtrbf-caption") < page.index("</body>")
+    assert "t = 0.50 s" in page
+
+
+@needs_chromium
+def test_caption_is_visible_and_leaves_the_arm_in_view(paper_run, tmp_path):
+    path = playback.export_html(paper_run, tmp_path / "replay.html")
+    image = screenshot(path.as_uri(), 1000, tmp_path / "captioned.png")
+    box = image[14:24, 14:120]  # inside the caption's first line, top left
+    assert np.mean(box.min(axis=2) > 200) > 0.3  # a light box (the sky is darker) ...
+    assert np.mean(box.max(axis=2) < 90) > 0.05  # ... with dark text on it
+    rows = np.flatnonzero(image[:, 12].min(axis=1) > 200)  # the box's left margin
+    assert rows.size and rows.max() < 0.3 * len(image)  # compact, at the top: the arm is in the middle
+    assert colour_fraction(image, ARM_BLUE) > 1e-4 and colour_fraction(image, ARM_ORANGE) > 1e-4
 
 
 def _at(result, k):
@@ -98,7 +155,7 @@ def test_live_viewer_renders_and_moves(paper_run, tmp_path):
         playback._close(viewer)
     for image in (first, second):
         assert colour_fraction(image, ARM_BLUE) > 1e-4
-    assert np.mean(np.abs(first - second) > 30) > 1e-4
+    assert arm_moved(first, second)
 
 
 def test_a_busy_port_is_handled():
@@ -146,7 +203,7 @@ def test_ctrl_c_ends_live_playback_and_frees_the_server(paper_run, tmp_path):
 
     path = paper_run.save(tmp_path / "run")
     process = subprocess.Popen(
-        [sys.executable, "-m", "fxtrbf.cli", "play", str(path), "--wait", "60"],
+        [sys.executable, "-m", "fxtrbf.app.cli", "play", str(path), "--wait", "60"],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )
     try:

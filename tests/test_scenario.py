@@ -4,9 +4,9 @@
 import numpy as np
 import pytest
 
+from fxtrbf.app.scenario import load_scenario, packaged_scenarios, scenario_path
 from fxtrbf.errors import InvalidScenario
 from fxtrbf.perturb import TimeVaryingMass
-from fxtrbf.scenario import load_scenario, packaged_scenarios, scenario_path
 
 
 def test_packaged_scenarios_load_and_run():

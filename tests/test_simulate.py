@@ -1,26 +1,22 @@
-"""The closed-loop simulator: tracking, substeps, divergence, results on disk, fast = plain."""
+"""The closed-loop simulator: tracking, substeps, divergence, results on disk."""
 
 import json
-import warnings
 
 import numpy as np
 import pytest
 
-from fxtrbf import metrics
+from fxtrbf import MeasurementNoise, SinusoidalDisturbance, metrics, simulate
+from fxtrbf.app.scenario import load_scenario
 from fxtrbf.controllers import (
     FixedTimeGains,
     FixedTimeSMC,
     FixedTimeSMCRBF,
     SlidingModeControl,
-    TorqueSaturationWarning,
 )
 from fxtrbf.errors import InvalidParameter, OutputExists, ResultFileError, SimulationDiverged
-from fxtrbf.perturb import LinearRamp, TimeVaryingMass, scale_link_mass
-from fxtrbf.rbf import RBFParameters
-from fxtrbf.reference import JointSinusoid, QuinticMove, TwoLinkCircle
+from fxtrbf.perturb import LinearRamp, TimeVaryingMass
+from fxtrbf.reference import QuinticMove, TwoLinkCircle
 from fxtrbf.result import Result
-from fxtrbf.scenario import load_scenario
-from fxtrbf.simulate import MeasurementNoise, SinusoidalDisturbance, simulate
 
 SHORT_CIRCLE = TwoLinkCircle(hold=0.5, duration=3.0)
 
@@ -73,73 +69,6 @@ def test_disturbance_and_noise_are_applied_and_seeded(paper_arm):
 def test_mismatched_joint_counts(paper_arm, ur5):
     with pytest.raises(InvalidParameter, match="same number of joints"):
         simulate(ur5, FixedTimeSMC(paper_arm), SHORT_CIRCLE, duration=1.0)
-
-
-@pytest.mark.parametrize("make", [
-    lambda m: FixedTimeSMC(m, fast=False),
-    lambda m: FixedTimeSMC(m, FixedTimeGains(scaling="inertia"), fast=False),
-    lambda m: FixedTimeSMCRBF(m, mode="paper", fast=False),
-    lambda m: FixedTimeSMCRBF(m, fast=False, rbf=RBFParameters(leakage="sigma", sigma=0.5)),
-    lambda m: FixedTimeSMCRBF(m, fast=False, rbf=RBFParameters(leakage="e", sigma=0.5)),
-])
-@pytest.mark.parametrize("robot", ["paper_arm", "panda"])
-def test_fast_kernel_equals_the_readable_equations(make, robot, request):
-    model = request.getfixturevalue(robot)
-    plain = make(model)
-    fast = make(model)
-    fast.fast = True
-    q0 = 0.5 * (model.lower_position_limit + model.upper_position_limit) + 0.1
-    reference = JointSinusoid(q0, 0.2, 0.5, fade_in=0.2)
-    plant = scale_link_mass(model, model.link_names[-1], 1.2)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", TorqueSaturationWarning)
-        runs = [simulate(plant, c, reference, duration=1.0, q0=q0 + 0.05) for c in (plain, fast)]
-    np.testing.assert_allclose(runs[0].tau, runs[1].tau, atol=1e-9, rtol=0)
-    np.testing.assert_allclose(runs[0].q, runs[1].q, atol=1e-9, rtol=0)
-    np.testing.assert_allclose(runs[0].s, runs[1].s, atol=1e-9, rtol=0)
-
-
-@pytest.mark.filterwarnings("ignore::fxtrbf.controllers.TorqueSaturationWarning")
-@pytest.mark.parametrize("boundary_layer", [0.0, 0.05])
-@pytest.mark.parametrize("mode, scaling", [("paper", "inertia"), ("paper", "none"),
-                                           ("residual", "mass_matrix"), ("residual", "inertia")])
-def test_fast_kernel_equals_the_equations_tick_by_tick(paper_arm, boundary_layer, mode, scaling):
-    """Single ticks at random states, including s = 0 and |e| = mu exactly (no chaos to amplify
-    rounding, so the discontinuous law without boundary layer is compared too)."""
-    gains = FixedTimeGains(boundary_layer=boundary_layer, scaling=scaling)
-    rbf = RBFParameters(leakage="e", sigma=0.3)
-    plain = FixedTimeSMCRBF(paper_arm, gains, rbf, mode, fast=False)
-    fast = FixedTimeSMCRBF(paper_arm, gains, rbf, mode, fast=True)
-    rng = np.random.default_rng(5)
-    for k in range(300):
-        q_d, qd_d, qdd_d = rng.normal(size=(3, 2))
-        q, v = q_d + rng.normal(0, 0.2, 2), qd_d + rng.normal(0, 0.5, 2)
-        if k % 3 == 0:
-            q, v = q_d.copy(), qd_d.copy()  # s = 0
-        if k % 3 == 1:
-            q = q_d + np.array([0.1, -0.1])  # |e| = mu
-        np.testing.assert_allclose(plain.step(0.0, q, v, q_d, qd_d, qdd_d),
-                                   fast.step(0.0, q, v, q_d, qd_d, qdd_d), atol=1e-9, rtol=0)
-    np.testing.assert_allclose(plain.weights, fast.weights, atol=1e-9, rtol=0)
-
-
-@pytest.mark.filterwarnings("ignore::fxtrbf.controllers.TorqueSaturationWarning")
-@pytest.mark.parametrize("scaling", ["mass_matrix", "inertia", "none"])
-def test_fast_smc_equals_its_equations_tick_by_tick(panda, scaling):
-    from fxtrbf.controllers import SMCGains
-
-    gains = SMCGains(scaling=scaling, kd=20.0 if scaling != "none" else 2.0,
-                     k=2.0 if scaling != "none" else 0.2)
-    plain = SlidingModeControl(panda, gains, fast=False)
-    fast = SlidingModeControl(panda, gains)
-    rng = np.random.default_rng(9)
-    centre = 0.5 * (panda.lower_position_limit + panda.upper_position_limit)
-    for _ in range(200):
-        q_d, qd_d, qdd_d = centre + rng.normal(0, 0.3, 7), rng.normal(size=7), rng.normal(size=7)
-        q, v = q_d + rng.normal(0, 0.05, 7), qd_d + rng.normal(0, 0.1, 7)
-        np.testing.assert_allclose(plain.step(0.0, q, v, q_d, qd_d, qdd_d),
-                                   fast.step(0.0, q, v, q_d, qd_d, qdd_d), atol=1e-9, rtol=0)
-        np.testing.assert_allclose(plain.sliding_variable, fast.sliding_variable, atol=1e-12)
 
 
 def test_result_round_trip(paper_arm, tmp_path):

@@ -17,12 +17,14 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields
 from pathlib import Path
-from typing import TYPE_CHECKING, Literal
+from typing import Literal
+
+import numpy as np
+import pinocchio as pin
 
 from .errors import InvalidParameter
-
-if TYPE_CHECKING:
-    from .model import RobotModel
+from .loading import from_urdf_string
+from .model import RobotModel
 
 Convention = Literal["rigid", "paper"]
 
@@ -169,12 +171,10 @@ def paper_arm(
         A :class:`~fxtrbf.model.RobotModel` named ``paper_arm`` with end-effector frame
         ``ee_link``.
     """
-    from .model import RobotModel
-
     p = params or TwoLinkParameters()
     if convention not in ("rigid", "paper"):
         raise InvalidParameter(f"convention must be 'rigid' or 'paper', got {convention!r}")
-    robot = RobotModel.from_urdf_string(
+    robot = from_urdf_string(
         paper_arm_urdf(p),
         name="paper_arm",
         gravity=(0.0, -p.g, 0.0),
@@ -187,9 +187,6 @@ def paper_arm(
 
 def _move_link2_inertia_to_rotor(i2: float):
     """Edit that turns the rigid arm into the paper's convention: izz of link 2 -> armature."""
-    import numpy as np
-    import pinocchio as pin
-
     def edit(model: pin.Model) -> None:
         joint = model.getJointId("joint2")
         body = model.inertias[joint]

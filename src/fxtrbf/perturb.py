@@ -196,3 +196,32 @@ class TimeVaryingMass:
 def _check_factor(what: str, factor: float) -> None:
     if not (isinstance(factor, (int, float)) and math.isfinite(factor) and factor > 0):
         raise InvalidParameter(f"{what} must be a positive finite number, got {factor!r}")
+
+
+def last_links_mass(robot: RobotModel, links: int = 3) -> float:
+    """Total mass of the bodies of the last ``links`` joints [kg]."""
+    model = robot.pinocchio_model
+    return float(sum(model.inertias[j].mass for j in range(max(1, model.njoints - links),
+                                                              model.njoints)))
+
+
+def payload_plant(
+    robot: RobotModel,
+    *,
+    mass: float | None = None,
+    fraction: float = 0.25,
+    link: str | None = None,
+    com: Sequence[float] = (0.0, 0.0, 0.05),
+) -> tuple[RobotModel, float]:
+    """The robot with an unknown payload on its tool frame; returns ``(plant, payload_mass)``.
+
+    Args:
+        robot: The nominal model (not changed).
+        mass: Payload mass [kg]; default ``fraction`` of the mass of the last three links.
+        fraction: See ``mass``.
+        link: Link or frame that carries it; default: the end-effector frame.
+        com: Payload centre of mass in that frame [m].
+    """
+    payload = float(mass) if mass is not None else fraction * last_links_mass(robot)
+    plant = add_payload(robot, link or robot.ee_frame, payload, com)
+    return plant, payload

@@ -6,13 +6,16 @@ the reference and actual end-effector paths drawn as lines, the target point as 
 optionally a translucent "ghost" arm at the reference configuration.
 
 The replay is sampled at ``fps`` frames per second of simulated time (30 by default), not at the
-control rate: a 25 s run at 1 kHz becomes 750 frames. meshcat and Pinocchio's visualizer are
-imported here only.
+control rate: a 25 s run at 1 kHz becomes 750 frames. The replay page is titled and captioned
+with the robot, controller, plant and timing of the run, and a clock of simulated time. meshcat
+and Pinocchio's visualizer are imported here only.
 """
 
 from __future__ import annotations
 
+import html
 import math
+import re
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -256,12 +259,92 @@ def export_html(
             with animation.at_frame(viewer, frame) as target:
                 scene.show(target, result, int(k))
         viewer.set_animation(animation, play=True, repetitions=1)
-        html = viewer.static_html()
+        page = viewer.static_html()
     finally:
         _close(viewer)
+    title, lines = caption(result, result.metadata.get("robot_name") or robot.name, ghost=ghost)
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(html)
+    path.write_text(with_caption(page, title, lines, start=float(result.t[0])))
     return path
+
+
+def _seconds(value: float) -> str:
+    """A time span for a reader: ``0.001`` is ``"1 ms"``, ``25.0`` is ``"25 s"``."""
+    return f"{value * 1e3:.4g} ms" if abs(value) < 1 else f"{value:.4g} s"
+
+
+def caption(result: Result, robot_name: str, *, ghost: bool = True) -> tuple[str, list[str]]:
+    """The page title and the caption lines (plain text) of a replay.
+
+    Args:
+        result: The run replayed; its metadata give the controller (``controller_label`` or
+            ``controller``), the plant (``plant_description`` or ``plant``) and ``dt`` [s].
+        robot_name: The robot's name.
+        ghost: Whether the translucent reference arm is drawn (the colour key says so).
+
+    Returns:
+        ``(title, lines)``: a one-line title, and the caption: robot and controller, plant,
+        duration and control period, colour key, and (if it did) why the run diverged.
+    """
+    meta = result.metadata
+    controller = meta.get("controller_label") or meta.get("controller") or "unknown controller"
+    plant = meta.get("plant_description") or meta.get("plant") or "unknown plant"
+    dt = float(meta["dt"]) if meta.get("dt") else None
+    span = float(result.t[-1] - result.t[0]) + (dt or 0.0) if len(result) else 0.0
+    timing = f"{_seconds(span)} run" + (f", control period {_seconds(dt)}" if dt else "")
+    title = f"{robot_name}, {controller} on {plant} ({timing}) - fxtrbf replay"
+    key = "red: reference path, target; blue: actual path" + ("; grey: reference arm" if ghost else "")
+    lines = [f"{robot_name} \u2014 {controller}", f"plant: {plant}", timing, key]
+    if meta.get("diverged"):
+        lines.append(f"diverged: {meta['diverged']}")
+    return title, lines
+
+
+#: The caption box: top left, over the scene, clicks pass through; meshcat's menu is top right.
+_CAPTION_STYLE = (
+    "position: absolute; top: 8px; left: 8px; z-index: 10; max-width: 62%; padding: 5px 9px; "
+    "background: rgba(255, 255, 255, 0.85); color: #111; font: 12px/1.35 sans-serif; "
+    "border-radius: 4px; pointer-events: none;"
+)
+
+#: Shows the simulated time of the frame on screen (meshcat's animator time, from ``start``).
+_CLOCK_SCRIPT = """<script>
+(function () {
+  var clock = document.getElementById("fxtrbf-clock");
+  function show() {
+    if (typeof viewer !== "undefined" && viewer.animator) {
+      clock.textContent = "t = " + (%(start)r + viewer.animator.time).toFixed(2) + " s";
+    }
+    requestAnimationFrame(show);
+  }
+  show();
+})();
+</script>"""
+
+
+def with_caption(page: str, title: str, lines: list[str], *, start: float = 0.0) -> str:
+    """A meshcat HTML page with ``title`` as its ``<title>`` and a caption box over the scene.
+
+    Args:
+        page: The page meshcat exported.
+        title: Plain text of the page title.
+        lines: Plain text of the caption lines (HTML-escaped here); the first is set in bold.
+        start: Simulated time [s] of the first frame; a last caption line is a clock of the
+            simulated time of the frame on screen.
+
+    Returns:
+        The captioned page.
+    """
+    heading = f"<title>{html.escape(title)}</title>"
+    page, found = re.subn(r"<title>.*?</title>", lambda _: heading, page, count=1, flags=re.S)
+    if not found:
+        page = page.replace("<head>", f"<head>{heading}", 1)
+    rows = [f"<b>{html.escape(lines[0])}</b>", *map(html.escape, lines[1:])] if lines else []
+    rows.append(f'<span id="fxtrbf-clock">t = {start:.2f} s</span>')
+    box = (f'<div id="fxtrbf-caption" style="{_CAPTION_STYLE}">' + "<br>".join(rows) + "</div>\n"
+           + _CLOCK_SCRIPT % {"start": float(start)})
+    end = page.rfind("</body>")
+    return page + box if end < 0 else page[:end] + box + page[end:]
 
 
 def default_geometry(robot: RobotModel) -> str:

@@ -6,9 +6,10 @@ hidden nodes is a Gaussian (27)
 .. math::  \\phi_j(x) = \\exp\\left(-\\frac{\\|z - c_j\\|^2}{2 b_j^2}\\right),
            \\qquad z = (x - x_0) / x_s,
 
-where ``z`` is the input normalised by an offset ``x_0`` and a scale ``x_s`` per component (the
-paper uses raw inputs, i.e. ``x_0 = 0``, ``x_s = 1``; normalising lets one layout serve arms of
-any size). The output is ``W^T phi(x)`` (28), one value per joint.
+where ``z`` is the input normalised by an offset ``x_0`` and a scale ``x_s`` per component
+(``normalise_inputs=True``, the default: lets one layout serve arms of any size); the paper uses
+raw inputs, ``x_0 = 0``, ``x_s = 1`` (``normalise_inputs=False``). The output is ``W^T phi(x)``
+(28), one value per joint.
 
 The weight update follows the Lyapunov argument (56)-(60): the term
 ``tr(W~^T F_W^-1 dW~/dt)`` cancels ``s^T W~^T phi`` only if
@@ -18,6 +19,11 @@ The weight update follows the Lyapunov argument (56)-(60): the term
 where ``D`` is the controller's diagonal gain scale (identity in the paper's form). The printed
 (34) has the opposite sign, and with it the closed loop diverges (``sign="printed"`` reproduces
 that, for the record).
+
+Each equation is one compiled function (:mod:`fxtrbf.jit`): :func:`network_input` (30),
+:func:`features` (27), :func:`network_output` (28) and :func:`advance_weights` (the update, one
+explicit Euler step over the elapsed time); :class:`RBFNetwork` holds the layout and the
+weights and calls them.
 """
 
 from __future__ import annotations
@@ -29,8 +35,11 @@ from typing import Literal
 import numpy as np
 
 from .errors import InvalidParameter
+from .jit import jit
 
 Leakage = Literal["none", "sigma", "e"]
+#: Codes of the leakage kinds in the compiled update.
+LEAKAGES: dict[str, int] = {"none": 0, "sigma": 1, "e": 2}
 
 
 @dataclass(frozen=True)
@@ -53,6 +62,9 @@ class RBFParameters:
             default layout.
         widths: Explicit widths ``b_j`` (normalised units), shape ``(J,)``, > 0.
         sign: ``"lyapunov"`` (+, correct) or ``"printed"`` (-, eq. (34) as printed; diverges).
+        normalise_inputs: Normalise the input (30) per component by the joint ranges and the
+            scales above (default); ``False`` feeds the raw input, as the paper does (the
+            centres and widths are then in raw units: rad, rad/s, rad/s^2).
     """
 
     nodes: int = 7
@@ -67,9 +79,13 @@ class RBFParameters:
     centres: tuple[tuple[float, ...], ...] | None = None
     widths: tuple[float, ...] | None = None
     sign: Literal["lyapunov", "printed"] = "lyapunov"
+    normalise_inputs: bool = True
 
     def __post_init__(self) -> None:
-        if not (isinstance(self.nodes, int) and self.nodes >= 1):
+        if not isinstance(self.normalise_inputs, bool):
+            raise InvalidParameter(
+                f"RBF normalise_inputs must be true or false, got {self.normalise_inputs!r}")
+        if isinstance(self.nodes, bool) or not (isinstance(self.nodes, int) and self.nodes >= 1):
             raise InvalidParameter(f"RBF nodes must be an integer >= 1, got {self.nodes!r}")
         _positive("RBF width", self.width)
         _positive("RBF adaptation_gain (F_W)", self.adaptation_gain)
@@ -90,13 +106,23 @@ class RBFParameters:
 
 
 class RBFNetwork:
-    """A Gaussian RBF network for ``n`` joints, with its weights ``W`` (J x n).
+    """A Gaussian RBF network for ``n`` joints: its layout and its weights ``W`` (J x n).
 
     Args:
         params: Layout and learning settings.
         lower: Lower joint limits [rad], to centre the ``q_d`` inputs on the joint range.
         upper: Upper joint limits [rad].
         velocity_limit: Joint speed limits [rad/s], for the default ``qd_d`` scale.
+
+    Attributes:
+        offset: ``x_0`` of the input normalisation, ``(5n,)``.
+        inverse_scale: ``1 / x_s``, ``(5n,)``.
+        centres: Node centres in normalised units, ``(J, 5n)``.
+        widths: Node widths ``b_j``, ``(J,)``.
+        inverse_two_b2: ``1 / (2 b_j^2)``, ``(J,)``.
+        rate: Signed adaptation gain: ``+F_W`` (``"lyapunov"``) or ``-F_W`` (``"printed"``).
+        leak_kind: Code of the leakage (:data:`LEAKAGES`).
+        weights: ``W``, ``(J, n)``, updated in place.
     """
 
     def __init__(
@@ -110,19 +136,21 @@ class RBFNetwork:
         self.params = params
         self.n = n
         dim = 5 * n
-        lower = np.maximum(np.asarray(lower, dtype=float), -math.pi)
-        upper = np.minimum(np.asarray(upper, dtype=float), math.pi)
-        velocity = params.velocity_scale or float(min(2.0, np.min(velocity_limit)))
-        self.offset = np.concatenate([np.zeros(2 * n), 0.5 * (lower + upper), np.zeros(2 * n)])
-        self.scale = np.concatenate(
-            [
+        if params.normalise_inputs:
+            lower = np.maximum(np.asarray(lower, dtype=float), -math.pi)
+            upper = np.minimum(np.asarray(upper, dtype=float), math.pi)
+            velocity = params.velocity_scale or float(min(2.0, np.min(velocity_limit)))
+            self.offset = np.concatenate([np.zeros(2 * n), 0.5 * (lower + upper), np.zeros(2 * n)])
+            scale = np.concatenate([
                 np.full(n, params.error_scale),
                 np.full(n, params.error_rate_scale),
                 np.maximum(0.5 * (upper - lower), 1e-3),
                 np.full(n, velocity),
                 np.full(n, params.acceleration_scale),
-            ]
-        )
+            ])
+        else:
+            self.offset, scale = np.zeros(dim), np.ones(dim)
+        self.inverse_scale = 1.0 / scale
         if params.centres is not None:
             centres = np.asarray(params.centres, dtype=float)
             if centres.ndim != 2 or centres.shape[1] != dim:
@@ -141,10 +169,11 @@ class RBFNetwork:
                 )
         else:
             widths = np.full(len(centres), params.width * math.sqrt(dim))
-        self.centres = centres
+        self.centres = np.ascontiguousarray(centres)
         self.widths = widths
-        self._inv_two_b2 = 1.0 / (2.0 * widths**2)
-        self._rate = params.adaptation_gain * (1.0 if params.sign == "lyapunov" else -1.0)
+        self.inverse_two_b2 = 1.0 / (2.0 * widths**2)
+        self.rate = params.adaptation_gain * (1.0 if params.sign == "lyapunov" else -1.0)
+        self.leak_kind = LEAKAGES[params.leakage]
         self.weights = np.zeros((len(centres), n))
 
     @property
@@ -158,41 +187,92 @@ class RBFNetwork:
 
     def features(self, x: np.ndarray) -> np.ndarray:
         """Hidden-layer outputs ``phi(x)`` (27), shape ``(J,)``; ``x`` is the raw input (30)."""
-        z = (x - self.offset) / self.scale
-        distance2 = np.sum((z - self.centres) ** 2, axis=1)
-        return np.exp(-distance2 * self._inv_two_b2)
+        phi = np.empty(self.nodes)
+        features(np.asarray(x, dtype=float), self.offset, self.inverse_scale, self.centres,
+                 self.inverse_two_b2, phi)
+        return phi
 
     def output(self, phi: np.ndarray) -> np.ndarray:
-        """Network output ``W^T phi`` (28), one value per joint."""
-        return self.weights.T @ phi
-
-    def kernel_arguments(self) -> dict:
-        """The network's arrays for :func:`fxtrbf.kernels.fixed_time_tick` (weights live)."""
-        from .kernels import LEAK_E, LEAK_NONE, LEAK_SIGMA
-
-        leak = {"none": LEAK_NONE, "sigma": LEAK_SIGMA, "e": LEAK_E}[self.params.leakage]
-        return {"input_map": np.vstack([self.offset, 1.0 / self.scale]), "centres": self.centres,
-                "inv_two_b2": self._inv_two_b2, "weights": self.weights, "rate": self._rate,
-                "leak": leak, "sigma": self.params.sigma}
+        """Network output ``W^T phi`` (28), one value per joint [N m]."""
+        out = np.empty(self.n)
+        network_output(self.weights, np.asarray(phi, dtype=float), out)
+        return out
 
     def update(self, phi: np.ndarray, s: np.ndarray, scale: np.ndarray, dt: float) -> None:
-        """Advance the weights by one control period (explicit Euler of the update law).
+        """Advance the weights over ``dt`` seconds (:func:`advance_weights`).
 
         Args:
-            phi: Hidden-layer outputs at this tick.
-            s: Sliding variable at this tick [rad/s].
+            phi: Hidden-layer outputs at the tick.
+            s: Sliding variable at the tick [rad/s].
             scale: The controller's gain scale D per joint (ones in the paper's form).
-            dt: Control period [s].
+            dt: Elapsed time [s].
         """
-        p = self.params
-        rate = self._rate * np.outer(phi, s * scale)
-        if p.leakage == "sigma":
-            rate -= p.sigma * self.weights
-        elif p.leakage == "e":
-            rate -= p.sigma * math.sqrt(float(s @ s)) * self.weights
-        self.weights += dt * rate
+        s = np.asarray(s, dtype=float)
+        leak = leak_rate(self.leak_kind, self.params.sigma, math.sqrt(float(s @ s)))
+        advance_weights(self.weights, np.asarray(phi, dtype=float), s,
+                        np.asarray(scale, dtype=float), self.rate, leak, float(dt))
+
+
+@jit
+def network_input(q, v, q_d, qd_d, qdd_d, x):  # pragma: no cover - compiled
+    """The network input (30), ``x = [e, e_dot, q_d, qd_d, qdd_d]``, written into ``x`` (5n)."""
+    n = q.shape[0]
+    for i in range(n):
+        x[i] = q[i] - q_d[i]
+        x[n + i] = v[i] - qd_d[i]
+        x[2 * n + i] = q_d[i]
+        x[3 * n + i] = qd_d[i]
+        x[4 * n + i] = qdd_d[i]
+
+
+@jit
+def features(x, offset, inverse_scale, centres, inverse_two_b2, phi):  # pragma: no cover
+    """Gaussian features (27), ``phi_j = exp(-||z - c_j||^2 / (2 b_j^2))``, ``z = (x - x_0) / x_s``."""
+    for j in range(centres.shape[0]):
+        distance2 = 0.0
+        for k in range(centres.shape[1]):
+            z = (x[k] - offset[k]) * inverse_scale[k] - centres[j, k]
+            distance2 += z * z
+        phi[j] = math.exp(-distance2 * inverse_two_b2[j])
+
+
+@jit
+def network_output(weights, phi, out):  # pragma: no cover - compiled
+    """The output (28), ``W^T phi``, one entry per joint, written into ``out``."""
+    for i in range(weights.shape[1]):
+        total = 0.0
+        for j in range(weights.shape[0]):
+            total += weights[j, i] * phi[j]
+        out[i] = total
+
+
+@jit
+def leak_rate(kind, sigma, s_norm):  # pragma: no cover - compiled
+    """The leakage factor of the update: 0, ``sigma`` (sigma-modification) or ``sigma ||s||``."""
+    if kind == 1:
+        return sigma
+    if kind == 2:
+        return sigma * s_norm
+    return 0.0
+
+
+@jit
+def advance_weights(weights, phi, s, d_scale, rate, leak, dt):  # pragma: no cover - compiled
+    """One explicit Euler step of the corrected update (34): ``W += dt (rate phi (D s)^T - leak W)``.
+
+    ``rate`` is ``+F_W`` (the sign the Lyapunov argument needs) or ``-F_W`` (as printed);
+    ``d_scale`` is the controller's diagonal gain scale D; ``dt`` the elapsed time [s]. Returns
+    the Frobenius norm of the new weights.
+    """
+    norm2 = 0.0
+    for j in range(weights.shape[0]):
+        for i in range(weights.shape[1]):
+            weights[j, i] += dt * (rate * phi[j] * s[i] * d_scale[i] - leak * weights[j, i])
+            norm2 += weights[j, i] * weights[j, i]
+    return math.sqrt(norm2)
 
 
 def _positive(name: str, value: float) -> None:
-    if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+    if isinstance(value, bool) or not (isinstance(value, (int, float)) and math.isfinite(value)
+                                       and value > 0):
         raise InvalidParameter(f"{name} must be a positive finite number, got {value!r}")

@@ -8,6 +8,7 @@ position and speed limits of the controller's model (:meth:`Reference.check_limi
 from __future__ import annotations
 
 import math
+import warnings
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
 
@@ -228,7 +229,13 @@ class TwoLinkCircle(Reference):
         x, y = p[:, 0], p[:, 1]
         cos_q2 = (x**2 + y**2 - l1**2 - l2**2) / (2 * l1 * l2)
         q2 = self.elbow * np.arccos(np.clip(cos_q2, -1.0, 1.0))
-        q1 = np.arctan2(y, x) - np.arctan2(l2 * np.sin(q2), l1 + l2 * np.cos(q2))
+        # polar angle of the tool point, measured from the direction of the centre: the circle
+        # leaves out the origin, so this stays within +-pi/2 of it and q1 never jumps by 2 pi
+        # (np.arctan2(y, x) alone does where the circle crosses the negative x axis)
+        phi = math.atan2(self.centre[1], self.centre[0])
+        polar = phi + np.arctan2(math.cos(phi) * y - math.sin(phi) * x,
+                                 math.cos(phi) * x + math.sin(phi) * y)
+        q1 = polar - np.arctan2(l2 * np.sin(q2), l1 + l2 * np.cos(q2))
         q = np.stack([q1, q2], axis=1)
         s1, c1 = np.sin(q1), np.cos(q1)
         s12, c12 = np.sin(q1 + q2), np.cos(q1 + q2)
@@ -276,9 +283,10 @@ class Tabulated(Reference):
         t = np.clip(np.asarray(times, dtype=float), 0.0, self.grid[-1])
         columns = [np.stack([np.interp(t, self.grid, x[:, j]) for j in range(self.n)], axis=1)
                    for x in (self.q, self.qd, self.qdd)]
-        beyond = np.asarray(times, dtype=float) > self.grid[-1]
-        columns[1][beyond] = 0.0
-        columns[2][beyond] = 0.0
+        raw = np.asarray(times, dtype=float)
+        outside = (raw < 0.0) | (raw > self.grid[-1])
+        columns[1][outside] = 0.0
+        columns[2][outside] = 0.0
         return columns[0], columns[1], columns[2]
 
 
@@ -328,14 +336,19 @@ class CartesianCircle(Tabulated):
         rows = []
         q_home = q.copy()
         for target in targets:
+            # one null-space step per grid point, then Newton on the position alone: a pull
+            # inside the loop ran a varying number of times per point, and that jitter of q
+            # (~1e-6 rad) came out of the double finite difference as qdd noise of ~1 rad/s^2
+            jac = robot.frame_jacobian(q)
+            damped = jac.T @ np.linalg.inv(jac @ jac.T + 1e-8 * np.eye(3))
+            q = q + 0.05 * (np.eye(robot.n) - damped @ jac) @ (q_home - q)
             for _ in range(20):
                 error = target - robot.frame_position(q)
                 if np.linalg.norm(error) < 1e-10:
                     break
                 jac = robot.frame_jacobian(q)
                 damped = jac.T @ np.linalg.inv(jac @ jac.T + 1e-8 * np.eye(3))
-                null = np.eye(robot.n) - damped @ jac
-                q = q + damped @ error + 0.05 * null @ (q_home - q)
+                q = q + damped @ error
             if np.linalg.norm(target - robot.frame_position(q)) > 1e-6:
                 raise InvalidParameter(
                     f"the circle (radius {radius} m) leaves the reachable workspace of "
@@ -345,3 +358,54 @@ class CartesianCircle(Tabulated):
             rows.append(q.copy())
         super().__init__(step, np.array(rows))
         self.targets = targets
+
+
+class ReferenceAdjusted(UserWarning):
+    """A default reference was made smaller or slower to respect the joint limits."""
+
+
+def joint_centre(robot: RobotModel) -> np.ndarray:
+    """Middle of each joint's range, limited to [-pi, pi] for joints with a wide range [rad]."""
+    low = np.maximum(robot.lower_position_limit, -math.pi)
+    high = np.minimum(robot.upper_position_limit, math.pi)
+    return 0.5 * (low + high)
+
+
+def default_sinusoid(
+    robot: RobotModel,
+    *,
+    amplitude: float = 0.3,
+    frequency: float = 0.2,
+    fade_in: float = 1.0,
+    speed_fraction: float = 0.5,
+) -> JointSinusoid:
+    """A joint-space sinusoid about the middle of each joint's range, inside its limits.
+
+    Joint ``i`` moves at ``frequency`` Hz with ``amplitude`` rad, less where its range is narrow
+    (at most 40 % of the half-range) or where the speed would exceed ``speed_fraction`` of its
+    limit. The amplitude fades in over ``fade_in`` s, so the peak speed is at most
+    ``A (2 pi f + 1.875 / fade_in)``. Phases are spread over the joints so that they do not
+    move in lockstep.
+    """
+    if not (amplitude > 0 and frequency > 0):
+        raise InvalidParameter("amplitude and frequency must be > 0")
+    low = np.maximum(robot.lower_position_limit, -math.pi)
+    high = np.minimum(robot.upper_position_limit, math.pi)
+    omega = 2 * math.pi * frequency
+    fade_rate = 1.875 / fade_in if fade_in > 0 else 0.0  # max of the quintic blend's slope
+    amplitudes = np.minimum(amplitude, 0.4 * 0.5 * (high - low))
+    amplitudes = np.minimum(amplitudes, speed_fraction * robot.velocity_limit / (omega + fade_rate))
+    frequencies = np.full(robot.n, float(frequency))
+    changed = [name for name, a, f in zip(robot.joint_names, amplitudes, frequencies)
+               if a < amplitude or f < frequency]
+    if changed:
+        warnings.warn(
+            f"reference reduced to stay inside the limits of {', '.join(changed)}: amplitudes "
+            f"{np.round(amplitudes, 3).tolist()} rad, frequencies "
+            f"{np.round(frequencies, 3).tolist()} Hz",
+            ReferenceAdjusted,
+            stacklevel=2,
+        )
+    phases = np.linspace(0.0, math.pi, robot.n, endpoint=False)
+    return JointSinusoid(joint_centre(robot), amplitudes, frequencies, phases, fade_in=fade_in)
+

@@ -15,6 +15,9 @@ from .errors import OutputExists, ResultFileError
 #: Version of the result file format; files of another version are refused.
 FORMAT_VERSION = 1
 
+#: Width that :meth:`Result.__repr__` keeps to, give or take the shortest cuts [characters].
+REPR_WIDTH = 120
+
 _ARRAYS = (
     "t", "q", "v", "q_d", "qd_d", "qdd_d", "tau", "tau_commanded", "s", "weight_norm",
     "ee", "ee_reference", "saturated",
@@ -80,6 +83,52 @@ class Result:
     def __len__(self) -> int:
         return len(self.t)
 
+    def __repr__(self) -> str:
+        """One line: controller, robot, plant, size, time span, control period, divergence.
+
+        Replaces the dataclass repr, which prints every array. To keep the line within
+        :data:`REPR_WIDTH` characters, long texts from the metadata are cut short, least
+        telling first: the divergence reason (down to nothing but ``DIVERGED``), the plant,
+        then the controller label and robot name (never below 12 characters).
+        """
+        meta = self.metadata if isinstance(self.metadata, dict) else {}
+        robot = _one_line(meta.get("robot_name"))
+        plant = _one_line(meta.get("plant_description") or meta.get("plant"))
+        diverged = meta.get("diverged")
+        texts = {
+            "diverged": _one_line(diverged) if isinstance(diverged, str) else "",
+            "plant": plant if plant != robot else "",
+            "label": _one_line(meta.get("controller_label") or meta.get("controller")),
+            "robot": robot,
+        }
+        count = len(self.t)
+        joints = self.q.shape[1] if np.ndim(self.q) == 2 else 0
+        sizes = [f"{count} ticks x {joints} joints"]
+        if count:
+            sizes.append(f"t={self.t[0]:g}..{self.t[-1]:g} s")
+        if self.dt > 0:
+            sizes.append(f"dt={self.dt * 1e3:g} ms")
+
+        def render() -> str:
+            head = " on ".join(x for x in (texts["label"], texts["robot"]) if x)
+            if texts["plant"]:
+                head = f"{head} (plant: {texts['plant']})".lstrip()
+            parts = ([head] if head else []) + sizes
+            if diverged:
+                parts.append("DIVERGED" + (f": {texts['diverged']}" if texts["diverged"] else ""))
+            return f"Result({', '.join(parts)})"
+
+        text = render()
+        for key, floor in (("diverged", 20), ("plant", 20), ("diverged", 0), ("plant", 12),
+                           ("label", 12), ("robot", 12)):
+            excess = len(text) - REPR_WIDTH
+            if excess <= 0:
+                break
+            if len(texts[key]) > floor:
+                texts[key] = _shorten(texts[key], max(len(texts[key]) - excess, floor))
+                text = render()
+        return text
+
     # ------------------------------------------------------------------ files
     def save(self, path: str | Path, *, overwrite: bool = False) -> Path:
         """Write ``PATH.npz`` (arrays) and ``PATH.json`` (metadata); returns the ``.npz`` path.
@@ -87,7 +136,7 @@ class Result:
         Raises:
             OutputExists: A file is there already and ``overwrite`` is false.
         """
-        npz, meta = _paths(path)
+        npz, meta = result_paths(path)
         for target in (npz, meta):
             if target.exists() and not overwrite:
                 raise OutputExists(f"{target} exists; choose another name or pass overwrite=True")
@@ -104,7 +153,7 @@ class Result:
         Raises:
             ResultFileError: A file is missing, truncated, or of another format version.
         """
-        npz, meta = _paths(path)
+        npz, meta = result_paths(path)
         for target in (npz, meta):
             if not target.is_file():
                 raise ResultFileError(
@@ -131,7 +180,20 @@ class Result:
         return cls(**arrays, metadata=metadata)
 
 
-def _paths(path: str | Path) -> tuple[Path, Path]:
+def _one_line(value: Any) -> str:
+    """``value`` as text on one line (runs of white space become one space); ``""`` for None."""
+    return " ".join(str(value).split()) if value is not None else ""
+
+
+def _shorten(text: str, width: int) -> str:
+    """``text`` cut to ``width`` characters, ending in ``...`` when cut (``""`` below 4)."""
+    if len(text) <= width:
+        return text
+    return text[: width - 3].rstrip() + "..." if width >= 4 else ""
+
+
+def result_paths(path: str | Path) -> tuple[Path, Path]:
+    """The ``.npz`` and ``.json`` files of a result saved under ``path`` (with or without suffix)."""
     path = Path(path)
     stem = path.with_suffix("") if path.suffix in (".npz", ".json") else path
     return stem.with_suffix(".npz"), stem.with_suffix(".json")

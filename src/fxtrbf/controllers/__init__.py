@@ -1,13 +1,15 @@
-"""Controllers sharing one interface: ``tau = controller(t, q, v, q_d, qd_d, qdd_d)``."""
+"""Controllers sharing one per-tick interface: ``out = controller.update(t, q, v, q_d, qd_d, qdd_d)``."""
 
-from .base import Controller, TorqueSaturationWarning, gain_scale, unit_direction
+from .base import Controller, ControlOutput, TorqueSaturationWarning, gain_scale
 from .ctc import ComputedTorque, CTCGains
 from .fxtsmc import FixedTimeGains, FixedTimeSMC
 from .fxtsmc_rbf import FixedTimeSMCRBF
+from .registry import CONTROLLERS, ControllerKind, build_controller, controller_kind
 from .smc import SlidingModeControl, SMCGains
 
 __all__ = [
     "Controller",
+    "ControlOutput",
     "TorqueSaturationWarning",
     "FixedTimeGains",
     "FixedTimeSMC",
@@ -16,6 +18,9 @@ __all__ = [
     "SlidingModeControl",
     "CTCGains",
     "ComputedTorque",
+    "CONTROLLERS",
+    "ControllerKind",
+    "build_controller",
+    "controller_kind",
     "gain_scale",
-    "unit_direction",
 ]

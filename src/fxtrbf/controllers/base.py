@@ -1,21 +1,30 @@
-"""The interface every controller shares, and what they have in common.
+"""The interface every controller shares: one call per control tick.
 
 A controller is the object that would run on the robot. It is built from the *nominal*
-:class:`~fxtrbf.model.RobotModel` and its control period; one call per control tick,
+:class:`~fxtrbf.model.RobotModel` and its nominal control period. At each tick, in the style of
+ros2_control's ``update(time, period)``::
 
-    tau = controller(t, q, v, q_d, qd_d, qdd_d)
+    out = controller.update(t, q, v, q_d, qd_d, qdd_d)   # a ControlOutput
+    send(out.torque)
 
-returns the joint torques for the measured state and the reference sample. It owns its adaptive
-state (RBF weights), advances it by the control period at each call, and lets a caller read,
-save and restore it. It knows nothing about the simulator.
+or, for the torque alone, ``tau = controller(t, q, v, q_d, qd_d, qdd_d)``. The controller owns its
+adaptive state (RBF weights) and integrates it over the **real elapsed time** since its previous
+tick (so a late or missed tick integrates the time that really passed). The rules for time:
+
+* the first tick after construction or :meth:`~Controller.reset` advances nothing;
+* a repeated ``t`` advances nothing: calling twice with the same inputs and ``t`` gives the
+  same output (the later call's inputs are what the next tick's update uses);
+* a ``t`` earlier than the previous tick raises :class:`~fxtrbf.errors.InvalidState` (call
+  ``reset()`` to restart a clock);
+* :meth:`~Controller.preview` computes the output at ``t`` without changing any state.
 
 Every law here has the form ``tau = ID_nom(q, v, a_r) - S r(s)``: a model term (the nominal
 inverse dynamics at a reference acceleration ``a_r``, i.e. ``-eta`` of eq. (26)) and a robust
-term ``r(s)`` of the sliding variable, scaled by ``S`` (:class:`GainScale`):
+term ``r(s)`` of the sliding variable, scaled by ``S``:
 
 * ``scaling="none"``: ``S = I``, gains are torques [N m], the paper's form;
-* ``scaling="inertia"``: ``S = D``, the constant apparent inertias of :func:`gain_scale`,
-  gains are accelerations;
+* ``scaling="inertia"``: ``S = D``, the constant apparent inertias ``D_i = 1/(M(q_0)^-1)_ii``
+  of :func:`gain_scale`, gains are accelerations;
 * ``scaling="mass_matrix"`` (default): ``S = M(q)``, gains are accelerations and the nominal
   closed loop is ``s_dot = -r(s)`` for any arm. It costs nothing: ``ID(q, v, a_r) - M r =
   ID(q, v, a_r - r)``, one RNEA call.
@@ -30,13 +39,14 @@ import math
 import warnings
 from abc import ABC, abstractmethod
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal, NamedTuple
 
 import numpy as np
 
 from ..errors import InvalidParameter, InvalidState
-from ..kernels import clip_in_place
-from ..model import RobotModel, check_vector
+from ..model import RobotModel
+from ..validation import check_vector
+from .saturation import clip_in_place
 
 Scaling = Literal["none", "inertia", "mass_matrix"]
 SCALINGS = ("none", "inertia", "mass_matrix")
@@ -48,101 +58,148 @@ class TorqueSaturationWarning(UserWarning):
     """A controller asked for more torque than a joint's effort limit (warned once per reset)."""
 
 
+class ControlOutput(NamedTuple):
+    """What one control tick gives back. Immutable; its arrays belong to the caller.
+
+    Attributes:
+        torque: Torque to apply until the next tick, after saturation [N m].
+        commanded: Torque the law asked for, before saturation [N m].
+        sliding_variable: ``s`` at this tick [rad/s].
+        saturated: Whether ``torque`` was clipped at an effort limit.
+        weight_norm: Frobenius norm of the adaptive weights used at this tick (0 without).
+    """
+
+    torque: np.ndarray
+    commanded: np.ndarray
+    sliding_variable: np.ndarray
+    saturated: bool
+    weight_norm: float
+
+
 class Controller(ABC):
     """Base class of the controllers.
 
     Args:
         model: The nominal model the controller believes in.
-        period: Control period [s] (1 ms for a 1 kHz loop), > 0.
+        period: Nominal control period [s] (1 ms for a 1 kHz loop), > 0; the stability checks
+            use it, the adaptation integrates the real elapsed time.
         saturate: Clip the torque at the model's effort limits (default on).
 
     Attributes:
         model: The nominal model.
-        period: Control period [s].
-        sliding_variable: ``s`` at the last tick [rad/s] (for the logs).
-        commanded_torque: Torque before saturation at the last tick [N m].
-        saturated: Whether the last tick's torque was clipped.
+        period: Nominal control period [s].
+        last_output: The :class:`ControlOutput` of the last tick (None before the first).
         saturated_ticks: Number of clipped ticks since :meth:`reset`.
-        weight_norm: Frobenius norm of the adaptive weights after the last tick (0 for a
-            controller without them).
+        fastest_rate: Fastest linear mode of the sampled loop near s = 0 [1/s], or None.
     """
 
-    #: Short name used in reports and scenario files.
+    #: Short name of the law, used in reports and scenario files.
     kind: str = "controller"
 
     def __init__(self, model: RobotModel, period: float = 1e-3, *, saturate: bool = True) -> None:
         if not isinstance(model, RobotModel):
             raise InvalidParameter(f"model must be a RobotModel, got {type(model).__name__}")
-        if not (isinstance(period, (int, float)) and math.isfinite(period) and period > 0):
+        if isinstance(period, bool) or not (isinstance(period, (int, float))
+                                            and math.isfinite(period) and period > 0):
             raise InvalidParameter(f"period must be a positive number of seconds, got {period!r}")
         self.model = model
         self.period = float(period)
         self.saturate = saturate
         # torque limits (inf everywhere when saturation is off: the clip then only checks)
         self._limit = model.effort_limit if saturate else np.full(model.n, np.inf)
-        n = model.n
-        self.sliding_variable = np.zeros(n)
-        self.commanded_torque = np.zeros(n)
-        self.saturated = False
-        self.saturated_ticks = 0
-        self.weight_norm = 0.0
-        self._warned = False
-        #: Fastest linear mode near s = 0 [1/s] (set by :meth:`_check_period`).
         self.fastest_rate: float | None = None
+        self.last_output: ControlOutput | None = None
+        self.saturated_ticks = 0
+        self._last_time: float | None = None
+        self._warned = False
 
     @property
     def n(self) -> int:
         """Number of joints."""
         return self.model.n
 
+    @property
+    def label(self) -> str:
+        """A name for reports that says which variant runs (e.g. ``fxtsmc_rbf (residual)``)."""
+        return self.kind
+
     def reset(self) -> None:
-        """Forget the past: adaptive state to its initial value, counters to zero."""
-        self.sliding_variable[:] = 0.0
-        self.commanded_torque[:] = 0.0
-        self.saturated = False
+        """Forget the past: adaptive state to its initial value, clock and counters cleared."""
+        self.last_output = None
         self.saturated_ticks = 0
-        self.weight_norm = 0.0
+        self._last_time = None
         self._warned = False
 
-    def __call__(
-        self,
-        t: float,
-        q: np.ndarray,
-        v: np.ndarray,
-        q_d: np.ndarray,
-        qd_d: np.ndarray,
-        qdd_d: np.ndarray,
-    ) -> np.ndarray:
-        """One control tick: the torque [N m] to apply until the next tick.
+    # ------------------------------------------------------------------ the tick
+    def update(self, t: float, q: Any, v: Any, q_d: Any, qd_d: Any, qdd_d: Any) -> ControlOutput:
+        """One control tick at time ``t``: check the inputs, compute, advance the state.
 
         Args:
-            t: Time [s].
+            t: Time of this tick [s] (any clock that only moves forward).
             q: Measured joint positions [rad].
-            v: Measured joint velocities [rad/s].
+            v: Measured (or estimated) joint velocities [rad/s].
             q_d: Reference position [rad].
             qd_d: Reference velocity [rad/s].
             qdd_d: Reference acceleration [rad/s^2].
-        """
-        n = self.model.n
-        if not (isinstance(t, (int, float)) and math.isfinite(t)):
-            raise InvalidState(f"t must be a finite time in seconds, got {t!r}")
-        args = [check_vector(name, x, n, owner=self.model.name)
-                for name, x in (("q", q), ("v", v), ("q_d", q_d), ("qd_d", qd_d), ("qdd_d", qdd_d))]
-        return self.step(float(t), *args)
 
-    def step(self, t: float, q, v, q_d, qd_d, qdd_d) -> np.ndarray:
-        """Like calling the controller, for inputs already known to be float arrays of length n.
-
-        The simulator uses this to skip the checks on its own, already checked, arrays.
+        Raises:
+            InvalidState: A vector of the wrong length or with NaN/inf entries, a non-finite
+                time or one earlier than the previous tick, or a non-finite torque.
         """
-        tau = self._torque(t, q, v, q_d, qd_d, qdd_d)
-        self.commanded_torque = tau
+        return self.step(self._check_time(t), *self._check_vectors(q, v, q_d, qd_d, qdd_d))
+
+    def __call__(self, t: float, q: Any, v: Any, q_d: Any, qd_d: Any, qdd_d: Any) -> np.ndarray:
+        """:meth:`update`, returning only the torque to apply [N m]."""
+        return self.update(t, q, v, q_d, qd_d, qdd_d).torque
+
+    def preview(self, t: float, q: Any, v: Any, q_d: Any, qd_d: Any, qdd_d: Any) -> ControlOutput:
+        """The output :meth:`update` would give at ``t``, without changing any state."""
+        t = self._check_time(t)
+        vectors = self._check_vectors(q, v, q_d, qd_d, qdd_d)
+        saved = [array.copy() for array in self._state_arrays()]
+        try:
+            q, v, q_d, qd_d, qdd_d = vectors
+            tau, s, weight_norm = self._law(q, v, q_d, qd_d, qdd_d, self._elapsed(t))
+            applied, saturated = self._saturate(t, tau, count=False)
+        finally:
+            for array, copy in zip(self._state_arrays(), saved):
+                array[...] = copy
+        return ControlOutput(applied, tau, s.copy(), saturated, weight_norm)
+
+    def step(self, t: float, q, v, q_d, qd_d, qdd_d) -> ControlOutput:
+        """:meth:`update` for inputs already known to be finite float arrays of length n.
+
+        The unchecked fast path: the simulator uses it on its own, already checked, arrays.
+        """
+        elapsed = self._elapsed(t)
+        tau, s, weight_norm = self._law(q, v, q_d, qd_d, qdd_d, elapsed)
+        applied, saturated = self._saturate(t, tau, count=True)
+        self._last_time = t
+        out = ControlOutput(applied, tau, s.copy(), saturated, weight_norm)
+        self.last_output = out
+        return out
+
+    def _elapsed(self, t: float) -> float:
+        last = self._last_time
+        if last is None:
+            return 0.0
+        if t < last:
+            raise InvalidState(
+                f"{type(self).__name__}: time went backward (t={t!r} s after a tick at {last!r} s); "
+                "ticks need a clock that only moves forward: call reset() to restart"
+            )
+        return t - last
+
+    def _saturate(self, t: float, tau: np.ndarray, *, count: bool) -> tuple[np.ndarray, bool]:
         applied = tau.copy()
         code = clip_in_place(applied, self._limit)
         if code < 0:
-            raise InvalidState(f"{type(self).__name__} produced a non-finite torque {tau} at t={t}")
-        self.saturated = code == 1
-        if self.saturated:
+            raise InvalidState(
+                f"{type(self).__name__} produced a non-finite torque {tau} at t={t}: the state or "
+                "the adaptive weights blew up (check the gains, the period and the inputs)"
+            )
+        saturated = code == 1
+        if saturated and count:
             self.saturated_ticks += 1
             if not self._warned:
                 self._warned = True
@@ -152,9 +209,33 @@ class Controller(ABC):
                     f"{', '.join(joints)} at t={t:.3f} s (commanded {tau}); counted in "
                     "saturated_ticks",
                     TorqueSaturationWarning,
-                    stacklevel=3,
+                    stacklevel=4,
                 )
-        return applied
+        return applied, saturated
+
+    def _check_time(self, t: Any) -> float:
+        if isinstance(t, bool) or not (isinstance(t, (int, float, np.floating, np.integer))
+                                       and math.isfinite(t)):
+            raise InvalidState(f"t must be a finite time in seconds, got {t!r}")
+        return float(t)
+
+    def _check_vectors(self, *vectors: Any) -> list[np.ndarray]:
+        n = self.model.n
+        names = ("q", "v", "q_d", "qd_d", "qdd_d")
+        return [check_vector(name, x, n, owner=self.model.name) for name, x in zip(names, vectors)]
+
+    @abstractmethod
+    def _law(self, q, v, q_d, qd_d, qdd_d, elapsed: float) -> tuple[np.ndarray, np.ndarray, float]:
+        """The control law before saturation: ``(tau, s, weight_norm)``.
+
+        ``elapsed`` [s] is the time since the previous tick (0 at the first): the adaptive
+        state advances over it before the output is computed. ``tau`` must be a new array;
+        ``s`` may be a buffer (the caller copies it).
+        """
+
+    def _state_arrays(self) -> list[np.ndarray]:
+        """The arrays :meth:`_law` changes in place (restored by :meth:`preview`)."""
+        return []
 
     def _check_period(self, gain: np.ndarray | None, scaling: Scaling) -> None:
         """Refuse a control period too long for the arm: an unstable sampled loop.
@@ -181,10 +262,6 @@ class Controller(ABC):
                 f"period below {2e3 / rate:.3g} ms, smaller gains, or a wider boundary layer"
             )
 
-    @abstractmethod
-    def _torque(self, t, q, v, q_d, qd_d, qdd_d) -> np.ndarray:
-        """The control law before saturation; sets ``self.sliding_variable``."""
-
     # ------------------------------------------------------------------ adaptive state
     def get_state(self) -> dict[str, np.ndarray]:
         """The adaptive state as a dict of arrays (empty for non-adaptive controllers)."""
@@ -206,12 +283,15 @@ class Controller(ABC):
         with np.load(Path(path)) as archive:
             self.set_state({key: archive[key] for key in archive.files})
 
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self.model.name!r}, period={self.period:g} s)"
+
 
 def per_joint(name: str, value, n: int, *, allow_zero: bool = False) -> np.ndarray:
     """A scalar or a length-n sequence as a positive per-joint array (a diagonal gain)."""
     try:
         array = np.broadcast_to(np.asarray(value, dtype=float), (n,)).copy()
-    except ValueError as error:
+    except (TypeError, ValueError) as error:
         raise InvalidParameter(
             f"{name} must be a number or {n} numbers (one per joint), got {value!r}"
         ) from error
@@ -224,12 +304,12 @@ def per_joint(name: str, value, n: int, *, allow_zero: bool = False) -> np.ndarr
 
 def check_positive_gain(name: str, value, *, allow_zero: bool = False) -> None:
     """Raise unless ``value`` is a number or a flat list of numbers, all > 0 (or >= 0)."""
-    try:
-        array = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as error:
-        raise InvalidParameter(f"{name} must be a number or a list of numbers, got {value!r}") from error
+    items = value if isinstance(value, (tuple, list)) else (value,)
+    if any(isinstance(x, bool) or not isinstance(x, (int, float)) for x in items):
+        raise InvalidParameter(f"{name} must be a number or a list of numbers, got {value!r}")
+    array = np.asarray(items, dtype=float)
     ok = array >= 0 if allow_zero else array > 0
-    if array.ndim > 1 or array.size == 0 or not np.all(np.isfinite(array)) or not np.all(ok):
+    if array.size == 0 or not np.all(np.isfinite(array)) or not np.all(ok):
         bound = ">= 0" if allow_zero else "> 0 (a positive definite diagonal gain)"
         raise InvalidParameter(f"{name} must be {bound}, got {value!r}")
 
@@ -256,16 +336,3 @@ def gain_scale(model: RobotModel, scaling: Scaling, configuration=None) -> np.nd
         return np.ones(model.n)
     q0 = model.neutral() if configuration is None else configuration
     return 1.0 / np.diag(np.linalg.inv(model.mass(q0)))
-
-
-def unit_direction(s: np.ndarray, boundary_layer: float) -> np.ndarray:
-    """``s / ||s||`` of eqs. (25)/(35), defined as 0 at s = 0, with an optional boundary layer.
-
-    With ``boundary_layer = phi > 0`` the term is ``s / max(||s||, phi)``: continuous, equal to
-    the unit vector outside the ball ``||s|| <= phi`` and linear inside it (less chattering).
-    """
-    norm = math.sqrt(float(s @ s))
-    denominator = max(norm, boundary_layer)
-    if denominator == 0.0:
-        return np.zeros_like(s)
-    return s / denominator

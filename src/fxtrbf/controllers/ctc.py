@@ -52,6 +52,7 @@ class ComputedTorque(Controller):
         self.gains = g = gains or CTCGains()
         self._kp = per_joint("kp", g.kp, model.n)
         self._kd = per_joint("kd", g.kd, model.n)
+        self._inverse_dynamics = model.unchecked.inverse_dynamics
         # e_ddot = -kd e_dot - kp e: its fastest pole, in units of the inertia-free loop
         rate = float(np.max(self._kd / 2 + np.sqrt(np.maximum(self._kd**2 / 4 - self._kp, 0.0))))
         if self.period * max(rate, float(np.sqrt(np.max(self._kp)))) > 2.0:
@@ -60,7 +61,7 @@ class ComputedTorque(Controller):
                 "a sampled PD loop needs period x (fastest pole) < 2; lower the gains or the period"
             )
 
-    def _torque(self, t, q, v, q_d, qd_d, qdd_d):
+    def _law(self, q, v, q_d, qd_d, qdd_d, elapsed):
         e, e_dot = q - q_d, v - qd_d
-        self.sliding_variable = e_dot + self._kp / self._kd * e
-        return self.model._inverse_dynamics(q, v, qdd_d - self._kd * e_dot - self._kp * e)
+        s = e_dot + self._kp / self._kd * e
+        return self._inverse_dynamics(q, v, qdd_d - self._kd * e_dot - self._kp * e), s, 0.0

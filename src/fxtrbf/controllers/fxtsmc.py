@@ -1,13 +1,17 @@
-"""Fixed-time sliding mode control (FxTSMC), eqs. (25)-(26).
+"""Fixed-time sliding mode control (FxTSMC), eqs. (25)-(26), and the tick it shares with FxTSMC-RBF.
 
 .. math::
-    \\tau = -D\\left(K_1 E^{v_1}(s) + K_2 E^{v_2}(s) + K_3 \\frac{s}{\\|s\\|}\\right) - \\eta,
+    \\tau = -S\\left(K_1 E^{v_1}(s) + K_2 E^{v_2}(s) + K_3 \\frac{s}{\\|s\\|}\\right) - \\eta,
     \\qquad
     \\eta = M(C_1 H \\dot e + C_2 \\delta N \\dot e - \\ddot q_d) - C\\dot q - G - F_v \\dot q
 
-with M, C, G, F_v from the nominal model. ``-eta`` is one RNEA call: the nominal inverse dynamics
-at ``a_r = qdd_d - C1 H e_dot - C2 delta N e_dot``. With the exact model the closed loop is
-``M s_dot = -D(K1 E^v1 + K2 E^v2 + K3 s/||s||)`` (47).
+with M, C, G, F_v from the nominal model and ``S`` the gain scale (:mod:`.base`). ``-eta`` is
+one RNEA call: the nominal inverse dynamics at ``a_r = qdd_d - C1 H e_dot - C2 delta N e_dot``.
+With the exact model the closed loop is ``M s_dot = -S(K1 E^v1 + K2 E^v2 + K3 s/||s||)`` (47).
+
+:func:`fixed_time_tick` composes the equations of :mod:`fxtrbf.surface`,
+:mod:`fxtrbf.reaching` and :mod:`fxtrbf.rbf` for one tick; a network of zero nodes is plain
+FxTSMC.
 """
 
 from __future__ import annotations
@@ -17,20 +21,96 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .. import kernels
 from ..errors import InvalidParameter
+from ..jit import jit
 from ..model import RobotModel
-from ..surface import FixedTimeSurface, check_mu
-from .base import (
-    Controller,
-    Gain,
-    Scaling,
-    check_positive_gain,
-    check_scaling,
-    gain_scale,
-    per_joint,
-    unit_direction,
-)
+from ..rbf import advance_weights, features, leak_rate, network_input, network_output
+from ..reaching import Smoothing, reaching_law, smoothing_code
+from ..surface import FixedTimeSurface, check_mu, surface_joint
+from .base import Controller, Gain, Scaling, check_positive_gain, check_scaling, gain_scale, per_joint
+
+#: Entries of the ``scalars`` argument of :func:`fixed_time_tick`.
+(MU, KA, KB, DELTA, V1, V2, BOUNDARY_LAYER, SMOOTHING, LINEAR_FRACTIONAL, ROBUST_AS_ACCELERATION,
+ RATE, LEAK_KIND, SIGMA, N_SCALARS) = range(14)
+#: Rows of the ``gains`` argument (one column per joint).
+C1, C2, K1, K2, K3, D_SCALE, FRICTION, N_GAINS = range(8)
+#: Rows of the ``network_map`` argument (``5n`` columns): input offset, 1/scale, the input (30).
+OFFSET, INVERSE_SCALE, INPUT, N_MAP = range(4)
+#: Rows of the ``out`` argument (one column per joint).
+S_OUT, A_REF_OUT, TORQUE_OUT, ESTIMATE_OUT, ROBUST_OUT, N_OUT = range(6)
+
+
+@jit
+def fixed_time_tick(
+    q, v, q_d, qd_d, qdd_d, elapsed, scalars, gains, network_map, centres, inverse_two_b2,
+    weights, phi, out,
+):  # pragma: no cover - compiled; covered through the controllers' tests
+    """One tick of FxTSMC(-RBF); writes ``out``, updates ``weights`` and ``phi`` in place.
+
+    1. The weights advance over ``elapsed`` [s] by the corrected update (34), with the ``phi``
+       and ``s`` of the previous tick (still in ``phi`` and ``out[S_OUT]``).
+    2. The surface (19)-(20) per joint: ``s`` and ``a_ref = qdd_d - d`` (rows ``S_OUT``,
+       ``A_REF_OUT``).
+    3. The reaching law (25) with its boundary layer (row ``ROBUST_OUT``).
+    4. The network input (30), features (27) and output ``W^T phi`` (28) (row ``ESTIMATE_OUT``).
+    5. ``TORQUE_OUT = friction * v - robust - estimate``, or, with ``ROBUST_AS_ACCELERATION``,
+       ``friction * v - estimate`` and ``a_ref -= robust`` (the robust term through M(q)).
+
+    The torque is then ``rnea(q, v, a_ref) + out[TORQUE_OUT]`` with the model (-eta (26) is the
+    rigid-body inverse dynamics plus friction), or ``out[TORQUE_OUT]`` without it (the caller
+    passes zero friction). Returns the Frobenius norm of the weights used at this tick.
+    """
+    n = q.shape[0]
+    s, a_ref, torque = out[S_OUT], out[A_REF_OUT], out[TORQUE_OUT]
+    estimate, robust = out[ESTIMATE_OUT], out[ROBUST_OUT]
+    d_scale, friction = gains[D_SCALE], gains[FRICTION]
+    nodes = centres.shape[0]
+
+    weight_norm = 0.0
+    if nodes > 0:
+        previous_norm2 = 0.0
+        for i in range(n):
+            previous_norm2 += s[i] * s[i]
+        leak = leak_rate(int(scalars[LEAK_KIND]), scalars[SIGMA], math.sqrt(previous_norm2))
+        weight_norm = advance_weights(weights, phi, s, d_scale, scalars[RATE], leak, elapsed)
+
+    mu, ka, kb, delta = scalars[MU], scalars[KA], scalars[KB], scalars[DELTA]
+    for i in range(n):
+        s[i], d = surface_joint(q[i] - q_d[i], v[i] - qd_d[i], gains[C1, i], gains[C2, i],
+                                mu, ka, kb, delta)
+        a_ref[i] = qdd_d[i] - d
+    reaching_law(s, gains[K1], gains[K2], gains[K3], scalars[V1], scalars[V2],
+                 scalars[BOUNDARY_LAYER], int(scalars[SMOOTHING]),
+                 scalars[LINEAR_FRACTIONAL] != 0.0, robust)
+
+    if nodes > 0:
+        x = network_map[INPUT]
+        network_input(q, v, q_d, qd_d, qdd_d, x)
+        features(x, network_map[OFFSET], network_map[INVERSE_SCALE], centres, inverse_two_b2, phi)
+        network_output(weights, phi, estimate)
+    else:
+        for i in range(n):
+            estimate[i] = 0.0
+
+    through_mass = scalars[ROBUST_AS_ACCELERATION] != 0.0
+    for i in range(n):
+        if through_mass:
+            a_ref[i] -= robust[i]
+            torque[i] = friction[i] * v[i] - estimate[i]
+        else:
+            torque[i] = friction[i] * v[i] - robust[i] - estimate[i]
+    return weight_norm
+
+
+def warm_up() -> None:
+    """Compile (or load from the cache) :func:`fixed_time_tick` on tiny inputs."""
+    one = np.zeros(1)
+    scalars = np.zeros(N_SCALARS)
+    scalars[[MU, DELTA, V1, V2]] = 0.1, 1.5, 1.5, 0.5
+    for nodes in (0, 1):
+        fixed_time_tick(one, one, one, one, one, 0.0, scalars, np.ones((N_GAINS, 1)),
+                        np.ones((N_MAP, 5)), np.zeros((nodes, 5)), np.ones(nodes),
+                        np.zeros((nodes, 1)), np.zeros(nodes), np.zeros((N_OUT, 1)))
 
 
 @dataclass(frozen=True)
@@ -39,8 +119,8 @@ class FixedTimeGains:
 
     Gains may be one number (every joint) or one per joint. With ``scaling="mass_matrix"`` (the
     default) k1, k2, k3 are accelerations applied through M(q); with ``"inertia"`` they are
-    accelerations multiplied by ``M_ii(q_0)``; with ``"none"`` they are torques [N m], the
-    paper's form (see :mod:`fxtrbf.controllers.base`).
+    accelerations multiplied by the apparent inertias ``D_i = 1/(M(q_0)^-1)_ii``; with
+    ``"none"`` they are torques [N m], the paper's form (see :mod:`fxtrbf.controllers.base`).
 
     Attributes:
         c1: Diagonal of C1 [1/s], > 0.
@@ -52,7 +132,12 @@ class FixedTimeGains:
         k3: Diagonal of K3, > 0 (must exceed the unmodelled torque, ``K3 > ||epsilon||``).
         v1: Exponent of E^v1, > 1.
         v2: Exponent of E^v2, in (0, 1).
-        boundary_layer: Width of the boundary layer of ``s/||s||`` [rad/s], >= 0 (0: exact).
+        boundary_layer: Width ``phi`` of the boundary layer [rad/s], >= 0 (0: the law as
+            printed).
+        smoothing: ``"max"`` (``s/max(||s||, phi)``, default) or ``"add"``
+            (``s/(||s|| + phi)``); see :mod:`fxtrbf.reaching`.
+        linear_fractional: Make ``sig^v2(s_i)`` linear inside ``|s_i| < phi`` (default); with
+            ``False`` only ``s/||s||`` is smoothed.
         scaling: ``"mass_matrix"``, ``"inertia"`` or ``"none"``.
     """
 
@@ -66,18 +151,26 @@ class FixedTimeGains:
     v1: float = 1.5
     v2: float = 0.5
     boundary_layer: float = 0.05
+    smoothing: Smoothing = "max"
+    linear_fractional: bool = True
     scaling: Scaling = "mass_matrix"
 
     def __post_init__(self) -> None:
         check_mu(self.mu)
-        if not (isinstance(self.delta, (int, float)) and self.delta > 1):
-            raise InvalidParameter(f"delta must be > 1, got {self.delta!r}")
-        if not (isinstance(self.v1, (int, float)) and self.v1 > 1):
-            raise InvalidParameter(f"v1 must be > 1, got {self.v1!r}")
-        if not (isinstance(self.v2, (int, float)) and 0 < self.v2 < 1):
-            raise InvalidParameter(f"v2 must lie in (0, 1), got {self.v2!r}")
-        if not (math.isfinite(self.boundary_layer) and self.boundary_layer >= 0):
-            raise InvalidParameter(f"boundary_layer must be >= 0, got {self.boundary_layer!r}")
+        for name, low, high in (("delta", 1.0, math.inf), ("v1", 1.0, math.inf), ("v2", 0.0, 1.0)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not (isinstance(value, (int, float))
+                                               and low < value < high):
+                bound = f"be > {low:g}" if high == math.inf else f"lie in ({low:g}, {high:g})"
+                raise InvalidParameter(f"{name} must {bound}, got {value!r}")
+        if isinstance(self.boundary_layer, bool) or not (
+                isinstance(self.boundary_layer, (int, float))
+                and math.isfinite(self.boundary_layer) and self.boundary_layer >= 0):
+            raise InvalidParameter(f"boundary_layer must be >= 0 [rad/s], got {self.boundary_layer!r}")
+        smoothing_code(self.smoothing)
+        if not isinstance(self.linear_fractional, bool):
+            raise InvalidParameter(
+                f"linear_fractional must be true or false, got {self.linear_fractional!r}")
         check_scaling(self.scaling)
         for name in ("c1", "c2", "k1", "k2", "k3"):
             check_positive_gain(name, getattr(self, name))
@@ -89,11 +182,8 @@ class FixedTimeSMC(Controller):
     Args:
         model: Nominal model.
         gains: Surface and reaching-law gains.
-        period: Control period [s].
+        period: Nominal control period [s].
         saturate: Clip at the effort limits.
-        fast: Use the compiled kernel (:mod:`fxtrbf.kernels`) for the arithmetic of a tick; the
-            numpy path (``fast=False``) states the same equations readably and gives the same
-            torques to 1e-9.
     """
 
     kind = "fxtsmc"
@@ -105,7 +195,6 @@ class FixedTimeSMC(Controller):
         period: float = 1e-3,
         *,
         saturate: bool = True,
-        fast: bool = True,
     ) -> None:
         super().__init__(model, period, saturate=saturate)
         self.gains = gains or FixedTimeGains()
@@ -113,6 +202,7 @@ class FixedTimeSMC(Controller):
         self.surface = FixedTimeSurface(
             per_joint("c1", g.c1, n), per_joint("c2", g.c2, n), g.mu, g.delta
         )
+        #: The diagonal gain scale D [kg m^2] (:func:`gain_scale`).
         self.scale = gain_scale(model, g.scaling)
         #: Whether the robust term is an acceleration applied through M(q) (``mass_matrix``).
         self.robust_as_acceleration = g.scaling == "mass_matrix"
@@ -120,88 +210,50 @@ class FixedTimeSMC(Controller):
         self._k1 = torque_scale * per_joint("k1", g.k1, n)
         self._k2 = torque_scale * per_joint("k2", g.k2, n)
         self._k3 = torque_scale * per_joint("k3", g.k3, n)
-        #: Whether the nominal model's eta (26) enters the law (False in the model-free mode).
-        self.uses_model = True
-        self.fast = fast
-        self._out = np.zeros((kernels.N_OUT, n))  # the kernel's outputs; rows are views below
-        self._s, self._a_ref, self._partial, self._estimate = self._out
-        self._phi = np.zeros(0)  # RBF features (none without a network)
-        self._arguments: tuple | None = None  # the kernel's arguments, built on first use
         phi = g.boundary_layer
-        if phi > 0:
-            self._check_period(self._k2 * phi ** (g.v2 - 1.0) + self._k3 / phi, g.scaling)
+        if phi > 0:  # the slope of the robust term at s = 0 (sig^v2 has none unless linear)
+            slope = self._k3 / phi
+            if g.linear_fractional:
+                slope = slope + self._k2 * phi ** (g.v2 - 1.0)
+            self._check_period(slope, g.scaling)
+        self._rnea = model.unchecked.rigid_inverse_dynamics
+        self._out = np.zeros((N_OUT, n))
+        self._s, self._a_ref, self._partial, self._estimate = (
+            self._out[S_OUT], self._out[A_REF_OUT], self._out[TORQUE_OUT], self._out[ESTIMATE_OUT])
+        self._arguments: tuple | None = None  # the tick's packed arguments, built on first use
 
-    def reaching_law(self, s: np.ndarray) -> np.ndarray:
-        """``K1 E^v1(s) + K2 E^v2(s) + K3 s/||s||``, the robust part of (25), scaled gains.
+    @property
+    def uses_model(self) -> bool:
+        """Whether the nominal model's eta (26) enters the law (False in the model-free mode)."""
+        return True
 
-        A torque [N m] (``scaling`` ``none``/``inertia``) or an acceleration [rad/s^2]
-        (``mass_matrix``, applied through M(q) by the caller).
-
-        With a boundary layer ``phi > 0`` the two terms of infinite slope at s = 0 are made
-        linear near it, continuously: ``sig^v2(s_i) -> phi^(v2-1) s_i`` for ``|s_i| < phi`` and
-        ``s/||s|| -> s/phi`` for ``||s|| < phi``. A 1 kHz loop then has no period-2 limit
-        cycle (``|s| ~ (dt k2 / 2)^2`` with ``phi = 0``, the law as printed).
-        """
-        g = self.gains
-        a = np.abs(s)
-        sign = np.sign(s)
-        phi = g.boundary_layer
-        fractional = a**g.v2 * sign
-        if phi > 0:
-            fractional = np.where(a < phi, phi ** (g.v2 - 1.0) * s, fractional)
-        return (
-            self._k1 * a**g.v1 * sign
-            + self._k2 * fractional
-            + self._k3 * unit_direction(s, phi)
-        )
-
-    def _equations(self, q, v, q_d, qd_d, qdd_d):
-        """The readable numpy path: ``(s, a_ref, robust, estimate)`` of one tick."""
-        s, d = self.surface.evaluate(q - q_d, v - qd_d)
-        return s, qdd_d - d, self.reaching_law(s), np.zeros(self.n)
-
-    def _combine(self, q, v, a_ref, robust, estimate) -> np.ndarray:
-        """The torque of (25)/(35) from the parts of a tick (the readable path)."""
-        if self.robust_as_acceleration:
-            # -eta - M r = nominal inverse dynamics at qdd_d - d - r: one RNEA call
-            return self.model._inverse_dynamics(q, v, a_ref - robust) - estimate
-        tau = -robust - estimate
-        if self.uses_model:
-            # -eta (26): the nominal inverse dynamics, friction included, at qdd_d - d
-            tau += self.model._inverse_dynamics(q, v, a_ref)
-        return tau
-
-    def _kernel_network(self) -> dict:
-        """Network arguments of the kernel: none for plain FxTSMC."""
+    def _network(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, float,
+                                int, float]:
+        """``(network_map, centres, inverse_two_b2, weights, phi, rate, leak_kind, sigma)``."""
         n = self.n
-        return {"input_map": np.vstack([np.zeros(5 * n), np.ones(5 * n)]),
-                "centres": np.zeros((0, 5 * n)), "inv_two_b2": np.ones(0),
-                "weights": np.zeros((0, n)), "rate": 0.0, "leak": 0, "sigma": 0.0}
+        return (np.zeros((N_MAP, 5 * n)), np.zeros((0, 5 * n)), np.ones(0), np.zeros((0, n)),
+                np.zeros(0), 0.0, 0, 0.0)
 
-    def _kernel_arguments(self) -> tuple:
-        """The packed arguments of :func:`fixed_time_tick` after the five state vectors."""
-        g, sf, net = self.gains, self.surface, self._kernel_network()
-        scalars = np.zeros(kernels.N_SCALARS)
-        scalars[[kernels.MU, kernels.KA, kernels.KB, kernels.DELTA, kernels.V1, kernels.V2,
-                 kernels.BOUNDARY_LAYER, kernels.ROBUST_AS_ACCELERATION, kernels.RATE,
-                 kernels.DT, kernels.LEAK_KIND, kernels.SIGMA]] = [
+    def _pack(self) -> tuple:
+        g, sf = self.gains, self.surface
+        network_map, centres, inverse_two_b2, weights, phi, rate, leak, sigma = self._network()
+        scalars = np.zeros(N_SCALARS)
+        scalars[[MU, KA, KB, DELTA, V1, V2, BOUNDARY_LAYER, SMOOTHING, LINEAR_FRACTIONAL,
+                 ROBUST_AS_ACCELERATION, RATE, LEAK_KIND, SIGMA]] = [
             g.mu, sf.ka, sf.kb, g.delta, g.v1, g.v2, g.boundary_layer,
-            float(self.robust_as_acceleration), net["rate"], self.period, net["leak"],
-            net["sigma"]]
+            smoothing_code(g.smoothing), float(g.linear_fractional),
+            float(self.robust_as_acceleration), rate, leak, sigma]
         friction = self.model.friction if self.uses_model else np.zeros(self.n)
         gains = np.vstack([sf.c1, sf.c2, self._k1, self._k2, self._k3, self.scale, friction])
-        return (scalars, gains, net["input_map"], net["centres"], net["inv_two_b2"],
-                net["weights"], self._out, self._phi)
+        return (scalars, gains, network_map, centres, inverse_two_b2, weights, phi, self._out)
 
-    def _torque(self, t, q, v, q_d, qd_d, qdd_d):
-        if self.fast:
-            if self._arguments is None:
-                self._arguments = self._kernel_arguments()
-            self.weight_norm = kernels.fixed_time_tick(q, v, q_d, qd_d, qdd_d, *self._arguments)
-            self.sliding_variable = self._s
-            if self.uses_model:
-                return self.model._rnea(q, v, self._a_ref) + self._partial
-            return self._partial.copy()
-        s, a_ref, robust, estimate = self._equations(q, v, q_d, qd_d, qdd_d)
-        self.sliding_variable = s
-        return self._combine(q, v, a_ref, robust, estimate)
+    def _law(self, q, v, q_d, qd_d, qdd_d, elapsed):
+        if self._arguments is None:
+            self._arguments = self._pack()
+        weight_norm = fixed_time_tick(q, v, q_d, qd_d, qdd_d, elapsed, *self._arguments)
+        if self.uses_model:
+            return self._rnea(q, v, self._a_ref) + self._partial, self._s, weight_norm
+        return self._partial.copy(), self._s, weight_norm
+
+    def _state_arrays(self) -> list[np.ndarray]:
+        return [self._out]

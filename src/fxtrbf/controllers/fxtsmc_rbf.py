@@ -5,12 +5,13 @@
 
 * ``mode="paper"``: ``eta_hat = W^T phi(x)`` replaces all of eta (32), model-free, as printed.
   The network must learn gravity too, from W = 0. Its gains are torques (``scaling="none"``)
-  or use the constant scale ``diag M_ii(q_0)`` (``"inertia"``, the default in this mode).
+  or use the constant apparent inertias ``D_i = 1/(M(q_0)^-1)_ii`` (``"inertia"``, the default
+  in this mode).
 * ``mode="residual"``: ``eta_hat = eta_nominal + W^T phi(x)``; the network learns only what the
   nominal Pinocchio model gets wrong (what a URDF user wants).
 
 The weights follow ``dW/dt = +F_W phi(x) s^T D`` (the sign the Lyapunov proof (56)-(60) needs;
-see :mod:`fxtrbf.rbf`), advanced once per control period.
+see :mod:`fxtrbf.rbf`), integrated over the real time between ticks (:mod:`.base`).
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ import numpy as np
 from ..errors import InvalidParameter
 from ..model import RobotModel
 from ..rbf import RBFNetwork, RBFParameters
-from .fxtsmc import FixedTimeGains, FixedTimeSMC
+from .fxtsmc import INVERSE_SCALE, N_MAP, OFFSET, FixedTimeGains, FixedTimeSMC
 
 Mode = Literal["residual", "paper"]
 
@@ -35,9 +36,8 @@ class FixedTimeSMCRBF(FixedTimeSMC):
         gains: Surface and reaching-law gains.
         rbf: Network layout and adaptation settings.
         mode: ``"residual"`` (default) or ``"paper"``.
-        period: Control period [s]; the weights advance by this step at each call.
+        period: Nominal control period [s].
         saturate: Clip at the effort limits.
-        fast: Use the compiled kernel (same results as the numpy path, to 1e-9).
     """
 
     kind = "fxtsmc_rbf"
@@ -51,7 +51,6 @@ class FixedTimeSMCRBF(FixedTimeSMC):
         period: float = 1e-3,
         *,
         saturate: bool = True,
-        fast: bool = True,
     ) -> None:
         if mode not in ("residual", "paper"):
             raise InvalidParameter(f"mode must be 'residual' or 'paper', got {mode!r}")
@@ -63,16 +62,27 @@ class FixedTimeSMCRBF(FixedTimeSMC):
                     "mode='paper' is model-free, so scaling='mass_matrix' (which applies the gains "
                     "through the model's M(q)) does not apply: use scaling='inertia' or 'none'"
                 )
-        super().__init__(model, gains, period, saturate=saturate, fast=fast)
-        self.mode = mode
+        if rbf is not None and not isinstance(rbf, RBFParameters):
+            raise InvalidParameter(f"rbf must be an RBFParameters, got {type(rbf).__name__}")
+        super().__init__(model, gains, period, saturate=saturate)
+        self.mode: Mode = mode
         self.network = RBFNetwork(
             rbf or RBFParameters(),
             model.lower_position_limit,
             model.upper_position_limit,
             model.velocity_limit,
         )
-        self.uses_model = mode == "residual"
         self._phi = np.zeros(self.network.nodes)
+
+    @property
+    def uses_model(self) -> bool:
+        """Whether the nominal eta (26) enters the law: in ``residual`` mode only."""
+        return self.mode == "residual"
+
+    @property
+    def label(self) -> str:
+        """``fxtsmc_rbf (residual)`` or ``fxtsmc_rbf (paper)``."""
+        return f"{self.kind} ({self.mode})"
 
     @property
     def estimate(self) -> np.ndarray:
@@ -85,17 +95,18 @@ class FixedTimeSMCRBF(FixedTimeSMC):
         return self.network.weights.copy()
 
     def reset(self) -> None:
-        """Weights back to zero, counters cleared."""
+        """Weights back to zero, clock and counters cleared."""
         super().reset()
         self.network.reset()
-        self._estimate[:] = 0.0
+        self._out[:] = 0.0
+        self._phi[:] = 0.0
 
     def get_state(self) -> dict[str, np.ndarray]:
         """``{"weights": W}``."""
         return {"weights": self.network.weights.copy()}
 
     def set_state(self, state: dict[str, np.ndarray]) -> None:
-        """Restore the weights saved by :meth:`get_state`."""
+        """Restore the weights saved by :meth:`get_state`; the clock restarts at the next tick."""
         weights = np.asarray(state.get("weights"), dtype=float)
         expected = self.network.weights.shape
         if weights.shape != expected or not np.all(np.isfinite(weights)):
@@ -104,20 +115,14 @@ class FixedTimeSMCRBF(FixedTimeSMC):
                 f"got shape {weights.shape}"
             )
         self.network.weights[:] = weights
+        self._last_time = None
 
-    def _equations(self, q, v, q_d, qd_d, qdd_d):
-        """The readable numpy path of one tick, eqs. (19), (20), (25), (27)-(30), (35).
+    def _network(self):
+        net = self.network
+        network_map = np.zeros((N_MAP, 5 * self.n))
+        network_map[OFFSET], network_map[INVERSE_SCALE] = net.offset, net.inverse_scale
+        return (network_map, net.centres, net.inverse_two_b2, net.weights, self._phi, net.rate,
+                net.leak_kind, net.params.sigma)
 
-        Reads the network at the current weights, then advances them by one period.
-        """
-        e, e_dot = q - q_d, v - qd_d
-        s, d = self.surface.evaluate(e, e_dot)
-        phi = self.network.features(np.concatenate((e, e_dot, q_d, qd_d, qdd_d)))  # (30)
-        estimate = self.network.output(phi)
-        self._estimate[:] = estimate
-        self.network.update(phi, s, self.scale, self.period)
-        self.weight_norm = float(np.linalg.norm(self.network.weights))
-        return s, qdd_d - d, self.reaching_law(s), estimate
-
-    def _kernel_network(self) -> dict:
-        return self.network.kernel_arguments()
+    def _state_arrays(self) -> list[np.ndarray]:
+        return [self._out, self._phi, self.network.weights]

@@ -6,6 +6,7 @@
             - D\\left(K_d s + K\\, \\mathrm{sat}(s / \\Phi)\\right)
 
 (Slotine and Li, *Applied Nonlinear Control*, ch. 7), the textbook reference for comparisons.
+:func:`smc_tick` is the law, compiled (:mod:`fxtrbf.jit`).
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InvalidParameter
-from ..kernels import smc_tick
+from ..jit import jit
 from ..model import RobotModel
 from .base import (
     Controller,
@@ -49,7 +50,9 @@ class SMCGains:
     scaling: Scaling = "mass_matrix"
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.boundary_layer) and self.boundary_layer > 0):
+        if isinstance(self.boundary_layer, bool) or not (
+                isinstance(self.boundary_layer, (int, float))
+                and math.isfinite(self.boundary_layer) and self.boundary_layer > 0):
             raise InvalidParameter(f"boundary_layer must be > 0, got {self.boundary_layer!r}")
         check_scaling(self.scaling)
         check_positive_gain("lam", self.lam)
@@ -57,12 +60,41 @@ class SMCGains:
         check_positive_gain("kd", self.kd, allow_zero=True)
 
 
-class SlidingModeControl(Controller):
-    """Conventional SMC with a boundary layer.
+@jit
+def smc_tick(q, v, q_d, qd_d, qdd_d, gains, boundary_layer, through_mass, out):  # pragma: no cover
+    """One tick of the conventional SMC, written into ``out``.
 
-    ``fast=False`` runs the readable numpy statement of the law below instead of the compiled
-    kernel; both give the same torques (tested to 1e-9).
+    ``gains`` rows: lam, kd, k (scaled), friction. ``out`` rows: ``s = e_dot + lam e``; the
+    reference acceleration ``qdd_d - lam e_dot`` (minus the robust term
+    ``kd s + k sat(s / Phi)`` when it goes through M(q)); ``friction * v`` (minus the robust
+    term when it is a torque). The torque is then ``rnea(q, v, out[1]) + out[2]``.
     """
+    for i in range(q.shape[0]):
+        e = q[i] - q_d[i]
+        e_dot = v[i] - qd_d[i]
+        s = e_dot + gains[0, i] * e
+        ratio = s / boundary_layer
+        saturated = 1.0 if ratio > 1.0 else (-1.0 if ratio < -1.0 else ratio)
+        robust = gains[1, i] * s + gains[2, i] * saturated
+        out[0, i] = s
+        a_ref = qdd_d[i] - gains[0, i] * e_dot
+        friction = gains[3, i] * v[i]
+        if through_mass:
+            out[1, i] = a_ref - robust
+            out[2, i] = friction
+        else:
+            out[1, i] = a_ref
+            out[2, i] = friction - robust
+
+
+def warm_up() -> None:
+    """Compile (or load from the cache) :func:`smc_tick`."""
+    one = np.zeros(1)
+    smc_tick(one, one, one, one, one, np.ones((4, 1)), 0.05, True, np.zeros((3, 1)))
+
+
+class SlidingModeControl(Controller):
+    """Conventional SMC with a boundary layer (:func:`smc_tick`)."""
 
     kind = "smc"
 
@@ -73,34 +105,22 @@ class SlidingModeControl(Controller):
         period: float = 1e-3,
         *,
         saturate: bool = True,
-        fast: bool = True,
     ) -> None:
         super().__init__(model, period, saturate=saturate)
         self.gains = g = gains or SMCGains()
-        self.fast = fast
         n = model.n
-        self._lam = per_joint("lam", g.lam, n)
+        lam = per_joint("lam", g.lam, n)
         self._through_mass = g.scaling == "mass_matrix"
         scale = np.ones(n) if self._through_mass else gain_scale(model, g.scaling)
-        self._kd = scale * per_joint("kd", g.kd, n, allow_zero=True)
-        self._k = scale * per_joint("k", g.k, n)
-        self._check_period(self._kd + self._k / g.boundary_layer, g.scaling)
-        self._packed = np.vstack([self._lam, self._kd, self._k, model.friction])
+        kd = scale * per_joint("kd", g.kd, n, allow_zero=True)
+        k = scale * per_joint("k", g.k, n)
+        self._check_period(kd + k / g.boundary_layer, g.scaling)
+        self._packed = np.vstack([lam, kd, k, model.friction])
         self._out = np.zeros((3, n))
+        self._rnea = model.unchecked.rigid_inverse_dynamics
 
-    def _torque(self, t, q, v, q_d, qd_d, qdd_d):
-        if self.fast:  # the same arithmetic, compiled (fxtrbf.kernels.smc_tick)
-            out = self._out
-            smc_tick(q, v, q_d, qd_d, qdd_d, self._packed, self.gains.boundary_layer,
-                     self._through_mass, out)
-            self.sliding_variable = out[0]
-            return self.model._rnea(q, v, out[1]) + out[2]
-        e, e_dot = q - q_d, v - qd_d
-        s = e_dot + self._lam * e
-        self.sliding_variable = s
-        saturated = np.clip(s / self.gains.boundary_layer, -1.0, 1.0)
-        robust = self._kd * s + self._k * saturated
-        a_ref = qdd_d - self._lam * e_dot
-        if self._through_mass:
-            return self.model._inverse_dynamics(q, v, a_ref - robust)
-        return self.model._inverse_dynamics(q, v, a_ref) - robust
+    def _law(self, q, v, q_d, qd_d, qdd_d, elapsed):
+        out = self._out
+        smc_tick(q, v, q_d, qd_d, qdd_d, self._packed, float(self.gains.boundary_layer),
+                 self._through_mass, out)
+        return self._rnea(q, v, out[1]) + out[2], out[0], 0.0

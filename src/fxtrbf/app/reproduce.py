@@ -1,9 +1,10 @@
 """``fxtrbf reproduce``: the paper's Section 5 (Figs. 4-17, Tables 2-3) in one command.
 
 It runs every controller of a scenario file (``section5`` by default) on the Section 5.1 plant
-and on the ten plants of Tables 2-3, in parallel processes, and writes into one folder: PNG
-figures, the tables as Markdown and CSV beside the paper's printed values, ``summary.md``, and
-the Section 5.1 results (``.npz`` + ``.json``) for ``fxtrbf plot`` and ``fxtrbf play``.
+and on the plants of Tables 2-3 (every row at every factor of the file), in parallel processes,
+and writes into one folder: PNG figures, one table per factor as Markdown and CSV beside the
+paper's printed values (:mod:`.paper_tables`), ``summary.md``, and the Section 5.1 results
+(``.npz`` + ``.json``) for ``fxtrbf plot`` and ``fxtrbf play``.
 """
 
 from __future__ import annotations
@@ -22,10 +23,12 @@ from pathlib import Path
 
 import numpy as np
 
-from . import metrics
-from .errors import OutputExists, SimulationDiverged
-from .result import Result
+from .. import metrics
+from ..errors import OutputExists, SimulationDiverged
+from ..result import Result
+from . import paper_tables
 from .scenario import PlantSpec, Scenario, load_scenario
+from .scenario.spec import TableRowSpec
 
 #: The paper's reported wall time of one simulation [s] (Section 5.2, MATLAB).
 PAPER_WALL_TIME = {"fxtsmc_rbf": 35.86, "fxtsmc": 21.56, "smc": 8.28}
@@ -99,16 +102,21 @@ class _Progress:
         self.started = time.perf_counter()
 
     def advance(self, label: str) -> None:
+        """One more run done."""
         self.done += 1
+        self.show(label)
+        if self.enabled and self.done == self.total:
+            sys.stderr.write("\n")
+
+    def show(self, label: str) -> None:
+        """Redraw the bar with ``label`` (e.g. what the parent process is doing now)."""
         if not self.enabled:
             return
         width = 30
         filled = int(width * self.done / self.total)
         elapsed = time.perf_counter() - self.started
         sys.stderr.write(f"\r[{'#' * filled}{'.' * (width - filled)}] {self.done}/{self.total} "
-                         f"runs  {elapsed:5.1f} s  {label:<40.40s}")
-        if self.done == self.total:
-            sys.stderr.write("\n")
+                         f"runs  {elapsed:5.1f} s  {label:<44.44s}")
         sys.stderr.flush()
 
 
@@ -140,8 +148,10 @@ def reproduce(
     """
     out = Path(out)
     sc = load_scenario(scenario)
-    existing = [name for name in ("summary.md", "table2.md", "figures", "results")
-                if (out / name).exists()]
+    ours = ["summary.md", "figures", "results", "replay.html"]
+    if sc.tables is not None:
+        ours += [f"{table_name(f)}{ext}" for f in sc.tables.factors for ext in (".md", ".csv")]
+    existing = [name for name in ours if (out / name).exists()]
     if existing and not force:
         raise OutputExists(
             f"{out} already holds a reproduction ({', '.join(existing)}); choose another --out or "
@@ -162,6 +172,7 @@ def reproduce(
 
     def section51_done(outcomes: list[RunOutcome]) -> None:
         # drawn while the workers run the table cases
+        bar.show("drawing Figs. 4-13 and the replay ...")
         section51.update({o.request.controller: o for o in outcomes})
         files.extend(_write_results(out, section51))
         files.extend(_write_section51_figures(out, sc, section51))
@@ -173,6 +184,8 @@ def reproduce(
     tables: dict[tuple[str | None, float | None, str], RunOutcome] = {
         (o.request.row, o.request.factor, o.request.controller): o
         for o in outcomes if o.request.row is not None}
+    if progress:
+        sys.stderr.write("writing the tables, Figs. 14-17 and the summary ...\n")
     files += _write_table_figures(out, sc, tables)
     wins, rows = _claim(sc, tables)
     if sc.tables is not None:
@@ -194,7 +207,7 @@ def _run_all(path: str, requests: list[RunRequest], duration: float | None, jobs
     ``first_done`` gets the first ``first`` outcomes as soon as they are in (the parent process
     draws with them while the workers go on).
     """
-    from .kernels import warm_up
+    from ..jit import warm_up
 
     warm_up()  # compile or load the kernels once, before the workers fork
     work = [(path, request, duration) for request in requests]
@@ -235,20 +248,18 @@ def _write_results(out: Path, section51: dict[str, RunOutcome]) -> list[Path]:
 
 def _write_section51_figures(out: Path, sc: Scenario, section51) -> list[Path]:
     """Figs. 4-13 from the Section 5.1 runs."""
-    from . import plots
-    from .perturb import LinearRamp
+    from .. import plots
 
     labels = _labels(sc)
     folder = out / "figures"
     files = []
     runs = {labels[n]: o.result for n, o in section51.items() if o.result is not None}
-    rbf = [n for n in section51 if n.startswith("fxtsmc_rbf")]
+    rbf = [n for n in section51 if sc.controller(n).kind == "fxtsmc_rbf"]
     main = section51[rbf[0]].result if rbf else next(iter(runs.values()))
     learned = {labels[n]: section51[n].result for n in rbf} or runs
     ramp = sc.plant.mass_ramp
     if ramp:
-        factor = LinearRamp(ramp["start"], ramp["end"], ramp["t0"], ramp["t1"])
-        files.append(plots.save(plots.mass_variation(main.t, factor, ramp["link"]),
+        files.append(plots.save(plots.mass_variation(main.t, ramp.factor(), ramp.link),
                                 folder / "fig04_mass_variation.png"))
     files.append(plots.save(plots.end_effector_path(learned), folder / "fig05_end_effector_path.png"))
     panels = [("fig06_x_position", "ee", 0, "X-axis position of the end effector"),
@@ -268,9 +279,24 @@ def _write_section51_figures(out: Path, sc: Scenario, section51) -> list[Path]:
     return files
 
 
+def table_name(factor: float) -> str:
+    """The file stem of the table of ``factor``: the paper's number where it has one."""
+    number = paper_tables.PAPER_TABLE_NUMBERS.get(factor)
+    return f"table{number}" if number else f"table_x{factor:g}"
+
+
+def _describe_factor(factor: float) -> str:
+    word = "decrease" if factor < 1 else "increase"
+    return f"{abs(factor - 1) * 100:.0f} % {word}"
+
+
 def _write_table_figures(out: Path, sc: Scenario, tables) -> list[Path]:
-    """Figs. 14-17: the last row of Tables 2-3 (all of m1, m2, l1, l2), q1 and q2."""
-    from . import plots
+    """Figs. 14-17: q1 and q2 of the last table row (all of m1, m2, l1, l2), per factor.
+
+    The paper's factors 0.9 and 1.1 give Figs. 14-15 and 16-17; other factors get figures named
+    after the factor.
+    """
+    from .. import plots
 
     if sc.tables is None or not sc.tables.rows:
         return []
@@ -278,28 +304,35 @@ def _write_table_figures(out: Path, sc: Scenario, tables) -> list[Path]:
     folder = out / "figures"
     files = []
     last = sc.tables.rows[-1].label
-    for number, factor in ((14, 0.9), (16, 1.1)):
+    for factor in sc.tables.factors:
         compared = {labels[c]: tables[(last, factor, c)].result for c in sc.tables.controllers
                     if tables[(last, factor, c)].result is not None}
+        number = {0.9: 14, 1.1: 16}.get(factor)
         word = "decrease" if factor < 1 else "increase"
         for joint in (0, 1):
-            title = f"A {abs(factor - 1) * 100:.0f} % {word} in {last}: q{joint + 1}"
+            title = f"A {_describe_factor(factor)} in {last}: q{joint + 1}"
+            name = (f"fig{number + joint}_q{joint + 1}_{word}" if number
+                    else f"fig_q{joint + 1}_x{factor:g}")
             files.append(plots.save(plots.time_series(compared, "q", joint, title=title),
-                                    folder / f"fig{number + joint}_q{joint + 1}_{word}.png"))
+                                    folder / f"{name}.png"))
     return files
 
 
-def _paper_value(row, factor: float, controller: str) -> tuple[float, float] | None:
-    base = controller if controller in ("fxtsmc", "smc", "fxtsmc_rbf") else None
-    return row.paper.get(factor, {}).get(base) if base else None
+def _paper(sc: Scenario, row: TableRowSpec, factor: float,
+           name: str) -> tuple[tuple[float, float] | None, str]:
+    """The paper's printed value for one of our controllers in a row, and our mark on it."""
+    spec = sc.controller(name)
+    key = paper_tables.row_key(row.mass, row.length)
+    return (paper_tables.printed_value(key, factor, spec.kind, spec.mode),
+            paper_tables.mark(key, factor, spec.kind, spec.mode))
 
 
 def _claim(sc: Scenario, tables) -> tuple[dict[str, int], int]:
-    """For each FxTSMC-RBF variant: rows where it beats FxTSMC and SMC on both joints."""
+    """For each FxTSMC-RBF variant: rows where it beats every other controller on both joints."""
     if sc.tables is None:
         return {}, 0
-    baselines = [c for c in sc.tables.controllers if not c.startswith("fxtsmc_rbf")]
-    variants = [c for c in sc.tables.controllers if c.startswith("fxtsmc_rbf")]
+    variants = [c for c in sc.tables.controllers if sc.controller(c).kind == "fxtsmc_rbf"]
+    baselines = [c for c in sc.tables.controllers if c not in variants]
     wins = {v: 0 for v in variants}
     rows = 0
     for factor in sc.tables.factors:
@@ -312,68 +345,109 @@ def _claim(sc: Scenario, tables) -> tuple[dict[str, int], int]:
     return wins, rows
 
 
+def _agreement(sc: Scenario, tables) -> list[str]:
+    """Lines that say, pair by pair, where our ranking of two controllers agrees with the paper's."""
+    spec = sc.tables
+    if spec is None:
+        return []
+    labels = _labels(sc)
+    lines = []
+    names = list(spec.controllers)
+    for i, a in enumerate(names):
+        for b in names[i + 1:]:
+            for joint in (0, 1):
+                agree = disagree = 0
+                ours_a = paper_a = 0
+                for row in spec.rows:
+                    for factor in spec.factors:
+                        pa, _ = _paper(sc, row, factor, a)
+                        pb, _ = _paper(sc, row, factor, b)
+                        if pa is None or pb is None:
+                            continue
+                        ours = tables[(row.label, factor, a)].rmse[joint] < \
+                            tables[(row.label, factor, b)].rmse[joint]
+                        paper = pa[joint] < pb[joint]
+                        ours_a += ours
+                        paper_a += paper
+                        agree += ours == paper
+                        disagree += ours != paper
+                total = agree + disagree
+                if total == 0:
+                    continue
+                verdict = ("agree" if disagree == 0 else
+                           "**disagree**" if agree == 0 else "partly agree")
+                lines.append(
+                    f"- e{joint + 1}, {labels[a]} vs {labels[b]}: the paper has {labels[a]} lower "
+                    f"in {paper_a} of {total} cells, we have it lower in {ours_a}; we {verdict} "
+                    f"({agree} of {total} cells ranked the same)."
+                )
+    return lines
+
+
 def _write_tables(out: Path, sc: Scenario, tables) -> list[Path]:
     spec = sc.tables
     if spec is None:
         return []
     labels = _labels(sc)
     files = []
-    for number, factor in zip((2, 3), spec.factors):
-        word = "decrease" if factor < 1 else "increase"
+    for factor in spec.factors:
+        name = table_name(factor)
+        number = paper_tables.PAPER_TABLE_NUMBERS.get(factor)
         header = ["Parameters"]
         for c in spec.controllers:
             header += [f"{labels[c]} e1", f"{labels[c]} e2"]
+        title = f"Table {number}" if number else f"Factor {factor:g}"
         lines = [
-            f"# Table {number}: RMSE [1e-3 rad] when parameters {word} by "
-            f"{abs(factor - 1) * 100:.0f} %",
+            f"# {title}: RMSE [1e-3 rad] when parameters change by {_describe_factor(factor)}",
             "",
-            "Each cell: ours / the paper's printed value (— where the paper has no such "
-            "controller). Lowest of ours per column pair in **bold**. † marks a printed value "
-            "we believe is a typo.",
+            "Each cell: ours / the paper's printed value (— where the paper has none: our "
+            "residual mode, or a row or factor the paper does not have). Lowest of ours per "
+            "joint in **bold**. † marks a printed value we believe is a typo.",
             "",
             "| " + " | ".join(header) + " |",
             "|" + "---|" * len(header),
         ]
         rows_csv = []
+        notes = []
         for row in spec.rows:
             values = {c: tables[(row.label, factor, c)].rmse * 1e3 for c in spec.controllers}
             best = [min(values[c][j] for c in spec.controllers) for j in (0, 1)]
             cells = [row.label]
             for c in spec.controllers:
-                paper = _paper_value(row, factor, c)
-                mark = row.marks.get(factor, {}).get(c, "")
+                paper, mark = _paper(sc, row, factor, c)
+                if mark:
+                    notes.append(f"† {row.label}, {labels[c]}: {mark}")
                 for j in (0, 1):
                     ours = _fmt(values[c][j])
                     if values[c][j] == best[j]:
                         ours = f"**{ours}**"
                     printed = "—" if paper is None else f"{paper[j]:g}" + ("†" if mark and j == 0 else "")
                     cells.append(f"{ours} / {printed}")
-                    rows_csv.append([number, row.label, c, j + 1, values[c][j],
+                    rows_csv.append([title, row.label, c, j + 1, values[c][j],
                                      "" if paper is None else paper[j], mark if j == 0 else ""])
             lines.append("| " + " | ".join(cells) + " |")
-        notes = [f"† {row.label}, {labels.get(c, c)}: {text}"
-                 for row in spec.rows for c, text in row.marks.get(factor, {}).items()]
         if notes:
             lines += [""] + notes
-        md = out / f"table{number}.md"
+        md = out / f"{name}.md"
         md.write_text("\n".join(lines) + "\n")
         buffer = io.StringIO()
         writer = csv.writer(buffer)
         writer.writerow(["table", "parameters", "controller", "joint", "rmse_ours_1e-3_rad",
                          "rmse_paper_1e-3_rad", "paper_note"])
         writer.writerows(rows_csv)
-        path_csv = out / f"table{number}.csv"
+        path_csv = out / f"{name}.csv"
         path_csv.write_text(buffer.getvalue())
         files += [md, path_csv]
     return files
 
 
 def _write_replay(out: Path, sc: Scenario, section51) -> list[Path]:
-    rbf = [n for n in section51 if n.startswith("fxtsmc_rbf") and section51[n].result is not None]
+    rbf = [n for n in section51
+           if sc.controller(n).kind == "fxtsmc_rbf" and section51[n].result is not None]
     if not rbf:
         return []
     try:
-        from .playback import export_html
+        from ..playback import export_html
     except ImportError:  # pragma: no cover - meshcat is a dependency
         return []
     path = out / "replay.html"
@@ -403,27 +477,32 @@ def _write_summary(out: Path, sc: Scenario, report: Report, duration: float | No
                   "not the paper's experiment.**", ""]
     spec = sc.tables
     if report.rows and spec is not None:
-        baselines = [c for c in spec.controllers if not c.startswith("fxtsmc_rbf")]
+        variants = [c for c in spec.controllers if sc.controller(c).kind == "fxtsmc_rbf"]
+        baselines = [c for c in spec.controllers if c not in variants]
         lines += ["## The paper's claim, measured", "",
-                  "Rows of Tables 2-3 where the controller has the lowest RMSE on both joints "
-                  f"against {', '.join(labels[c] for c in baselines)}:",
+                  "Table cells (row x factor) where the controller has the lowest RMSE on both "
+                  f"joints against {', '.join(labels[c] for c in baselines)}:",
                   ""]
         for variant, count in report.wins.items():
-            lines.append(f"- **{labels[variant]}**: {count} of {report.rows} rows")
-        lines.append("")
-        lines += ["## Lowest RMSE per row", "", "| Table | Parameters | lowest e1 | lowest e2 |",
+            lines.append(f"- **{labels[variant]}**: {count} of {report.rows} cells")
+        lines += ["", "## Where we agree and disagree with the paper", "",
+                  "For each pair of controllers the paper also ran, and each joint: how often "
+                  "each ranks one below the other over the table cells.", ""]
+        lines += _agreement(sc, report.tables) or ["- (no printed values for these rows and "
+                                                   "factors)"]
+        lines += ["", "## Lowest RMSE per cell", "", "| Table | Parameters | lowest e1 | lowest e2 |",
                   "|---|---|---|---|"]
-        for number, factor in zip((2, 3), spec.factors):
+        for factor in spec.factors:
             for row in spec.rows:
                 cells = []
                 for j in (0, 1):
                     best = min(spec.controllers,
                                key=lambda c: report.tables[(row.label, factor, c)].rmse[j])
-                    value = report.tables[(row.label, factor, best)].rmse[j] * 1e3
-                    cells.append(f"{labels[best]} ({_fmt(value / 1e3)} rad)")
-                lines.append(f"| {number} | {row.label} | {cells[0]} | {cells[1]} |")
-        lines += ["", "Full tables: [table2.md](table2.md), [table3.md](table3.md) (CSV beside "
-                  "them). The paper reports ~1.2-1.7e-3 rad (e1) for FxTSMC-RBF.", ""]
+                    value = report.tables[(row.label, factor, best)].rmse[j]
+                    cells.append(f"{labels[best]} ({_fmt(value)} rad)")
+                lines.append(f"| {table_name(factor)} | {row.label} | {cells[0]} | {cells[1]} |")
+        links = ", ".join(f"[{table_name(f)}.md]({table_name(f)}.md)" for f in spec.factors)
+        lines += ["", f"Full tables: {links} (CSV beside them).", ""]
     lines += ["## Section 5.1 (link-2 mass ramp)", "",
               "| Controller | RMSE e1 [rad] | RMSE e2 [rad] | max e [rad] | RMS torque [N m] | "
               "chattering [N m/tick] | wall time [s] | paper's time [s] |",
@@ -432,7 +511,8 @@ def _write_summary(out: Path, sc: Scenario, report: Report, duration: float | No
         result = outcome.result
         if result is None:
             continue
-        paper = PAPER_WALL_TIME.get(name if name in PAPER_WALL_TIME else name.split("_residual")[0])
+        kind = sc.controller(name)
+        paper = PAPER_WALL_TIME.get(paper_tables.printed_kind(kind.kind, kind.mode) or "")
         if outcome.diverged:
             lines.append(f"| {labels[name]} | diverged: {outcome.diverged} |||||||")
             continue
@@ -466,13 +546,13 @@ def _choices(sc: Scenario) -> list[str]:
         f"- Section 5.1 plant: {sc.plant.describe()}.",
     ]
     if sc.tables is not None:
-        lines.append(f"- Tables 2-3: factors {list(sc.tables.factors)}, link-2 ramp "
+        lines.append(f"- Tables: factors {list(sc.tables.factors)}, link-2 ramp "
                      f"{'on' if sc.tables.mass_ramp else 'off'}; a length change scales the "
                      "joint offset, the centre of mass and the inertia about it (by factor^2).")
     for spec in sc.controllers:
         gains = dict(spec.gains.__dict__)
-        mode = f", mode {spec.mode}" if spec.type == "fxtsmc_rbf" else ""
-        text = f"- {spec.label} (`{spec.type}`{mode}): gains {gains}"
+        mode = f", mode {spec.mode}" if spec.adaptive else ""
+        text = f"- {spec.label} (`{spec.kind}`{mode}): gains {gains}"
         if spec.rbf is not None:
             rbf = {k: v for k, v in spec.rbf.__dict__.items() if v is not None}
             text += f"; RBF {rbf}, W(0) = 0, update +F_W phi s^T"

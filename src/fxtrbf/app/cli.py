@@ -11,11 +11,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import FxtrbfError
+from ..errors import FxtrbfError, InvalidParameter, OutputExists
 
 
 def _load_robot(spec: str, gravity: Sequence[float] | None):
-    from .model import RobotModel
+    from ..model import RobotModel
 
     if spec.endswith(".urdf") or Path(spec).is_file():
         return RobotModel.from_urdf(spec, gravity=gravity or (0.0, 0.0, -9.81))
@@ -50,26 +50,45 @@ def _reproduce(args: argparse.Namespace) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from . import metrics
+    from ..errors import SimulationDiverged
+    from ..result import result_paths
     from .scenario import load_scenario
+    from .track import metrics_table
 
     scenario = load_scenario(args.scenario)
     names = args.controller or [c.name for c in scenario.controllers]
-    out = Path(args.out)
-    print(f"{'controller':<24}{'RMSE per joint [rad]':<40}{'max |e| [rad]':>14}{'wall [s]':>10}")
     for name in names:
-        result = scenario.run(name, duration=args.duration)
-        path = result.save(out / f"{scenario.name}_{name}", overwrite=args.force)
-        window = scenario.metric_window if args.duration is None else None
-        rmse = ", ".join(f"{x:.3g}" for x in metrics.rmse(result, window))
-        print(f"{name:<24}{rmse:<40}{metrics.max_error(result, window).max():>14.3g}"
-              f"{result.metadata['wall_time']:>10.3f}   -> {path}")
+        scenario.controller(name)  # an unknown name fails before any run
+    out = Path(args.out)
+    targets = {name: out / f"{scenario.name}_{name}" for name in names}
+    if not args.force:
+        for target in targets.values():
+            for path in result_paths(target):
+                if path.exists():
+                    raise_exists(path)
+    results = {}
+    diverged = []
+    for name in names:
+        try:
+            result = scenario.run(name, duration=args.duration)
+        except SimulationDiverged as error:
+            result = error.result
+            diverged.append(name)
+        results[name] = result
+        path = result.save(targets[name], overwrite=args.force)
+        print(f"saved {path} ({result.metadata['wall_time']:.2f} s)")
+    window = scenario.metric_window if args.duration is None else None
+    print(metrics_table(results, window))
+    where = f"t = {window[0]:g}..{window[1]:g} s" if window else "the whole run"
+    print(f"(metrics over {where})")
+    if diverged:
+        print(f"fxtrbf: error: {', '.join(diverged)} diverged; the partial records are saved",
+              file=sys.stderr)
+        return 1
     return 0
 
 
 def _factor_map(items: Sequence[str] | None, option: str) -> dict[str, float]:
-    from .errors import InvalidParameter
-
     values = {}
     for item in items or []:
         link, _, factor = item.partition("=")
@@ -83,14 +102,25 @@ def _factor_map(items: Sequence[str] | None, option: str) -> dict[str, float]:
 
 
 def _track(args: argparse.Namespace) -> int:
-    from . import perturb, track
-    from .reference import CartesianCircle, QuinticMove, Reference
+    from .. import perturb
+    from ..reference import CartesianCircle, QuinticMove, Reference, default_sinusoid, joint_centre
+    from ..result import result_paths
+    from . import track
 
+    if not (args.duration > 0 and args.dt > 0):
+        raise InvalidParameter(f"--duration and --dt must be > 0 s, got {args.duration}, {args.dt}")
     robot = _load_robot(args.robot, args.gravity)
+    targets = {kind: Path(args.out) / f"{robot.name}_{kind}" for kind in args.controller} \
+        if args.out else {}
+    if not args.force:
+        for target in targets.values():
+            for path in result_paths(target):
+                if path.exists():
+                    raise_exists(path)
     plant = robot
     notes = []
     if args.payload is not None or args.payload_fraction is not None:
-        plant, mass = track.payload_plant(
+        plant, mass = perturb.payload_plant(
             robot, mass=args.payload, fraction=args.payload_fraction or 0.25,
             link=args.payload_link, com=args.payload_com)
         notes.append(f"+{mass:.3g} kg payload on {args.payload_link or robot.ee_frame}")
@@ -100,11 +130,10 @@ def _track(args: argparse.Namespace) -> int:
     for link, factor in _factor_map(args.length_scale, "--length-scale").items():
         plant = perturb.scale_link_length(plant, link, factor)
         notes.append(f"l({link}) x{factor:g}")
-    centre = track.joint_centre(robot)
+    centre = joint_centre(robot)
     reference: Reference
     if args.reference == "sinusoid":
-        reference = track.default_sinusoid(robot, amplitude=args.amplitude,
-                                           frequency=args.frequency)
+        reference = default_sinusoid(robot, amplitude=args.amplitude, frequency=args.frequency)
     elif args.reference == "quintic":
         reference = QuinticMove(centre - args.amplitude, centre + args.amplitude, 0.5,
                                 max(args.duration - 1.0, 0.5))
@@ -118,17 +147,15 @@ def _track(args: argparse.Namespace) -> int:
     window = (min(1.0, args.duration / 2), args.duration)
     print(track.metrics_table(results, window))
     print(f"(metrics over t = {window[0]:g}..{window[1]:g} s)")
-    if args.out:
-        out = Path(args.out)
-        for name, result in results.items():
-            path = result.save(out / f"{robot.name}_{name}", overwrite=args.force)
-            print(f"saved {path}")
+    for name, result in results.items():
+        if name in targets:
+            print(f"saved {result.save(targets[name], overwrite=args.force)}")
     return 0
 
 
 def _plot(args: argparse.Namespace) -> int:
-    from . import plots
-    from .result import Result
+    from .. import plots
+    from ..result import Result
 
     result = Result.load(args.result)
     target = Path(args.out) if args.out else Path(args.result).with_suffix(".png")
@@ -140,14 +167,12 @@ def _plot(args: argparse.Namespace) -> int:
 
 def raise_exists(path: Path) -> None:
     """Refuse to overwrite a user's file."""
-    from .errors import OutputExists
-
     raise OutputExists(f"{path} exists; pass --force to overwrite it or --out to choose another")
 
 
 def _play(args: argparse.Namespace) -> int:
-    from . import playback
-    from .result import Result
+    from .. import playback
+    from ..result import Result
 
     result = Result.load(args.result)
     if args.html:
@@ -179,6 +204,8 @@ def _scenarios(args: argparse.Namespace) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``fxtrbf``."""
+    from ..controllers.registry import CONTROLLERS, MODES
+
     parser = argparse.ArgumentParser(
         prog="fxtrbf",
         description="Fixed-time sliding mode control with an adaptive RBF network, for any arm.",
@@ -213,9 +240,9 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("robot", help="robot name (ur5, panda, z1, paper_arm, ...) or .urdf path")
     tr.add_argument("--gravity", type=float, nargs=3, metavar=("GX", "GY", "GZ"),
                     help="gravity for a URDF file [m/s^2] (default 0 0 -9.81)")
-    tr.add_argument("--controller", nargs="+", default=["fxtsmc_rbf", "fxtsmc", "smc", "ctc"],
-                    choices=["fxtsmc_rbf", "fxtsmc", "smc", "ctc"], help="controllers to compare")
-    tr.add_argument("--mode", default="residual", choices=["residual", "paper"],
+    tr.add_argument("--controller", nargs="+", default=list(CONTROLLERS),
+                    choices=list(CONTROLLERS), help="controllers to compare")
+    tr.add_argument("--mode", default="residual", choices=list(MODES),
                     help="FxTSMC-RBF mode (default residual)")
     tr.add_argument("--reference", default="sinusoid", choices=["sinusoid", "quintic", "circle"])
     tr.add_argument("--amplitude", type=float, default=0.3, help="joint amplitude [rad]")

@@ -1,0 +1,280 @@
+"""Scenario files (TOML) to :class:`~fxtrbf.app.scenario.spec.Scenario` values.
+
+A scenario file is read with :func:`load_scenario` and checked key by key (an unknown key, a
+wrong type or a value out of range raises :class:`~fxtrbf.errors.InvalidScenario` naming the key
+and the file). The packaged files (``fxtrbf/app/scenarios/*.toml``, listed by
+:func:`packaged_scenarios`) document every choice the paper leaves open in their comments; copy
+one, change a value, run it with ``fxtrbf run``.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from importlib import resources
+from pathlib import Path
+
+from ...controllers import CONTROLLERS
+from ...controllers.registry import MODES
+from ...disturbances import Disturbance, SinusoidalDisturbance, StepDisturbance
+from ...errors import InvalidScenario
+from ...rbf import RBFParameters
+from ...sensing import MeasurementNoise
+from .reader import TableReader
+from .spec import (
+    REFERENCE_SPECS,
+    CircleSpec,
+    ControllerSpec,
+    MassRampSpec,
+    PayloadSpec,
+    PlantSpec,
+    QuinticSpec,
+    ReferenceSpec,
+    RobotSpec,
+    Scenario,
+    SinusoidSpec,
+    TableRowSpec,
+    TablesSpec,
+)
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+#: Largest number of control ticks a scenario may ask for (duration / dt): 1e8 ticks is a
+#: day of simulated time at 1 kHz and ~10 GB of records.
+MAX_TICKS = 100_000_000
+
+
+def packaged_scenarios() -> list[str]:
+    """Names of the scenario files shipped with fxtrbf."""
+    folder = resources.files("fxtrbf") / "app" / "scenarios"
+    return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
+
+
+def scenario_path(name_or_path: str | Path) -> Path:
+    """A packaged scenario name (``section5``) or a path, as an existing file path."""
+    path = Path(name_or_path)
+    if path.is_file():
+        return path
+    packaged = resources.files("fxtrbf") / "app" / "scenarios" / f"{name_or_path}.toml"
+    if packaged.is_file():
+        return Path(str(packaged))
+    raise InvalidScenario(
+        f"scenario file {name_or_path} not found; give a path to a .toml file or one of the "
+        f"packaged scenarios: {', '.join(packaged_scenarios())}"
+    )
+
+
+def load_scenario(name_or_path: str | Path) -> Scenario:
+    """Read and check a scenario file.
+
+    Raises:
+        InvalidScenario: The file is missing, not UTF-8 TOML, or has an unknown key, a value
+            of the wrong type or out of range; the message names the key and the file.
+    """
+    path = scenario_path(name_or_path)
+    file = str(path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except UnicodeDecodeError as error:
+        raise InvalidScenario(f"{file} is not UTF-8 text ({error}); save it as UTF-8") from error
+    except tomllib.TOMLDecodeError as error:
+        raise InvalidScenario(f"{file} is not valid TOML: {error}") from error
+    top = TableReader(data, "", file)
+    name = top.string("name", path.stem)
+    description = top.string("description", "")
+
+    run = top.table("run")
+    duration = run.number("duration", low=0.0, strict_low=True)
+    dt = run.number("dt", 1e-3, low=0.0, strict_low=True, high=0.1)
+    if duration / dt > MAX_TICKS:
+        raise run.error("duration", f"asks for {duration / dt:.3g} control ticks (duration / dt); "
+                                    f"at most {MAX_TICKS:.0e}: shorten the run or lengthen dt")
+    substeps = run.integer("substeps", 1, low=1, high=1000)
+    window = run.numbers("metric_window", None, length=2)
+    if window is not None and not window[1] > window[0]:
+        raise run.error("metric_window", f"must be [start, end] with end > start, got {list(window)}")
+    error_bound = run.number("error_bound", math.pi, low=0.0, strict_low=True)
+    run.done()
+
+    robot = _read_robot(top.table("robot"), path)
+    reference = _read_reference(top.table("reference"))
+    initial = top.table("initial")
+    q_offset = initial.numbers("q_offset", None)
+    initial.done()
+    plant = _read_plant(top.table("plant"))
+    disturbances = tuple(_read_disturbance(t) for t in top.tables("disturbance"))
+    noise = _read_noise(top.table("noise"))
+    controllers = _read_controllers(top.table("controllers"), top)
+    tables = _read_tables(top.table("tables"), [c.name for c in controllers]) \
+        if top.has("tables") else None
+    top.done()
+    return Scenario(
+        name=name, description=description, path=file, robot=robot, reference=reference,
+        plant=plant, controllers=controllers, duration=duration, dt=dt, substeps=substeps,
+        metric_window=(window[0], window[1]) if window else None, error_bound=error_bound,
+        q_offset=q_offset, noise=noise, disturbances=disturbances, tables=tables,
+    )
+
+
+def _resolve(path: Path, value: str) -> str:
+    """A path of the file, relative to the scenario's folder unless absolute."""
+    return str(Path(value) if Path(value).is_absolute() else path.parent / value)
+
+
+def _read_robot(table: TableReader, path: Path) -> RobotSpec:
+    if table.has("name"):
+        spec = RobotSpec(name=table.string("name"))
+    elif table.has("urdf"):
+        gravity = table.numbers("gravity", (0.0, 0.0, -9.81), length=3)
+        spec = RobotSpec(
+            urdf=_resolve(path, table.string("urdf")),
+            gravity=(gravity[0], gravity[1], gravity[2]),
+            package_dirs=tuple(_resolve(path, p) for p in table.strings("package_dirs", ())),
+            locked_joints=table.strings("locked_joints", ()),
+            ee_frame=table.string("ee_frame", None),
+        )
+    else:
+        raise table.error("name", "give either robot.name (ur5, panda, paper_arm, ...) or "
+                                  "robot.urdf (a path)")
+    table.done()
+    return spec
+
+
+def _read_reference(table: TableReader) -> ReferenceSpec:
+    kind = table.string("kind", choices=tuple(REFERENCE_SPECS))
+    spec: ReferenceSpec
+    if kind == CircleSpec.kind:
+        centre = table.numbers("centre", (0.5, 0.5), length=2)
+        spec = CircleSpec(
+            centre=(centre[0], centre[1]),
+            radius=table.number("radius", 0.2, low=0.0, strict_low=True),
+            hold=table.number("hold", 5.0, low=0.0),
+            duration=table.number("duration", 20.0, low=0.0, strict_low=True),
+            start_angle=table.number("start_angle", 0.0),
+            elbow=_elbow(table),
+        )
+    elif kind == SinusoidSpec.kind:
+        spec = SinusoidSpec(
+            centre=table.numbers("centre", None),
+            amplitude=table.numbers("amplitude"),
+            frequency=table.numbers("frequency"),
+            phase=table.numbers("phase", (0.0,)),
+            fade_in=table.number("fade_in", 1.0, low=0.0),
+        )
+    else:
+        spec = QuinticSpec(
+            start=table.numbers("start"),
+            goal=table.numbers("goal"),
+            t0=table.number("t0", 0.0, low=0.0),
+            duration=table.number("duration", low=0.0, strict_low=True),
+        )
+    table.done()
+    return spec
+
+
+def _elbow(table: TableReader) -> int:
+    elbow = table.integer("elbow", 1, low=-1, high=1)
+    if elbow == 0:
+        raise table.error("elbow", "must be 1 (q2 > 0) or -1 (q2 < 0), got 0")
+    return elbow
+
+
+def _read_factor_map(table: TableReader, key: str) -> dict[str, float]:
+    sub = table.table(key)
+    values = {link: sub.number(link, low=0.0, strict_low=True) for link in list(sub.data)}
+    sub.done()
+    return values
+
+
+def _read_plant(table: TableReader) -> PlantSpec:
+    mass = _read_factor_map(table, "mass_scale")
+    length = _read_factor_map(table, "length_scale")
+    payloads = []
+    for item in table.tables("payload"):
+        com = item.numbers("com", (0.0, 0.0, 0.0), length=3)
+        payloads.append(PayloadSpec(item.string("link"), item.number("mass", low=0.0, strict_low=True),
+                                    (com[0], com[1], com[2])))
+        item.done()
+    ramp = None
+    if table.has("mass_ramp"):
+        r = table.table("mass_ramp")
+        ramp = MassRampSpec(
+            link=r.string("link"),
+            start=r.number("start", low=0.0, strict_low=True),
+            end=r.number("end", low=0.0, strict_low=True),
+            t0=r.number("t0", low=0.0),
+            t1=r.number("t1", low=0.0),
+        )
+        if not ramp.t1 > ramp.t0:
+            raise r.error("t1", f"must be > t0 ({ramp.t0:g}), got {ramp.t1:g}")
+        r.done()
+    table.done()
+    return PlantSpec(mass, length, tuple(payloads), ramp)
+
+
+def _read_disturbance(table: TableReader) -> Disturbance:
+    kind = table.string("kind", choices=("sinusoid", "step"))
+    disturbance: Disturbance
+    if kind == "sinusoid":
+        disturbance = SinusoidalDisturbance(table.numbers("amplitude"),
+                                            table.number("frequency", 1.0, low=0.0))
+    else:
+        disturbance = StepDisturbance(table.numbers("torque"), table.number("t0", 0.0, low=0.0))
+    table.done()
+    return disturbance
+
+
+def _read_noise(table: TableReader) -> MeasurementNoise | None:
+    if not table.data:
+        return None
+    noise = MeasurementNoise(
+        table.number("position_std", 0.0, low=0.0),
+        table.number("velocity_std", 0.0, low=0.0),
+        table.integer("seed", 0),
+    )
+    table.done()
+    return noise
+
+
+def _read_controllers(table: TableReader, top: TableReader) -> tuple[ControllerSpec, ...]:
+    specs = []
+    for key in list(table.data):
+        sub = table.table(key)
+        kind = CONTROLLERS[sub.string("type", choices=tuple(CONTROLLERS))]
+        label = sub.string("label", key)
+        mode = sub.string("mode", "residual", choices=MODES) if kind.adaptive else "residual"
+        gains = sub.dataclass("gains", kind.gains)
+        rbf = sub.dataclass("rbf", RBFParameters) if kind.adaptive else None
+        sub.done()
+        specs.append(ControllerSpec(key, kind.name, label, mode, gains, rbf))
+    if not specs:
+        raise top.error("controllers", "at least one [controllers.NAME] table is needed")
+    table.done()
+    return tuple(specs)
+
+
+def _read_tables(table: TableReader, controller_names: list[str]) -> TablesSpec:
+    factors = table.numbers("factors", (0.9, 1.1))
+    if not factors:
+        raise table.error("factors", "needs at least one factor")
+    for factor in factors:
+        if factor <= 0:
+            raise table.error("factors", f"must be > 0, got {factor:g}")
+    if len(set(factors)) != len(factors):
+        raise table.error("factors", f"must be distinct, got {list(factors)}")
+    mass_ramp = table.boolean("mass_ramp", False)
+    controllers = table.strings("controllers", tuple(controller_names))
+    for name in controllers:
+        if name not in controller_names:
+            raise table.error("controllers", f"{name!r} is not a [controllers.*] table here; "
+                                             f"valid: {', '.join(controller_names)}")
+    rows = []
+    for item in table.tables("rows"):
+        rows.append(TableRowSpec(item.string("label"), item.strings("mass", ()),
+                                 item.strings("length", ())))
+        item.done()
+    table.done()
+    return TablesSpec(factors, tuple(rows), controllers, mass_ramp)

@@ -1,0 +1,189 @@
+"""Reading TOML tables with typed getters whose errors name the key and the file.
+
+A :class:`TableReader` wraps one table of a parsed TOML document. Each getter takes the key and
+an optional default (used as given, unchecked, when the key is absent), checks the value's type
+and range, and records the key as used; :meth:`TableReader.done` then refuses every key that no
+getter asked for, with the list of valid keys. Nothing here knows what a scenario is.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import math
+from typing import Any
+
+from ...errors import FxtrbfError, InvalidScenario
+
+#: Marks a required key (no default).
+REQUIRED: Any = ...
+
+
+class TableReader:
+    """A TOML table being read.
+
+    Args:
+        data: The table (a dict).
+        where: Its dotted name in the file (``""`` for the top level).
+        file: The file name, for messages.
+    """
+
+    def __init__(self, data: Any, where: str, file: str) -> None:
+        if not isinstance(data, dict):
+            raise InvalidScenario(f"{file}: [{where}] must be a table, got {type(data).__name__}")
+        self.data, self.where, self.file = data, where, file
+        self.used: set[str] = set()
+
+    def name(self, key: str) -> str:
+        """The dotted name of ``key`` in the file."""
+        return f"{self.where}.{key}" if self.where else key
+
+    def error(self, key: str, message: str) -> InvalidScenario:
+        """An :class:`InvalidScenario` about ``key``."""
+        return InvalidScenario(f"{self.file}: {self.name(key)}: {message}")
+
+    def has(self, key: str) -> bool:
+        """Whether the table holds ``key``."""
+        return key in self.data
+
+    def _value(self, key: str, default: Any) -> tuple[Any, bool]:
+        """``(value, given)``: the file's value, or the default (``given`` False)."""
+        self.used.add(key)
+        if key in self.data:
+            return self.data[key], True
+        if default is REQUIRED:
+            hint = ""
+            close = difflib.get_close_matches(key, list(self.data), n=1)
+            if close:
+                hint = f"; did you mean this key, not {close[0]!r}?"
+            raise self.error(key, f"missing (this key is required){hint}")
+        return default, False
+
+    def number(self, key: str, default: Any = REQUIRED, *, low: float | None = None,
+               high: float | None = None, strict_low: bool = False) -> float:
+        """A finite number in ``[low, high]`` (``(low, high]`` with ``strict_low``)."""
+        value, given = self._value(key, default)
+        if not given:
+            return value
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise self.error(key, f"must be a number, got {value!r}")
+        value = float(value)
+        if not math.isfinite(value):
+            raise self.error(key, f"must be finite, got {value!r}")
+        if low is not None and (value <= low if strict_low else value < low):
+            raise self.error(key, f"must be {'>' if strict_low else '>='} {low:g}, got {value!r}")
+        if high is not None and value > high:
+            raise self.error(key, f"must be <= {high:g}, got {value!r}")
+        return value
+
+    def integer(self, key: str, default: Any = REQUIRED, *, low: int = 0,
+                high: int | None = None) -> int:
+        """An integer in ``[low, high]``."""
+        value, given = self._value(key, default)
+        if not given:
+            return value
+        if isinstance(value, bool) or not isinstance(value, int) or value < low or (
+                high is not None and value > high):
+            bound = f">= {low}" + (f" and <= {high}" if high is not None else "")
+            raise self.error(key, f"must be an integer {bound}, got {value!r}")
+        return value
+
+    def string(self, key: str, default: Any = REQUIRED, *,
+               choices: tuple[str, ...] | None = None) -> str:
+        """A string, one of ``choices`` if given."""
+        value, given = self._value(key, default)
+        if not given:
+            return value
+        if not isinstance(value, str):
+            raise self.error(key, f"must be a string, got {value!r}")
+        if choices is not None and value not in choices:
+            raise self.error(key, f"must be one of {', '.join(choices)}; got {value!r}")
+        return value
+
+    def boolean(self, key: str, default: Any = REQUIRED) -> bool:
+        """``true`` or ``false``."""
+        value, given = self._value(key, default)
+        if given and not isinstance(value, bool):
+            raise self.error(key, f"must be true or false, got {value!r}")
+        return value
+
+    def numbers(self, key: str, default: Any = REQUIRED, *,
+                length: int | None = None) -> tuple[float, ...]:
+        """A list of finite numbers (a single number counts as a list of one unless ``length``)."""
+        value, given = self._value(key, default)
+        if not given:
+            return value
+        if isinstance(value, (int, float)) and not isinstance(value, bool) and length is None:
+            value = [value]
+        if not isinstance(value, list) or not all(
+            isinstance(x, (int, float)) and not isinstance(x, bool) for x in value
+        ):
+            raise self.error(key, f"must be a list of numbers, got {value!r}")
+        if not all(math.isfinite(x) for x in value):
+            raise self.error(key, f"must hold finite numbers, got {value!r}")
+        if length is not None and len(value) != length:
+            raise self.error(key, f"must have {length} numbers, got {len(value)}")
+        return tuple(float(x) for x in value)
+
+    def strings(self, key: str, default: Any = REQUIRED) -> tuple[str, ...]:
+        """A list of strings."""
+        value, given = self._value(key, default)
+        if not given:
+            return tuple(value)
+        if not isinstance(value, list) or not all(isinstance(x, str) for x in value):
+            raise self.error(key, f"must be a list of strings, got {value!r}")
+        return tuple(value)
+
+    def table(self, key: str) -> TableReader:
+        """A sub-table (an empty one when the key is absent)."""
+        value, _ = self._value(key, {})
+        return TableReader(value, self.name(key), self.file)
+
+    def tables(self, key: str) -> list[TableReader]:
+        """An array of tables (``[[key]]``)."""
+        value, _ = self._value(key, [])
+        if not isinstance(value, list):
+            raise self.error(key, "must be an array of tables ([[...]])")
+        return [TableReader(item, f"{self.name(key)}[{i}]", self.file) for i, item in enumerate(value)]
+
+    def done(self) -> None:
+        """Refuse any key no getter asked for."""
+        unknown = sorted(set(self.data) - self.used)
+        if unknown:
+            valid = ", ".join(sorted(self.used)) or "(none)"
+            raise self.error(unknown[0], f"unknown key; valid keys here: {valid}")
+
+    def dataclass(self, key: str, cls: type) -> Any:
+        """A frozen parameter dataclass from the sub-table ``key``: one TOML key per field.
+
+        Lists of numbers become tuples (lists of lists, tuples of tuples); the dataclass checks
+        its own ranges, and its errors come back as :class:`InvalidScenario` naming the table.
+        """
+        sub = self.table(key)
+        fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
+        values: dict[str, Any] = {}
+        for name, value in sub.data.items():
+            if name not in fields:
+                raise sub.error(name, f"unknown key; valid keys: {', '.join(fields)}")
+            if isinstance(value, list):
+                if value and isinstance(value[0], list):
+                    value = tuple(tuple(_number(sub, name, x) for x in row) for row in value)
+                else:
+                    value = tuple(_number(sub, name, x) for x in value)
+            elif isinstance(value, dict):
+                raise sub.error(name, f"must be a number, a string or a list, got a table {value!r}")
+            elif isinstance(value, int) and not isinstance(value, bool) and fields[name].type not in (
+                    "int", int):
+                value = float(value)
+            values[name] = value
+            sub.used.add(name)
+        try:
+            return cls(**values)
+        except (FxtrbfError, TypeError, ValueError) as error:
+            raise InvalidScenario(f"{self.file}: {sub.where}: {error}") from error
+
+
+def _number(table: TableReader, key: str, x: Any) -> float:
+    if isinstance(x, bool) or not isinstance(x, (int, float)):
+        raise table.error(key, f"must be a number or a list of numbers, got {x!r}")
+    return float(x)

@@ -1,0 +1,383 @@
+"""A scenario as typed, frozen values: robot, reference, plant, controllers, run settings, tables.
+
+Each spec is what a scenario file says, checked, with a ``build`` method that makes the library
+object it describes. :func:`fxtrbf.app.scenario.load_scenario` reads them from TOML; they can
+also be made in Python and changed with :func:`dataclasses.replace`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable, Iterator, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ...controllers import Controller, controller_kind
+from ...disturbances import Disturbance
+from ...errors import FxtrbfError, InvalidParameter, InvalidScenario
+from ...model import RobotModel
+from ...perturb import LinearRamp, TimeVaryingMass, add_payload, scale_link_length, scale_link_mass
+from ...rbf import RBFParameters
+from ...reference import JointSinusoid, QuinticMove, Reference, TwoLinkCircle
+from ...result import Result
+from ...sensing import MeasurementNoise
+from ...simulator import simulate
+
+
+@dataclass(frozen=True)
+class RobotSpec:
+    """The nominal robot: a name (:meth:`RobotModel.load`) or a URDF file.
+
+    Attributes:
+        name: Robot name, or None for a URDF file.
+        urdf: Path of the URDF file (absolute, or resolved against the scenario's folder).
+        gravity: Gravity [m/s^2] (URDF files only; named robots carry their own).
+        package_dirs: Folders of ``package://`` meshes.
+        locked_joints: Joints locked at their neutral position.
+        ee_frame: End-effector frame (default: the model's).
+    """
+
+    name: str | None = None
+    urdf: str | None = None
+    gravity: tuple[float, float, float] = (0.0, 0.0, -9.81)
+    package_dirs: tuple[str, ...] = ()
+    locked_joints: tuple[str, ...] = ()
+    ee_frame: str | None = None
+
+    def build(self) -> RobotModel:
+        """The nominal model."""
+        if self.name is not None:
+            return RobotModel.load(self.name)
+        return RobotModel.from_urdf(
+            str(self.urdf), package_dirs=self.package_dirs, gravity=self.gravity,
+            locked_joints=self.locked_joints, ee_frame=self.ee_frame,
+        )
+
+
+@dataclass(frozen=True)
+class CircleSpec:
+    """``two_link_circle``: the paper's end-effector circle for a 2-DoF planar arm [m, s, rad]."""
+
+    centre: tuple[float, float] = (0.5, 0.5)
+    radius: float = 0.2
+    hold: float = 5.0
+    duration: float = 20.0
+    start_angle: float = 0.0
+    elbow: int = 1
+    kind = "two_link_circle"
+
+    def build(self, nominal: RobotModel) -> Reference:
+        """The circle for the nominal arm's link lengths."""
+        if nominal.n != 2:
+            raise InvalidParameter(f"kind = 'two_link_circle' needs a 2-joint arm, "
+                                   f"{nominal.name} has {nominal.n}")
+        l1, l2 = planar_link_lengths(nominal)
+        return TwoLinkCircle(l1, l2, centre=self.centre, radius=self.radius, hold=self.hold,
+                             duration=self.duration, start_angle=self.start_angle, elbow=self.elbow)
+
+
+@dataclass(frozen=True)
+class SinusoidSpec:
+    """``joint_sinusoid``: ``centre + A sin(2 pi f t + phase)`` per joint, faded in [rad, Hz, s]."""
+
+    amplitude: tuple[float, ...]
+    frequency: tuple[float, ...]
+    centre: tuple[float, ...] | None = None
+    phase: tuple[float, ...] = (0.0,)
+    fade_in: float = 1.0
+    kind = "joint_sinusoid"
+
+    def build(self, nominal: RobotModel) -> Reference:
+        """The sinusoid; ``centre`` defaults to the middle of the joint ranges."""
+        centre = self.centre
+        if centre is None:
+            centre = 0.5 * (nominal.lower_position_limit + nominal.upper_position_limit)
+        return JointSinusoid(centre, self.amplitude, self.frequency, self.phase,
+                             fade_in=self.fade_in)
+
+
+@dataclass(frozen=True)
+class QuinticSpec:
+    """``quintic``: a rest-to-rest quintic move from ``start`` to ``goal`` [rad, s]."""
+
+    start: tuple[float, ...]
+    goal: tuple[float, ...]
+    duration: float
+    t0: float = 0.0
+    kind = "quintic"
+
+    def build(self, nominal: RobotModel) -> Reference:
+        """The move."""
+        return QuinticMove(self.start, self.goal, self.t0, self.duration)
+
+
+ReferenceSpec = CircleSpec | SinusoidSpec | QuinticSpec
+#: Reference kinds of scenario files.
+REFERENCE_SPECS: dict[str, type] = {spec.kind: spec for spec in (CircleSpec, SinusoidSpec, QuinticSpec)}
+
+
+@dataclass(frozen=True)
+class PayloadSpec:
+    """A point mass only the plant carries: ``mass`` [kg] at ``com`` [m] in frame ``link``."""
+
+    link: str
+    mass: float
+    com: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class MassRampSpec:
+    """A link mass factor rising linearly from ``start`` to ``end`` over ``t0..t1`` [s]."""
+
+    link: str
+    start: float
+    end: float
+    t0: float
+    t1: float
+
+    def factor(self) -> LinearRamp:
+        """The factor as a function of time."""
+        return LinearRamp(self.start, self.end, self.t0, self.t1)
+
+
+@dataclass(frozen=True)
+class PlantSpec:
+    """How the true plant differs from the nominal model.
+
+    Attributes:
+        mass_scale: Link name -> mass factor.
+        length_scale: Link name -> length factor (offset, centre of mass, inertia by factor^2).
+        payloads: Point masses the model ignores.
+        mass_ramp: A time-varying mass factor (Section 5.1), or None.
+    """
+
+    mass_scale: Mapping[str, float] = field(default_factory=dict)
+    length_scale: Mapping[str, float] = field(default_factory=dict)
+    payloads: tuple[PayloadSpec, ...] = ()
+    mass_ramp: MassRampSpec | None = None
+
+    def with_scales(self, mass: Mapping[str, float], length: Mapping[str, float],
+                    ramp: bool) -> PlantSpec:
+        """A copy with extra mass/length factors (multiplied in) and the ramp kept or dropped."""
+        masses = dict(self.mass_scale)
+        for link, factor in mass.items():
+            masses[link] = masses.get(link, 1.0) * factor
+        lengths = dict(self.length_scale)
+        for link, factor in length.items():
+            lengths[link] = lengths.get(link, 1.0) * factor
+        return PlantSpec(masses, lengths, self.payloads, self.mass_ramp if ramp else None)
+
+    def build(self, nominal: RobotModel) -> RobotModel | TimeVaryingMass:
+        """The plant: a perturbed (and possibly time-varying) copy of ``nominal``."""
+        robot = nominal
+        for link, factor in self.mass_scale.items():
+            robot = scale_link_mass(robot, link, factor)
+        for link, factor in self.length_scale.items():
+            robot = scale_link_length(robot, link, factor)
+        for payload in self.payloads:
+            robot = add_payload(robot, payload.link, payload.mass, payload.com)
+        if self.mass_ramp is not None:
+            return TimeVaryingMass(robot, self.mass_ramp.link, self.mass_ramp.factor())
+        return robot
+
+    def describe(self) -> str:
+        """A short text for reports."""
+        parts = [f"m({k}) x{v:g}" for k, v in self.mass_scale.items()]
+        parts += [f"l({k}) x{v:g}" for k, v in self.length_scale.items()]
+        parts += [f"+{p.mass:g} kg on {p.link}" for p in self.payloads]
+        if self.mass_ramp:
+            r = self.mass_ramp
+            parts.append(f"m({r.link}) ramp x{r.start:g}->x{r.end:g} over {r.t0:g}-{r.t1:g} s")
+        return ", ".join(parts) or "exact model"
+
+
+@dataclass(frozen=True)
+class ControllerSpec:
+    """One controller of a scenario: its kind (the registry's name), label and parameters."""
+
+    name: str
+    kind: str
+    label: str
+    mode: str = "residual"
+    gains: Any = None
+    rbf: RBFParameters | None = None
+
+    @property
+    def adaptive(self) -> bool:
+        """Whether the kind has an RBF network (and so a mode)."""
+        return controller_kind(self.kind).adaptive
+
+    def build(self, nominal: RobotModel, period: float) -> Controller:
+        """The controller object for the nominal model."""
+        return controller_kind(self.kind).build(nominal, period=period, gains=self.gains,
+                                                rbf=self.rbf, mode=self.mode)
+
+
+@dataclass(frozen=True)
+class TableRowSpec:
+    """One row of the robustness tables: the links whose mass and length the factor scales."""
+
+    label: str
+    mass: tuple[str, ...] = ()
+    length: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class TablesSpec:
+    """Tables 2-3: factors, rows, controllers compared, and whether the mass ramp stays on."""
+
+    factors: tuple[float, ...]
+    rows: tuple[TableRowSpec, ...]
+    controllers: tuple[str, ...]
+    mass_ramp: bool = False
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A parsed, checked scenario (see ``fxtrbf/app/scenarios/section5.toml``).
+
+    Attributes:
+        name: Scenario name.
+        description: One line.
+        path: The file it came from ("" when made in Python).
+        robot: The nominal robot.
+        reference: The reference.
+        plant: The true plant, relative to the nominal model.
+        controllers: The controllers, in file order.
+        duration: Simulated time of a run [s].
+        dt: Control period [s].
+        substeps: RK4 steps per control period.
+        metric_window: ``(start, end)`` [s] of the metrics, or None for the whole run.
+        error_bound: Position error [rad] at which a run is stopped as diverged.
+        q_offset: Initial ``q(0) - q_d(0)`` [rad], or None (start on the reference).
+        noise: Measurement noise, or None.
+        disturbances: Torque disturbances on the plant.
+        tables: Tables 2-3, or None.
+    """
+
+    name: str
+    description: str
+    path: str
+    robot: RobotSpec
+    reference: ReferenceSpec
+    plant: PlantSpec
+    controllers: tuple[ControllerSpec, ...]
+    duration: float
+    dt: float = 1e-3
+    substeps: int = 1
+    metric_window: tuple[float, float] | None = None
+    error_bound: float = np.pi
+    q_offset: tuple[float, ...] | None = None
+    noise: MeasurementNoise | None = None
+    disturbances: tuple[Disturbance, ...] = ()
+    tables: TablesSpec | None = None
+
+    def _error(self, message: str) -> InvalidScenario:
+        return InvalidScenario(f"{self.path or self.name}: {message}")
+
+    def build_nominal(self) -> RobotModel:
+        """The nominal model the controllers use."""
+        return self.robot.build()
+
+    def build_reference(self, nominal: RobotModel) -> Reference:
+        """The reference, checked against the nominal model's joint count."""
+        try:
+            reference = self.reference.build(nominal)
+        except FxtrbfError as error:
+            raise self._error(f"reference: {error}") from error
+        if reference.n != nominal.n:
+            raise self._error(f"the reference has {reference.n} joints, the robot {nominal.n}")
+        return reference
+
+    def controller(self, name: str) -> ControllerSpec:
+        """The controller spec called ``name``."""
+        for spec in self.controllers:
+            if spec.name == name:
+                return spec
+        valid = ", ".join(c.name for c in self.controllers)
+        raise self._error(f"no controller {name!r}; this file has: {valid}")
+
+    def initial_state(self, reference: Reference, n: int) -> np.ndarray | None:
+        """Initial positions: the reference at t = 0 plus ``q_offset``."""
+        if self.q_offset is None:
+            return None
+        if len(self.q_offset) != n:
+            raise self._error(f"initial.q_offset needs {n} numbers, got {len(self.q_offset)}")
+        return reference.sample(0.0)[0] + np.asarray(self.q_offset)
+
+    def run(
+        self,
+        controller: str,
+        *,
+        plant: PlantSpec | None = None,
+        duration: float | None = None,
+        progress: Callable[[float], None] | None = None,
+        record_end_effector: bool = True,
+    ) -> Result:
+        """Simulate one controller of this scenario (optionally on another plant) and return it.
+
+        ``record_end_effector=False`` skips the end-effector paths (NaN in the result), for runs
+        whose only use is a joint-error metric.
+        """
+        spec = self.controller(controller)
+        nominal = self.build_nominal()
+        reference = self.build_reference(nominal)
+        plant_spec = plant or self.plant
+        try:
+            true_plant = plant_spec.build(nominal)
+        except FxtrbfError as error:
+            raise self._error(f"plant: {error}") from error
+        ctrl = spec.build(nominal, self.dt)
+        metadata = {
+            "scenario": self.name,
+            "scenario_file": self.path,
+            "controller_name": spec.name,
+            "controller_label": spec.label,
+            "plant_description": plant_spec.describe(),
+            "metric_window": list(self.metric_window) if self.metric_window else None,
+            "gains": as_dict(spec.gains),
+            "rbf": as_dict(spec.rbf),
+        }
+        return simulate(
+            true_plant, ctrl, reference,  # type: ignore[arg-type]  # TimeVaryingMass is a Plant
+            duration=duration or self.duration,
+            q0=self.initial_state(reference, nominal.n),
+            substeps=self.substeps,
+            disturbances=self.disturbances,
+            noise=self.noise,
+            error_bound=self.error_bound,
+            progress=progress,
+            metadata=metadata,
+            record_end_effector=record_end_effector,
+        )
+
+    def table_cases(self) -> Iterator[tuple[TableRowSpec, float, PlantSpec]]:
+        """Every (row, factor, plant) of the tables, factor by factor."""
+        if self.tables is None:
+            return
+        for factor in self.tables.factors:
+            for row in self.tables.rows:
+                plant = self.plant.with_scales(
+                    {link: factor for link in row.mass},
+                    {link: factor for link in row.length},
+                    self.tables.mass_ramp,
+                )
+                yield row, factor, plant
+
+
+def as_dict(params: Any) -> dict[str, Any] | None:
+    """A parameter dataclass as a JSON-ready dict (tuples as lists), or None."""
+    if params is None:
+        return None
+    return {k: (list(v) if isinstance(v, tuple) else v) for k, v in dataclasses.asdict(params).items()}
+
+
+def planar_link_lengths(robot: RobotModel) -> tuple[float, float]:
+    """``(l1, l2)`` of a 2-DoF planar arm [m]: joint 1 to joint 2, joint 2 to the end effector."""
+    model = robot.pinocchio_model
+    l1 = float(np.linalg.norm(model.jointPlacements[2].translation))
+    ee = model.frames[model.getFrameId(robot.ee_frame)]
+    l2 = float(np.linalg.norm(ee.placement.translation))
+    return l1, l2

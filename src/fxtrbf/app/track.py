@@ -1,0 +1,90 @@
+"""The engineer's path: compare controllers on any arm under an uncertain plant.
+
+The defaults come from the robot itself (joint ranges, speed limits, link masses:
+:func:`fxtrbf.reference.default_sinusoid`, :func:`fxtrbf.perturb.payload_plant`), so that a
+user can compare controllers on their own arm in a few lines::
+
+    robot = RobotModel.load("ur5")
+    reference = default_sinusoid(robot)
+    plant, _ = payload_plant(robot, mass=2.0)
+    results = compare(robot, plant, reference, duration=10.0)
+    print(metrics_table(results))
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from .. import metrics
+from ..controllers import CONTROLLERS, build_controller
+from ..errors import InvalidParameter, SimulationDiverged
+from ..model import RobotModel
+from ..reference import Reference
+from ..result import Result
+from ..simulator import simulate
+
+
+def compare(
+    robot: RobotModel,
+    plant: Any,
+    reference: Reference,
+    *,
+    controllers: Sequence[str] = tuple(CONTROLLERS),
+    duration: float = 10.0,
+    period: float = 1e-3,
+    mode: str = "residual",
+    q0: Sequence[float] | None = None,
+) -> dict[str, Result]:
+    """Run each controller (built on the nominal ``robot``) on ``plant`` and return the results.
+
+    A run that diverges is kept (its partial record, with ``metadata["diverged"]``) rather
+    than stopping the comparison.
+    """
+    built = [build_controller(kind, robot, period=period, mode=mode) for kind in controllers]
+    results: dict[str, Result] = {}
+    for kind, controller in zip(controllers, built):
+        try:
+            results[kind] = simulate(plant, controller, reference, duration=duration, q0=q0)
+        except SimulationDiverged as error:
+            results[kind] = error.result
+    return results
+
+
+def metrics_table(results: dict[str, Result], window: tuple[float, float] | None = None) -> str:
+    """A Markdown table of the metrics of each run, which ``fxtrbf run`` and ``fxtrbf track`` print.
+
+    One row per run: RMSE over all joints and per joint, max error, RMS torque, chattering and
+    saturated time, over ``window`` [s] (the whole run if None).
+    """
+    header = ["controller", "RMSE [rad]", "RMSE per joint [rad]", "max abs(e) [rad]",
+              "RMS torque [N m]", "chattering [N m/tick]", "saturated [s]", "note"]
+    rows = []
+    for name, result in results.items():
+        try:
+            per_joint = metrics.rmse(result, window)
+            mask_window = window
+        except InvalidParameter:  # a run that stopped before the window: the whole record
+            per_joint, mask_window = metrics.rmse(result), None
+        note = "diverged" if "diverged" in result.metadata else ""
+        if mask_window != window:
+            note = (note + "; " if note else "") + "whole run (ended before the window)"
+        torque = float(np.sqrt(np.mean(metrics.rms_torque(result, mask_window) ** 2)))
+        rows.append([
+            str(result.metadata.get("controller_label", name)),
+            f"{float(np.sqrt(np.mean(per_joint**2))):.3g}",
+            " ".join(f"{x:.2g}" for x in per_joint),
+            f"{metrics.max_error(result, mask_window).max():.3g}",
+            f"{torque:.3g}",
+            f"{metrics.chattering_index(result, mask_window).mean():.3g}",
+            f"{metrics.time_saturated(result, mask_window):.3g}",
+            note,
+        ])
+    widths = [max(len(h), *(len(r[i]) for r in rows)) if rows else len(h)
+              for i, h in enumerate(header)]
+    lines = ["| " + " | ".join(h.ljust(w) for h, w in zip(header, widths)) + " |",
+             "|" + "|".join("-" * (w + 2) for w in widths) + "|"]
+    lines += ["| " + " | ".join(c.ljust(w) for c, w in zip(r, widths)) + " |" for r in rows]
+    return "\n".join(lines)

@@ -1,0 +1,239 @@
+"""The closed-loop simulator: any controller, any plant, a fixed control period, RK4.
+
+At each control tick ``t_k = k dt`` the controller reads the (optionally noisy) state and the
+reference sample and returns a torque, held constant until the next tick (zero-order hold). The
+plant (a :class:`~fxtrbf.model.RobotModel` or a time-varying one) is integrated over the tick
+with ``substeps`` classical Runge-Kutta steps (:mod:`fxtrbf.integrator`) of its forward dynamics
+with friction, plus any disturbance torques (evaluated at each Runge-Kutta stage). A
+time-varying plant is sampled as ``plant.at(t)`` at the start of each substep: its parameters
+change over seconds, a tick lasts a millisecond. The simulator knows nothing of which controller
+it runs: it calls :meth:`~fxtrbf.controllers.Controller.step` and records the
+:class:`~fxtrbf.controllers.ControlOutput`.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Sequence
+from typing import Any, Protocol
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from .controllers.base import Controller, ControlOutput
+from .disturbances import Disturbance
+from .errors import InvalidParameter, SimulationDiverged
+from .integrator import RungeKutta4, check_stiffness, state_error
+from .model import RobotModel
+from .reference import Reference
+from .result import Result
+from .sensing import MeasurementNoise
+from .validation import check_vector
+
+
+class Plant(Protocol):
+    """What the simulator needs of a plant: ``n`` and the model at a time."""
+
+    n: int
+
+    def at(self, t: float) -> RobotModel:
+        """The model valid at time ``t`` [s]."""
+        ...
+
+
+class Recorder:
+    """The arrays of a run, one row per control tick, turned into a :class:`Result` at the end."""
+
+    def __init__(self, ticks: int, n: int) -> None:
+        self.q = np.empty((ticks, n))
+        self.v = np.empty((ticks, n))
+        self.tau = np.empty((ticks, n))
+        self.tau_commanded = np.empty((ticks, n))
+        self.s = np.empty((ticks, n))
+        self.weight_norm = np.zeros(ticks)
+        self.saturated = np.zeros(ticks, dtype=bool)
+
+    def record(self, k: int, q: np.ndarray, v: np.ndarray, out: ControlOutput) -> None:
+        """Store tick ``k``: the true state at the tick and what the controller gave back."""
+        self.q[k] = q
+        self.v[k] = v
+        self.tau[k] = out.torque
+        self.tau_commanded[k] = out.commanded
+        self.s[k] = out.sliding_variable
+        self.weight_norm[k] = out.weight_norm
+        self.saturated[k] = out.saturated
+
+    def result(self, count: int, times: np.ndarray, reference: tuple[np.ndarray, ...],
+               ee: np.ndarray, ee_reference: np.ndarray, metadata: dict[str, Any]) -> Result:
+        """The first ``count`` ticks as a :class:`Result`."""
+        q_d, qd_d, qdd_d = (table[:count] for table in reference)
+        return Result(
+            t=times[:count], q=self.q[:count], v=self.v[:count], q_d=q_d, qd_d=qd_d,
+            qdd_d=qdd_d, tau=self.tau[:count], tau_commanded=self.tau_commanded[:count],
+            s=self.s[:count], weight_norm=self.weight_norm[:count], ee=ee,
+            ee_reference=ee_reference, saturated=self.saturated[:count], metadata=metadata,
+        )
+
+
+def simulate(
+    plant: RobotModel | Plant,
+    controller: Controller,
+    reference: Reference,
+    *,
+    duration: float,
+    q0: ArrayLike | None = None,
+    v0: ArrayLike | None = None,
+    substeps: int = 1,
+    disturbances: Sequence[Disturbance] = (),
+    noise: MeasurementNoise | None = None,
+    error_bound: float = math.pi,
+    frame: str | None = None,
+    nominal: RobotModel | None = None,
+    progress: Callable[[float], None] | None = None,
+    metadata: dict[str, Any] | None = None,
+    check_limits: bool = True,
+    record_end_effector: bool = True,
+) -> Result:
+    """Run ``controller`` on ``plant`` along ``reference`` for ``duration`` seconds.
+
+    Args:
+        plant: The "true" robot (a perturbed or time-varying copy of the nominal model).
+        controller: Any controller; its period is the control period ``dt``.
+        reference: The joint reference.
+        duration: Simulated time [s]; ``round(duration / dt)`` ticks.
+        q0: Initial positions [rad]; default: the reference at t = 0.
+        v0: Initial velocities [rad/s]; default: the reference at t = 0.
+        substeps: RK4 steps per control period, >= 1.
+        disturbances: Additive torques ``d(t)`` [N m] on the plant.
+        noise: Measurement noise seen by the controller (the record keeps the true state).
+        error_bound: A run whose position error passes this bound [rad] is diverged.
+        frame: End-effector frame to record (default: the plant's).
+        nominal: Model for the reference end-effector path (default: the controller's).
+        progress: Called with the fraction done, about a hundred times.
+        metadata: Extra metadata stored in the result (overrides the simulator's keys).
+        check_limits: Refuse a reference that leaves the controller model's joint position or
+            speed limits (:class:`~fxtrbf.errors.InvalidParameter`), rather than track it.
+        record_end_effector: Compute the end-effector paths (NaN when false, to save time).
+
+    Returns:
+        The :class:`~fxtrbf.result.Result`.
+
+    Raises:
+        InvalidParameter: Inputs that do not fit together or are out of range, before any work.
+        SimulationDiverged: The state became non-finite or the error passed ``error_bound``;
+            ``error.result`` holds the record up to the last good tick.
+    """
+    if not isinstance(controller, Controller):
+        raise InvalidParameter(f"controller must be an fxtrbf Controller, got {type(controller).__name__}")
+    dt = controller.period
+    n = controller.n
+    if plant.n != n or reference.n != n:
+        raise InvalidParameter(
+            f"plant ({plant.n}), controller ({n}) and reference ({reference.n}) need the same "
+            "number of joints"
+        )
+    if isinstance(substeps, bool) or not (isinstance(substeps, int) and substeps >= 1):
+        raise InvalidParameter(f"substeps must be an integer >= 1, got {substeps!r}")
+    if isinstance(duration, bool) or not (isinstance(duration, (int, float))
+                                          and math.isfinite(duration) and duration > 0):
+        raise InvalidParameter(f"duration must be a finite number of seconds > 0, got {duration!r}")
+    if not (isinstance(error_bound, (int, float)) and error_bound > 0):
+        raise InvalidParameter(f"error_bound must be > 0 [rad], got {error_bound!r}")
+    ticks = max(1, int(round(duration / dt)))
+    times = np.arange(ticks) * dt
+    table = reference.tabulate(times)
+    if check_limits:
+        reference.check_limits(controller.model, times, table=table)
+    q = table[0][0].copy() if q0 is None else check_vector("q0", q0, n).copy()
+    v = table[1][0].copy() if v0 is None else check_vector("v0", v0, n).copy()
+    model = plant if isinstance(plant, RobotModel) else plant.at(0.0)
+    check_stiffness(model, q, dt / substeps, substeps)
+
+    recorder = Recorder(ticks, n)
+    integrator = RungeKutta4(n, dt / substeps, q, v)
+    controller.reset()
+    started = time.perf_counter()
+    count, reason = _closed_loop(plant, controller, integrator, recorder, table, substeps,
+                                 disturbances, noise, error_bound, progress)
+    wall = time.perf_counter() - started
+
+    nominal = nominal or controller.model
+    info = _metadata(plant, controller, nominal, frame, substeps, count * dt, wall,
+                     int(recorder.saturated[:count].sum()))
+    info.update(metadata or {})
+    if record_end_effector:
+        frame_name = frame or model.ee_frame
+        ee = model.frame_path(recorder.q[:count], frame_name)  # a mass change moves no frame
+        ee_reference = nominal.frame_path(table[0][:count], frame_name)
+    else:
+        ee = ee_reference = np.full((count, 3), np.nan)
+    result = recorder.result(count, times, table, ee, ee_reference, info)
+    if reason:
+        result.metadata["diverged"] = reason
+        raise SimulationDiverged(
+            f"{controller.label} on {info['plant']} diverged: {reason}. The record up to then is "
+            "in error.result; try a shorter control period, smaller gains, or check the scenario",
+            result,
+        )
+    return result
+
+
+def _closed_loop(plant, controller: Controller, integrator: RungeKutta4, recorder: Recorder,
+                 table, substeps: int, disturbances, noise: MeasurementNoise | None,
+                 error_bound: float, progress) -> tuple[int, str]:
+    """Run the ticks; returns ``(ticks recorded, reason it stopped early or "")``."""
+    dt = controller.period
+    h = integrator.h
+    q_rows, qd_rows, qdd_rows = (list(t) for t in table)  # a list lookup beats slicing
+    ticks, n = len(q_rows), controller.n
+    q, v = integrator.q, integrator.v  # views of the integrator's state, updated in place
+    rng = np.random.default_rng(noise.seed) if noise else None
+    time_varying = not isinstance(plant, RobotModel)
+    model = plant if not time_varying else plant.at(0.0)
+    report_every = max(1, ticks // 100)
+    step, advance, record = controller.step, integrator.step, recorder.record
+    for k in range(ticks):
+        t = k * dt
+        if rng is not None and noise is not None:
+            q_meas = q + rng.normal(0.0, noise.position_std, n)
+            v_meas = v + rng.normal(0.0, noise.velocity_std, n)
+        else:
+            q_meas, v_meas = q.copy(), v.copy()
+        out = step(t, q_meas, v_meas, q_rows[k], qd_rows[k], qdd_rows[k])
+        record(k, q, v, out)
+        for i in range(substeps):
+            if time_varying:
+                model = plant.at(t + i * h)
+            advance(model, out.torque, t + i * h, disturbances)
+        worst = state_error(q, v, q_rows[k + 1] if k + 1 < ticks else q_rows[k])
+        if not worst <= error_bound:
+            if math.isfinite(worst):
+                return k + 1, (f"the position error reached {worst:.3g} rad > "
+                               f"error_bound={error_bound:.3g} at t={t + dt:.4f} s")
+            return k + 1, f"the state became non-finite at t={t + dt:.4f} s"
+        if progress is not None and k % report_every == 0:
+            progress(k / ticks)
+    if progress is not None:
+        progress(1.0)
+    return ticks, ""
+
+
+def _metadata(plant, controller: Controller, nominal: RobotModel, frame: str | None,
+              substeps: int, duration: float, wall: float, saturated: int) -> dict[str, Any]:
+    """What a result says about its run: robot, controller, timing."""
+    return {
+        "robot": nominal.source.to_dict(),
+        "robot_name": nominal.name,
+        "joint_names": nominal.joint_names,
+        "ee_frame": frame or nominal.ee_frame,
+        "dt": controller.period,
+        "substeps": substeps,
+        "duration": duration,
+        "wall_time": wall,
+        "controller": controller.kind,
+        "controller_label": controller.label,
+        "mode": getattr(controller, "mode", None),
+        "plant": getattr(plant, "name", "plant"),
+        "saturated_ticks": saturated,
+    }
