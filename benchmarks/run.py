@@ -14,6 +14,7 @@ resident size of the ``fxtrbf reproduce`` process.
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import os
 import platform
@@ -34,14 +35,18 @@ from fxtrbf import (
     ComputedTorque,
     FixedTimeSMC,
     FixedTimeSMCRBF,
+    RBFParameters,
     RobotModel,
     SlidingModeControl,
     load_scenario,
     simulate,
 )
-from fxtrbf.app.reproduce import PAPER_WALL_TIME
+from fxtrbf.app.paper_tables import PAPER_WALL_TIME, printed_kind
 from fxtrbf.jit import warm_up
 from fxtrbf.reference import default_sinusoid, joint_centre
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from tests.numpy_laws import NumpyFixedTime  # noqa: E402  (the laws restated in numpy)
 
 COMMAND = "python benchmarks/run.py"
 
@@ -82,7 +87,8 @@ def controller_steps(repeat: int) -> list[dict]:
     rows = []
     for name in ("paper_arm", "ur5", "panda"):
         robot = RobotModel.load(name)
-        model, data = robot._model, robot._data
+        model = robot.pinocchio_model
+        data = model.createData()
         rng = np.random.default_rng(0)
         q_d = joint_centre(robot)
         qd_d, qdd_d = rng.normal(0, 0.3, robot.n), rng.normal(0, 1.0, robot.n)
@@ -93,7 +99,7 @@ def controller_steps(repeat: int) -> list[dict]:
             "FxTSMC": FixedTimeSMC(robot),
             "SMC": SlidingModeControl(robot),
             "CTC": ComputedTorque(robot),
-            "FxTSMC-RBF (residual), numpy path": FixedTimeSMCRBF(robot, fast=False),
+            "FxTSMC-RBF (residual), numpy (tests/numpy_laws.py)": NumpyFixedTime(robot, rbf=RBFParameters()),
         }
 
         def floor_call():
@@ -102,8 +108,11 @@ def controller_steps(repeat: int) -> list[dict]:
 
         calls = {"floor": floor_call}
         for label, controller in controllers.items():
-            calls[label] = (lambda c: lambda: c.step(0.0, q, v, q_d, qd_d, qdd_d))(controller)
-            calls[label + " checked"] = (lambda c: lambda: c(0.0, q, v, q_d, qd_d, qdd_d))(controller)
+            clock = itertools.count()  # every tick 1 ms after the last: the adaptation advances
+            calls[label] = (lambda c, k: lambda: c.step(next(k) * 1e-3, q, v, q_d, qd_d, qdd_d))(
+                controller, clock)
+            calls[label + " checked"] = (lambda c, k: lambda: c(next(k) * 1e-3, q, v, q_d, qd_d,
+                                                                qdd_d))(controller, clock)
         times = interleaved(calls, 5000, repeat)
         for label in controllers:
             step = calls[label]
@@ -129,7 +138,7 @@ def section51_runs(repeat: int) -> list[dict]:
         scenario.run(spec.name, duration=1.0)  # warm-up
     times = interleaved({spec.name: runner(spec.name) for spec in scenario.controllers}, 1, repeat)
     for spec in scenario.controllers:
-        paper = PAPER_WALL_TIME.get(spec.name.replace("_residual", ""))
+        paper = PAPER_WALL_TIME.get(printed_kind(spec.kind, spec.mode) or "")
         seconds = times[spec.name]
         rows.append({"controller": spec.label, "run_s": seconds,
                      "loop_s": statistics.median(loops[spec.name]), "paper_s": paper,
@@ -167,6 +176,30 @@ def reproduce_command(repeat: int) -> dict:
             "peak_rss_mb": max(peaks), "runs": 44}
 
 
+def import_times(repeat: int) -> dict:
+    """Wall time of ``import fxtrbf`` and of building the first controller, in fresh processes [s].
+
+    The kernels are in numba's cache (the warm-up of this script put them there), as after the
+    first run on a machine.
+    """
+    probes = {
+        "import_fxtrbf_s": "import fxtrbf",
+        "first_controller_s": "import fxtrbf; r = fxtrbf.RobotModel.load('paper_arm'); "
+                              "c = fxtrbf.FixedTimeSMCRBF(r); c(0.0, [0.1, 0.2], [0, 0], [0.1, 0.2], "
+                              "[0, 0], [0, 0])",
+        "python_s": "pass",
+    }
+    out = {}
+    for name, code in probes.items():
+        samples = []
+        for _ in range(repeat):
+            start = time.perf_counter()
+            subprocess.run([sys.executable, "-c", code], check=True)
+            samples.append(time.perf_counter() - start)
+        out[name] = statistics.median(samples)
+    return out
+
+
 def markdown(results: dict) -> str:
     lines = [f"Measured with `{COMMAND}` on {results['machine']} ({results['date']}). "
              "Medians; ratios within this one run.", ""]
@@ -186,7 +219,12 @@ def markdown(results: dict) -> str:
         lines.append(f"| {row['controller']} | {row['run_s']:.3f} | {row['loop_s']:.3f} | {paper} | "
                      f"{speedup} | {row['peak_mb']:.1f} |")
     panda = results["panda"]
+    imports = results["imports"]
     lines += ["", "### Other", "",
+              f"- Fresh process: `import fxtrbf` {imports['import_fxtrbf_s']:.3f} s, the first "
+              f"FxTSMC-RBF tick on the paper's arm (numba and Pinocchio loaded, kernels from the "
+              f"cache) {imports['first_controller_s']:.2f} s; `python -c pass` "
+              f"{imports['python_s']:.3f} s.",
               f"- One simulated second of Panda (7 DoF) at 1 kHz with FxTSMC-RBF: "
               f"{panda['wall_s']:.3f} s ({panda['real_time_factor']:.1f}x real time), "
               f"peak heap {panda['peak_mb']:.1f} MB."]
@@ -215,6 +253,7 @@ def main() -> int:
         "steps": controller_steps(repeat),
         "section51": section51_runs(3 if args.quick else 5),
         "panda": panda_second(repeat),
+        "imports": import_times(repeat),
         "reproduce": None if args.no_reproduce else reproduce_command(1 if args.quick else 3),
     }
     out = Path(args.out)

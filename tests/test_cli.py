@@ -57,3 +57,46 @@ def test_scenarios_lists_and_prints(capsys):
 def test_unknown_command_exits_nonzero():
     with pytest.raises(SystemExit):
         main(["bogus"])
+
+
+def test_reproduce_takes_the_factors_the_file_gives(tmp_path):
+    from fxtrbf.app.scenario import scenario_path
+
+    text = scenario_path("section5").read_text().replace("factors = [0.9, 1.1]",
+                                                          "factors = [0.8, 0.9, 1.2]")
+    scenario = tmp_path / "three_factors.toml"
+    scenario.write_text(text)
+    out = tmp_path / "rep"
+    assert main(["reproduce", "--scenario", str(scenario), "--out", str(out), "--duration", "0.2",
+                 "--quiet", "--no-html"]) == 0
+    for name in ("table_x0.8.md", "table2.md", "table_x1.2.md", "figures/fig_q1_x0.8.png",
+                 "figures/fig14_q1_decrease.png", "figures/fig_q2_x1.2.png"):
+        assert (out / name).is_file(), name
+    assert not (out / "table3.md").exists()
+    assert "of 15 cells" in (out / "summary.md").read_text()
+    other = (out / "table_x1.2.md").read_text()
+    assert "20 % increase" in other and "/ —" in other and "/ 1.3" not in other
+    assert "/ 1.3 " in (out / "table2.md").read_text()  # the paper's printed (m1, m2) value
+
+
+def test_run_refuses_to_overwrite_before_any_work(tmp_path, capsys):
+    (tmp_path / "section5_smc.json").write_text("{}")
+    assert main(["run", "section5", "--duration", "0.1", "--out", str(tmp_path)]) == 2
+    assert "--force" in capsys.readouterr().err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["section5_smc.json"]  # nothing ran
+
+
+def test_run_and_track_print_the_same_table(tmp_path, capsys):
+    assert main(["run", "ur5_payload", "--controller", "fxtsmc_rbf", "--duration", "0.3",
+                 "--out", str(tmp_path / "a")]) == 0
+    run_out = capsys.readouterr().out
+    assert main(["track", "ur5", "--payload", "2", "--duration", "0.3", "--controller", "fxtsmc",
+                 "ctc"]) == 0
+    track_out = capsys.readouterr().out
+    def header(text):
+        return [[cell.strip() for cell in line.split("|")] for line in text.splitlines()
+                if line.startswith("| controller")]
+
+    assert header(run_out) and header(run_out) == header(track_out)
+    rows = [line for line in track_out.splitlines() if line.startswith("| ")]
+    assert len({len(line) for line in rows}) == 1  # aligned columns

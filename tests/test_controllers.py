@@ -47,12 +47,17 @@ def test_fxtsmc_with_exact_model_reaches_s_0_and_mu_within_the_bounds(paper_arm,
     assert s_norm[-1] < 1e-5
 
 
-def test_bounds_of_the_default_gains():
-    gains = FixedTimeGains()
-    assert reaching_time_bound(gains, 2) == pytest.approx(
-        2 / (20 * 2 ** (-0.25) * 0.5) + 2 / (20 * 0.5)
-    )
-    assert sliding_time_bound(gains, 2) == pytest.approx(2 / (5 * 0.1) + 2 / (1 * 0.5))
+def test_bounds_scale_as_the_lemma_says():
+    """(51) is inversely proportional to the reaching gains, (55) to the surface gains, and
+    (44) is their sum; the weakest joint decides."""
+    base = FixedTimeGains()
+    fast = FixedTimeGains(k1=40.0, k2=40.0, c1=10.0, c2=2.0)
+    assert reaching_time_bound(fast, 3) == pytest.approx(reaching_time_bound(base, 3) / 2)
+    assert sliding_time_bound(fast, 3) == pytest.approx(sliding_time_bound(base, 3) / 2)
+    assert settling_time_bound(base, 3) == pytest.approx(
+        reaching_time_bound(base, 3) + sliding_time_bound(base, 3))
+    weakest = FixedTimeGains(k1=(20.0, 80.0), k2=(80.0, 20.0))
+    assert reaching_time_bound(weakest, 2) == pytest.approx(reaching_time_bound(base, 2))
 
 
 @pytest.mark.parametrize("name", ["paper_arm", "ur5", "panda"])
@@ -219,12 +224,19 @@ def test_weights_can_be_saved_and_restored(paper_arm, tmp_path):
 
 
 def test_controllers_share_one_interface(paper_arm):
+    """On the reference at rest, with the exact model, every law reduces to gravity
+    compensation; off it, every law pushes the error back (the torque beyond gravity opposes e)."""
     zero = np.zeros(2)
+    gravity = paper_arm.gravity(Q_HOLD)
     for controller in (FixedTimeSMC(paper_arm), FixedTimeSMCRBF(paper_arm),
                        SlidingModeControl(paper_arm), ComputedTorque(paper_arm)):
+        on = controller.update(0.0, Q_HOLD, zero, Q_HOLD, zero, zero)
+        np.testing.assert_allclose(on.torque, gravity, atol=1e-9)
+        np.testing.assert_allclose(on.sliding_variable, 0.0, atol=1e-12)
         controller.reset()
-        tau = controller(0.0, Q_HOLD + 0.01, zero, Q_HOLD, zero, zero)
-        assert tau.shape == (2,)
+        off = controller.update(0.0, Q_HOLD + 0.01, zero, Q_HOLD, zero, zero)
+        restoring = paper_arm.inverse_dynamics(Q_HOLD + 0.01, zero, zero) - off.torque
+        assert np.all(np.linalg.solve(paper_arm.mass(Q_HOLD), restoring) > 0), type(controller)
 
 
 @pytest.mark.parametrize(

@@ -93,3 +93,54 @@ def test_a_copied_file_with_one_change_runs(tmp_path):
     assert scenario.controller("fxtsmc_rbf").rbf.adaptation_gain == 10.0
     result = scenario.run("fxtsmc_rbf", duration=0.2)
     assert len(result) == 200 and np.all(np.isfinite(result.q))
+
+
+def test_defaults_of_optional_keys_are_accepted(tmp_path):
+    """A URDF robot without gravity, a sinusoid without phase, a payload without com."""
+    urdf = scenario_path("section5").parents[4] / "urdf" / "paper_arm.urdf"
+    path = tmp_path / "minimal.toml"
+    path.write_text(f"""
+[run]
+duration = 0.2
+[robot]
+urdf = "{urdf}"
+[reference]
+kind = "joint_sinusoid"
+amplitude = [0.1, 0.1]
+frequency = [0.5, 0.5]
+[[plant.payload]]
+link = "link2"
+mass = 0.5
+[controllers.a]
+type = "fxtsmc_rbf"
+gains = {{ smoothing = "add", linear_fractional = false }}
+rbf = {{ normalise_inputs = false, width = 3.0 }}
+""")
+    scenario = load_scenario(path)
+    assert scenario.robot.gravity == (0.0, 0.0, -9.81)
+    assert scenario.reference.phase == (0.0,)
+    assert scenario.plant.payloads[0].com == (0.0, 0.0, 0.0)
+    spec = scenario.controller("a")
+    assert spec.gains.smoothing == "add" and spec.gains.linear_fractional is False
+    assert spec.rbf.normalise_inputs is False
+    result = scenario.run("a")
+    assert result.metadata["controller_label"] == "a" and result.metadata["mode"] == "residual"
+
+
+@pytest.mark.parametrize("replace, match", [
+    (("smoothing", 'smoothing = "min"'), r"gains: smoothing must be one of max, add"),
+    (("linear", "linear_fractional = 1"), r"gains: linear_fractional must be true or false"),
+    (("factors", "factors = [0.9, 0.9]"), r"tables\.factors: must be distinct"),
+    (("factors", "factors = []"), r"tables\.factors: needs at least one factor"),
+])
+def test_new_keys_are_checked(tmp_path, replace, match):
+    key, line = replace
+    text = scenario_path("section5").read_text()
+    if key == "factors":
+        text = text.replace("factors = [0.9, 1.1]", line)
+    else:
+        text = text.replace("boundary_layer = 0.05, scaling", f"boundary_layer = 0.05, {line}, scaling", 1)
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    with pytest.raises(InvalidScenario, match=match):
+        load_scenario(path)

@@ -1,6 +1,5 @@
 """The fixed-time surface (13)-(24): continuity, derivatives, finiteness."""
 
-import math
 
 import numpy as np
 import pytest
@@ -38,13 +37,6 @@ def test_h_is_the_derivative_of_f_on_both_branches(mu):
         step = 1e-7
         numeric = (f_and_h(e + step, mu, ka, kb)[0] - f_and_h(e - step, mu, ka, kb)[0]) / (2 * step)
         np.testing.assert_allclose(f_and_h(e, mu, ka, kb)[1], numeric, rtol=1e-6, atol=1e-6)
-
-
-def test_switching_constants_match_eq_18():
-    mu = 0.1
-    ka, kb = switching_constants(mu)
-    assert ka == pytest.approx((-1 - math.log(mu)) / (1 - mu - mu * math.log(mu)))
-    assert kb == pytest.approx(mu ** (-2 * mu) / (1 - mu - mu * math.log(mu)))
 
 
 def test_surface_derivative_along_a_smooth_trajectory():

@@ -11,7 +11,8 @@
 Note that (50) drops the inertia from ``V1 = 1/2 s^T M s``: the reaching bound holds for
 ``s_dot = -K1 E^v1(s) - ...`` (unit inertia). With ``scaling="inertia"`` the closed loop is
 ``M s_dot = -D (...)``, and the bound is evaluated with ``lambda_min(K) = min_i k_i`` (the
-acceleration gains). ``docs/controllers.md`` compares these bounds with measured times.
+acceleration gains). ``docs/controllers/fxtsmc.md`` compares these bounds with measured times
+(``examples/measure_bounds.py``).
 """
 
 from __future__ import annotations

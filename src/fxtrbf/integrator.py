@@ -106,9 +106,12 @@ class RungeKutta4:
         self._friction_of: int | None = None
 
     def step(self, model: RobotModel, tau: np.ndarray, t: float,
-             disturbances: Sequence[Disturbance]) -> None:
-        """Advance ``(q, v)`` by one step from time ``t`` [s] under ``tau`` [N m] plus ``d(t)``."""
-        h, half = self.h, 0.5 * self.h
+             disturbances: Sequence[Disturbance], h: float | None = None) -> None:
+        """Advance ``(q, v)`` by one step ``h`` [s] (default: the step of the integrator) from
+        time ``t`` [s] under ``tau`` [N m] plus ``d(t)``.
+        """
+        h = self.h if h is None else h
+        half = 0.5 * h
         work, tau_s, q, v = self.work, self._tau, self.q, self.v
         dynamics = model.unchecked
         if self._friction_of != id(dynamics):

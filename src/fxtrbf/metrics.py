@@ -59,12 +59,157 @@ def rms_torque(result: Result, window: Window = None) -> np.ndarray:
     return np.sqrt(np.mean(tau**2, axis=0))
 
 
-def chattering_index(result: Result, window: Window = None) -> np.ndarray:
-    """Mean absolute torque change per control tick, per joint [N m]: ``mean |tau_k - tau_k-1|``."""
-    tau = result.tau[_mask(result, window)]
+#: Default cutoff of :func:`high_frequency_power_fraction` [Hz]. The references of the scenarios
+#: move below 1 Hz (the section-5 circle takes 20 s, the UR5 sines are 0.2 Hz), so the torque that
+#: tracks them has its power well below 20 Hz, more than a decade under the cutoff; chattering at a
+#: 1 ms control period lives at up to the 500 Hz Nyquist frequency, more than a decade above it.
+DEFAULT_CUTOFF_HZ = 20.0
+
+
+def _windowed_torque(result: Result, window: Window) -> np.ndarray:
+    """The applied torque samples in ``window``, ``(m, n)`` (raises if the window is empty)."""
+    return result.tau[_mask(result, window)]
+
+
+def torque_change_per_tick(result: Result, window: Window = None) -> np.ndarray:
+    """Mean absolute torque change per control tick, per joint [N m].
+
+    ``c_i = 1/(m-1) * sum_{k=1}^{m-1} |tau_i[k] - tau_i[k-1]|`` over the ``m`` samples of the
+    window (differences between consecutive samples both inside it). It is the total variation
+    of the sampled torque divided by the number of ticks: a square wave of amplitude ``A`` that
+    switches sign every tick gives ``2 A``, a smooth torque gives about ``|dtau/dt| * dt``, so it
+    falls with the control period unless the torque chatters. :data:`chattering_index` is the
+    same function under its older name.
+
+    Reference: the discrete total variation ``TV = sum |u[k+1] - u[k]|`` of the input, used as a
+    measure of input smoothness by S. Skogestad, "Simple analytic rules for model reduction and
+    PID controller tuning", J. Process Control 13 (2003) 291-309; here per tick.
+
+    Args:
+        result: The run.
+        window: ``(t_start, t_end)`` [s], start inclusive, end exclusive; ``None`` = whole run.
+
+    Returns:
+        ``(n,)`` array [N m]; zeros if the window holds fewer than 2 samples.
+
+    Raises:
+        InvalidParameter: The window holds no sample.
+    """
+    tau = _windowed_torque(result, window)
     if len(tau) < 2:
         return np.zeros(result.n)
     return np.mean(np.abs(np.diff(tau, axis=0)), axis=0)
+
+
+#: Older name of :func:`torque_change_per_tick` (the same function object), kept because other
+#: modules and users call it; the ``"chattering"`` key of :func:`summary` holds its value.
+chattering_index = torque_change_per_tick
+
+
+def total_variation_rate(result: Result, window: Window = None) -> np.ndarray:
+    """Total variation of the applied torque per second, per joint [N m/s].
+
+    ``TV_i / T = sum_{k=1}^{m-1} |tau_i[k] - tau_i[k-1]| / (t[m-1] - t[0])`` over the ``m``
+    samples of the window, where the duration ``T`` is the time spanned by the ``m - 1`` changes
+    (the first to the last sample of the window; ``(m-1) dt`` for uniform ticks), so the rate
+    equals :func:`torque_change_per_tick` divided by ``dt``. Unlike the per-tick value it does
+    not depend on the control period for a smooth torque: a sinusoid ``A sin(2 pi f t)`` over
+    whole periods gives ``4 A f`` (``4 A`` per period), while chattering of amplitude ``A`` every
+    tick gives ``2 A / dt``.
+
+    Reference: the total variation of the input, S. Skogestad, "Simple analytic rules for model
+    reduction and PID controller tuning", J. Process Control 13 (2003) 291-309, divided by the
+    duration so that windows of different lengths compare.
+
+    Args:
+        result: The run.
+        window: ``(t_start, t_end)`` [s], start inclusive, end exclusive; ``None`` = whole run.
+
+    Returns:
+        ``(n,)`` array [N m/s]; zeros if the window holds fewer than 2 samples.
+
+    Raises:
+        InvalidParameter: The window holds no sample.
+    """
+    mask = _mask(result, window)
+    tau, t = result.tau[mask], result.t[mask]
+    duration = float(t[-1] - t[0]) if len(t) else 0.0
+    if len(tau) < 2 or duration <= 0.0:
+        return np.zeros(result.n)
+    return np.sum(np.abs(np.diff(tau, axis=0)), axis=0) / duration
+
+
+def high_frequency_power_fraction(
+    result: Result, window: Window = None, cutoff: float = DEFAULT_CUTOFF_HZ
+) -> np.ndarray:
+    """Fraction of the power of the torque above ``cutoff`` Hz, per joint (dimensionless, [0, 1]).
+
+    With ``x_i = w * (tau_i - mean(tau_i))`` the mean-removed torque of the window times a Hann
+    window ``w`` (``numpy.hanning``), ``X_i = rfft(x_i)`` at the frequencies
+    ``f_j = j / (m dt)`` and ``P_ij = c_j |X_ij|^2`` the one-sided power (``c_j = 2``, except 1
+    at ``f = 0`` and at the Nyquist bin of an even ``m``, so that ``sum_j P_ij`` is the power of
+    ``x_i`` by Parseval's theorem)::
+
+        r_i = sum_{f_j > cutoff} P_ij / sum_j P_ij
+
+    ``A sin(2 pi f1 t) + a sin(2 pi f2 t)`` with ``f1 < cutoff < f2`` gives ``a^2 / (A^2 + a^2)``.
+    A joint whose torque is constant over the window (no power left once the mean is removed)
+    gives 0, not 0/0. The mean is removed so that a static torque (gravity) does not hide the
+    chattering.
+
+    The Hann window is applied because the window of a run seldom holds a whole number of periods
+    and the torque of a tracking run drifts: without a taper, the jump between the end and the
+    start of the segment (which the DFT treats as periodic) spreads power over every frequency,
+    falling only as ``1/f^2``, and a large low-frequency torque would then show as spurious
+    "high-frequency" power. The Hann sidelobes fall as ``1/f^6`` in power (F. J. Harris, "On the
+    use of windows for harmonic analysis with the discrete Fourier transform", Proc. IEEE 66
+    (1978) 51-83). The price: samples near the window ends weigh less, so a chattering burst at
+    the very start or end of the window counts less than one in the middle.
+
+    The frequency resolution is ``1 / (m dt)``: a window shorter than a few ``1 / cutoff`` has
+    few bins below the cutoff and a coarse split. Chattering as a high-frequency oscillation of
+    the control, well above the closed-loop bandwidth: V. Utkin and H. Lee, "Chattering problem in
+    sliding mode control systems", IEEE VSS Workshop 2006; A. Levant, "Chattering analysis", IEEE
+    Trans. Autom. Control 55 (2010) 1380-1389.
+
+    Args:
+        result: The run.
+        window: ``(t_start, t_end)`` [s], start inclusive, end exclusive; ``None`` = whole run.
+        cutoff: Frequency [Hz] above which power counts as high-frequency (bins at exactly
+            ``cutoff`` count as low); ``0 < cutoff < 1 / (2 dt)``. Default
+            :data:`DEFAULT_CUTOFF_HZ` = 20 Hz, above the < 1 Hz bandwidth of the references.
+
+    Returns:
+        ``(n,)`` array in [0, 1]; zeros if the window holds fewer than 2 samples.
+
+    Raises:
+        InvalidParameter: ``cutoff`` is not positive, or at or above the Nyquist frequency
+            ``1 / (2 dt)``; or the window holds no sample.
+    """
+    cutoff = float(cutoff)
+    if not cutoff > 0.0:  # also catches NaN
+        raise InvalidParameter(f"cutoff must be a positive frequency in Hz, got {cutoff!r}")
+    dt = result.dt
+    nyquist = 0.5 / dt if dt > 0 else float("inf")
+    if cutoff >= nyquist:
+        raise InvalidParameter(
+            f"cutoff = {cutoff:g} Hz is at or above the Nyquist frequency 1/(2 dt) = {nyquist:g} Hz "
+            f"of the control period dt = {dt:g} s; choose a cutoff below {nyquist:g} Hz"
+        )
+    tau = _windowed_torque(result, window)
+    m = len(tau)
+    if m < 2:
+        return np.zeros(result.n)
+    x = (tau - np.mean(tau, axis=0)) * np.hanning(m)[:, None]
+    power = np.abs(np.fft.rfft(x, axis=0)) ** 2
+    power[1 : (m + 1) // 2] *= 2.0  # one-sided: every bin but DC and (even m) Nyquist stands for two
+    high = np.fft.rfftfreq(m, d=dt) > cutoff
+    total = np.sum(power, axis=0)
+    constant = np.ptp(tau, axis=0) == 0.0  # rounding in the mean must not give 0/0 noise
+    fraction = np.zeros(result.n)
+    ok = (total > 0.0) & ~constant
+    fraction[ok] = np.sum(power[high][:, ok], axis=0) / total[ok]
+    return np.clip(fraction, 0.0, 1.0)
 
 
 def time_saturated(result: Result, window: Window = None) -> float:
@@ -73,12 +218,32 @@ def time_saturated(result: Result, window: Window = None) -> float:
 
 
 def summary(result: Result, window: Window = None, tolerance: float = 1e-2) -> dict[str, Any]:
-    """All metrics of a run as a JSON-ready dict."""
+    """All metrics of a run as a JSON-ready dict.
+
+    ``"chattering"`` is :func:`torque_change_per_tick` under its older key, kept for
+    compatibility (it equals ``"torque_change_per_tick"``); the high-frequency power fraction
+    uses the default cutoff :data:`DEFAULT_CUTOFF_HZ`, or ``None`` when the run's Nyquist
+    frequency is not above it.
+
+    Args:
+        result: The run.
+        window: ``(t_start, t_end)`` [s] for every windowed metric; ``None`` = whole run.
+        tolerance: Error band of :func:`settling_time` [rad].
+
+    Returns:
+        Metric name to value (lists per joint, floats for scalars).
+    """
+    change = torque_change_per_tick(result, window).tolist()  # raises first on an empty window
+    resolvable = result.dt <= 0 or DEFAULT_CUTOFF_HZ < 0.5 / result.dt
+    hf_fraction = high_frequency_power_fraction(result, window).tolist() if resolvable else None
     return {
         "rmse": rmse(result, window).tolist(),
         "max_error": max_error(result, window).tolist(),
         "settling_time": settling_time(result, tolerance),
         "rms_torque": rms_torque(result, window).tolist(),
-        "chattering": chattering_index(result, window).tolist(),
+        "chattering": change,
+        "torque_change_per_tick": list(change),
+        "total_variation_rate": total_variation_rate(result, window).tolist(),
+        "high_frequency_power_fraction": hf_fraction,
         "time_saturated": time_saturated(result, window),
     }

@@ -13,6 +13,7 @@ it runs: it calls :meth:`~fxtrbf.controllers.Controller.step` and records the
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Callable, Sequence
@@ -28,7 +29,7 @@ from .integrator import RungeKutta4, check_stiffness, state_error
 from .model import RobotModel
 from .reference import Reference
 from .result import Result
-from .sensing import MeasurementNoise
+from .sensing import MeasurementNoise, SensorModel
 from .validation import check_vector
 
 
@@ -87,6 +88,7 @@ def simulate(
     substeps: int = 1,
     disturbances: Sequence[Disturbance] = (),
     noise: MeasurementNoise | None = None,
+    sensing: SensorModel | None = None,
     error_bound: float = math.pi,
     frame: str | None = None,
     nominal: RobotModel | None = None,
@@ -106,7 +108,10 @@ def simulate(
         v0: Initial velocities [rad/s]; default: the reference at t = 0.
         substeps: RK4 steps per control period, >= 1.
         disturbances: Additive torques ``d(t)`` [N m] on the plant.
-        noise: Measurement noise seen by the controller (the record keeps the true state).
+        noise: Measurement noise seen by the controller (the record keeps the true state); a
+            shorthand for ``sensing=noise.sensor_model()``.
+        sensing: What the controller measures (:class:`~fxtrbf.sensing.SensorModel`: noise,
+            quantisation, velocity estimator, delay, tick jitter); default: the true state.
         error_bound: A run whose position error passes this bound [rad] is diverged.
         frame: End-effector frame to record (default: the plant's).
         nominal: Model for the reference end-effector path (default: the controller's).
@@ -140,11 +145,20 @@ def simulate(
         raise InvalidParameter(f"duration must be a finite number of seconds > 0, got {duration!r}")
     if not (isinstance(error_bound, (int, float)) and error_bound > 0):
         raise InvalidParameter(f"error_bound must be > 0 [rad], got {error_bound!r}")
+    if noise is not None and sensing is not None:
+        raise InvalidParameter("give noise or sensing, not both (noise is a SensorModel's "
+                               "position_noise and velocity_noise)")
+    if noise is not None:
+        sensing = noise.sensor_model()
+    sensing = sensing or SensorModel()
+    if not isinstance(sensing, SensorModel):
+        raise InvalidParameter(f"sensing must be a SensorModel, got {type(sensing).__name__}")
     ticks = max(1, int(round(duration / dt)))
-    times = np.arange(ticks) * dt
+    times = sensing.tick_times(ticks, dt)
     table = reference.tabulate(times)
     if check_limits:
         reference.check_limits(controller.model, times, table=table)
+    controller.check_period(operating_points(table))
     q = table[0][0].copy() if q0 is None else check_vector("q0", q0, n).copy()
     v = table[1][0].copy() if v0 is None else check_vector("v0", v0, n).copy()
     model = plant if isinstance(plant, RobotModel) else plant.at(0.0)
@@ -154,13 +168,14 @@ def simulate(
     integrator = RungeKutta4(n, dt / substeps, q, v)
     controller.reset()
     started = time.perf_counter()
-    count, reason = _closed_loop(plant, controller, integrator, recorder, table, substeps,
-                                 disturbances, noise, error_bound, progress)
+    count, reason = _closed_loop(plant, controller, integrator, recorder, times, table, substeps,
+                                 disturbances, sensing, error_bound, progress)
     wall = time.perf_counter() - started
 
     nominal = nominal or controller.model
     info = _metadata(plant, controller, nominal, frame, substeps, count * dt, wall,
                      int(recorder.saturated[:count].sum()))
+    info["sensing"] = None if sensing.is_exact else dataclasses.asdict(sensing)
     info.update(metadata or {})
     if record_end_effector:
         frame_name = frame or model.ee_frame
@@ -179,39 +194,48 @@ def simulate(
     return result
 
 
+def operating_points(table: tuple[np.ndarray, ...], count: int = 100) -> tuple[np.ndarray, ...]:
+    """About ``count`` evenly spaced samples of a tabulated reference ``(q_d, qd_d, qdd_d)``,
+    where :meth:`~fxtrbf.controllers.Controller.check_period` evaluates the sampled loop.
+    """
+    every = max(1, len(table[0]) // count)
+    return tuple(np.ascontiguousarray(t[::every]) for t in table)
+
+
 def _closed_loop(plant, controller: Controller, integrator: RungeKutta4, recorder: Recorder,
-                 table, substeps: int, disturbances, noise: MeasurementNoise | None,
+                 times: np.ndarray, table, substeps: int, disturbances, sensing: SensorModel,
                  error_bound: float, progress) -> tuple[int, str]:
     """Run the ticks; returns ``(ticks recorded, reason it stopped early or "")``."""
     dt = controller.period
-    h = integrator.h
     q_rows, qd_rows, qdd_rows = (list(t) for t in table)  # a list lookup beats slicing
-    ticks, n = len(q_rows), controller.n
+    ticks = len(q_rows)
     q, v = integrator.q, integrator.v  # views of the integrator's state, updated in place
-    rng = np.random.default_rng(noise.seed) if noise else None
+    measure = None if sensing.is_exact else sensing.sensor(controller.n).measure
+    # the end of each tick: the next tick's time (the nominal period after the last)
+    ends = [*times[1:].tolist(), float(times[-1]) + dt]
     time_varying = not isinstance(plant, RobotModel)
     model = plant if not time_varying else plant.at(0.0)
     report_every = max(1, ticks // 100)
     step, advance, record = controller.step, integrator.step, recorder.record
     for k in range(ticks):
-        t = k * dt
-        if rng is not None and noise is not None:
-            q_meas = q + rng.normal(0.0, noise.position_std, n)
-            v_meas = v + rng.normal(0.0, noise.velocity_std, n)
-        else:
+        t = float(times[k])
+        h = (ends[k] - t) / substeps
+        if measure is None:
             q_meas, v_meas = q.copy(), v.copy()
+        else:
+            q_meas, v_meas = measure(t, q, v)
         out = step(t, q_meas, v_meas, q_rows[k], qd_rows[k], qdd_rows[k])
         record(k, q, v, out)
         for i in range(substeps):
             if time_varying:
                 model = plant.at(t + i * h)
-            advance(model, out.torque, t + i * h, disturbances)
+            advance(model, out.torque, t + i * h, disturbances, h)
         worst = state_error(q, v, q_rows[k + 1] if k + 1 < ticks else q_rows[k])
         if not worst <= error_bound:
             if math.isfinite(worst):
                 return k + 1, (f"the position error reached {worst:.3g} rad > "
-                               f"error_bound={error_bound:.3g} at t={t + dt:.4f} s")
-            return k + 1, f"the state became non-finite at t={t + dt:.4f} s"
+                               f"error_bound={error_bound:.3g} at t={ends[k]:.4f} s")
+            return k + 1, f"the state became non-finite at t={ends[k]:.4f} s"
         if progress is not None and k % report_every == 0:
             progress(k / ticks)
     if progress is not None:

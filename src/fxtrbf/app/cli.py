@@ -43,7 +43,7 @@ def _reproduce(args: argparse.Namespace) -> int:
     report = reproduce(args.out, scenario=args.scenario, duration=args.duration, jobs=args.jobs,
                        force=args.force, progress=not args.quiet, html=not args.no_html)
     for variant, count in report.wins.items():
-        print(f"{variant}: lowest RMSE on both joints in {count} of {report.rows} table rows")
+        print(f"{variant}: lowest RMSE on both joints in {count} of {report.rows} table cells")
     print(f"wrote {len(report.files)} files to {report.out} in {report.wall_time:.1f} s "
           f"(see {report.out / 'summary.md'})")
     return 0

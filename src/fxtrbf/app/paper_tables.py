@@ -8,6 +8,9 @@ FxTSMC-RBF is the model-free one (``mode = "paper"``); our residual mode has no 
 
 from __future__ import annotations
 
+#: The paper's reported wall time of one simulation [s] (Section 5.2, MATLAB), by kind.
+PAPER_WALL_TIME: dict[str, float] = {"fxtsmc_rbf": 35.86, "fxtsmc": 21.56, "smc": 8.28}
+
 #: The paper's table number for each of its factors.
 PAPER_TABLE_NUMBERS: dict[float, int] = {0.9: 2, 1.1: 3}
 

@@ -30,9 +30,6 @@ from . import paper_tables
 from .scenario import PlantSpec, Scenario, load_scenario
 from .scenario.spec import TableRowSpec
 
-#: The paper's reported wall time of one simulation [s] (Section 5.2, MATLAB).
-PAPER_WALL_TIME = {"fxtsmc_rbf": 35.86, "fxtsmc": 21.56, "smc": 8.28}
-
 
 @dataclass(frozen=True)
 class RunRequest:
@@ -374,12 +371,15 @@ def _agreement(sc: Scenario, tables) -> list[str]:
                 total = agree + disagree
                 if total == 0:
                     continue
-                verdict = ("agree" if disagree == 0 else
-                           "**disagree**" if agree == 0 else "partly agree")
+                if disagree == 0:
+                    verdict = "we agree in every cell"
+                elif disagree > agree:
+                    verdict = f"**we disagree**: {disagree} of {total} cells ranked the other way"
+                else:
+                    verdict = f"we mostly agree: {disagree} of {total} cells ranked the other way"
                 lines.append(
                     f"- e{joint + 1}, {labels[a]} vs {labels[b]}: the paper has {labels[a]} lower "
-                    f"in {paper_a} of {total} cells, we have it lower in {ours_a}; we {verdict} "
-                    f"({agree} of {total} cells ranked the same)."
+                    f"in {paper_a} of {total} cells, we have it lower in {ours_a}; {verdict}."
                 )
     return lines
 
@@ -512,7 +512,7 @@ def _write_summary(out: Path, sc: Scenario, report: Report, duration: float | No
         if result is None:
             continue
         kind = sc.controller(name)
-        paper = PAPER_WALL_TIME.get(paper_tables.printed_kind(kind.kind, kind.mode) or "")
+        paper = paper_tables.PAPER_WALL_TIME.get(paper_tables.printed_kind(kind.kind, kind.mode) or "")
         if outcome.diverged:
             lines.append(f"| {labels[name]} | diverged: {outcome.diverged} |||||||")
             continue

@@ -43,7 +43,9 @@ def compare(
     A run that diverges is kept (its partial record, with ``metadata["diverged"]``) rather
     than stopping the comparison.
     """
-    built = [build_controller(kind, robot, period=period, mode=mode) for kind in controllers]
+    samples = reference.tabulate(np.linspace(0.0, duration, 101))
+    built = [build_controller(kind, robot, period=period, mode=mode, operating_points=samples)
+             for kind in controllers]
     results: dict[str, Result] = {}
     for kind, controller in zip(controllers, built):
         try:

@@ -52,6 +52,8 @@ Scaling = Literal["none", "inertia", "mass_matrix"]
 SCALINGS = ("none", "inertia", "mass_matrix")
 #: A diagonal gain: one number for every joint, or one per joint.
 Gain = float | tuple[float, ...]
+#: Reference samples ``(q_d, qd_d, qdd_d)``, each ``(N, n)``, along which the period is checked.
+OperatingPoints = tuple[np.ndarray, np.ndarray, np.ndarray]
 
 
 class TorqueSaturationWarning(UserWarning):
@@ -237,22 +239,30 @@ class Controller(ABC):
         """The arrays :meth:`_law` changes in place (restored by :meth:`preview`)."""
         return []
 
-    def _check_period(self, gain: np.ndarray | None, scaling: Scaling) -> None:
+    def check_period(self, operating_points: OperatingPoints | None = None) -> None:
         """Refuse a control period too long for the arm: an unstable sampled loop.
 
-        ``gain`` is the slope of the robust term at s = 0 per joint, after scaling (None when
-        the law has no finite slope there, i.e. without a boundary layer). Near s = 0 the loop
-        is ``s_dot = -A s`` with ``A = M^-1 diag(gain)`` (torque gains) or ``A = diag(gain)``
-        (``mass_matrix``); sampled with a zero-order hold at period ``dt`` it is unstable once
-        ``dt * lambda_max(A) > 2``. M is taken at the neutral configuration.
+        Near s = 0 (inside the boundary layer) the loop is ``s_dot = -A s`` with
+        ``A = M(q)^-1 diag(g)`` (torque gains) or ``A = diag(g)`` (``mass_matrix``), ``g`` the
+        slope of the robust term at s = 0; sampled with a zero-order hold at period ``dt`` it is
+        unstable once ``dt * lambda_max(A) > 2``. Adaptive controllers also check their sampled
+        adaptation (:meth:`_check_adaptation`). The constructors call this at the neutral
+        configuration, or along ``operating_points`` when given; :func:`fxtrbf.simulate`
+        calls it again along the reference it runs.
+
+        Args:
+            operating_points: ``(q_d, qd_d, qdd_d)``, arrays of shape ``(N, n)``: the reference
+                samples the loop will visit (default: the neutral configuration at rest).
+
+        Raises:
+            InvalidParameter: The period is too long; the message gives the longest that works.
         """
-        if gain is None:
+        points = self._operating_points(operating_points)
+        slope = self._robust_slope()
+        if slope is None:  # no finite slope at s = 0 (no boundary layer): nothing to linearise
             return
-        if scaling == "mass_matrix":
-            rate = float(np.max(gain))
-        else:
-            m = self.model.mass(self.model.neutral())
-            rate = float(np.max(np.abs(np.linalg.eigvals(np.linalg.solve(m, np.diag(gain))))))
+        rates = self._mode_rates(slope, points[0])
+        rate = float(np.max(rates))
         self.fastest_rate = rate
         if self.period * rate > 2.0:
             raise InvalidParameter(
@@ -261,6 +271,38 @@ class Controller(ABC):
                 f"sampled loop needs period x rate < 2 (here {self.period * rate:.2f}); use a "
                 f"period below {2e3 / rate:.3g} ms, smaller gains, or a wider boundary layer"
             )
+        self._check_adaptation(points, slope)
+
+    def _operating_points(self, points: OperatingPoints | None) -> OperatingPoints:
+        n = self.n
+        if points is None:
+            q = self.model.neutral()[None, :]
+            return q, np.zeros((1, n)), np.zeros((1, n))
+        arrays = tuple(np.asarray(p, dtype=float) for p in points)
+        if len(arrays) != 3 or any(a.ndim != 2 or a.shape[1] != n or len(a) == 0
+                                   or not np.all(np.isfinite(a)) for a in arrays):
+            raise InvalidParameter(
+                f"operating_points must be (q_d, qd_d, qdd_d): three finite arrays of shape "
+                f"(N, {n}), e.g. reference.tabulate(times)")
+        return arrays  # type: ignore[return-value]
+
+    def _mode_rates(self, slope: np.ndarray, configurations: np.ndarray) -> np.ndarray:
+        """``|eig(A)|`` of the linearised sliding dynamics at each configuration [1/s]."""
+        if self._robust_through_mass:
+            return slope
+        rates = [np.abs(np.linalg.eigvals(np.linalg.solve(self.model.mass(q), np.diag(slope))))
+                 for q in configurations]
+        return np.concatenate(rates)
+
+    def _robust_slope(self) -> np.ndarray | None:
+        """The slope of the robust term at s = 0 per joint (scaled), or None if it has none."""
+        return None
+
+    #: Whether the robust term is an acceleration applied through M(q).
+    _robust_through_mass = False
+
+    def _check_adaptation(self, points: OperatingPoints, slope: np.ndarray) -> None:
+        """Adaptive controllers refuse an adaptation gain too large for the period (none here)."""
 
     # ------------------------------------------------------------------ adaptive state
     def get_state(self) -> dict[str, np.ndarray]:

@@ -15,7 +15,7 @@ import numpy as np
 
 from ..errors import InvalidParameter
 from ..model import RobotModel
-from .base import Controller, Gain, check_positive_gain, per_joint
+from .base import Controller, Gain, OperatingPoints, check_positive_gain, per_joint
 
 
 @dataclass(frozen=True)
@@ -47,15 +47,23 @@ class ComputedTorque(Controller):
         period: float = 1e-3,
         *,
         saturate: bool = True,
+        operating_points: OperatingPoints | None = None,
     ) -> None:
         super().__init__(model, period, saturate=saturate)
         self.gains = g = gains or CTCGains()
         self._kp = per_joint("kp", g.kp, model.n)
         self._kd = per_joint("kd", g.kd, model.n)
         self._inverse_dynamics = model.unchecked.inverse_dynamics
+        self.check_period(operating_points)
+
+    def check_period(self, operating_points: OperatingPoints | None = None) -> None:
+        """Refuse a period too long for the PD poles (the same at every configuration)."""
+        self._operating_points(operating_points)
+        g = self.gains
         # e_ddot = -kd e_dot - kp e: its fastest pole, in units of the inertia-free loop
         rate = float(np.max(self._kd / 2 + np.sqrt(np.maximum(self._kd**2 / 4 - self._kp, 0.0))))
-        if self.period * max(rate, float(np.sqrt(np.max(self._kp)))) > 2.0:
+        self.fastest_rate = max(rate, float(np.sqrt(np.max(self._kp))))
+        if self.period * self.fastest_rate > 2.0:
             raise InvalidParameter(
                 f"control period {self.period * 1e3:g} ms is too long for kp={g.kp}, kd={g.kd}: "
                 "a sampled PD loop needs period x (fastest pole) < 2; lower the gains or the period"

@@ -27,7 +27,16 @@ from ..model import RobotModel
 from ..rbf import advance_weights, features, leak_rate, network_input, network_output
 from ..reaching import Smoothing, reaching_law, smoothing_code
 from ..surface import FixedTimeSurface, check_mu, surface_joint
-from .base import Controller, Gain, Scaling, check_positive_gain, check_scaling, gain_scale, per_joint
+from .base import (
+    Controller,
+    Gain,
+    OperatingPoints,
+    Scaling,
+    check_positive_gain,
+    check_scaling,
+    gain_scale,
+    per_joint,
+)
 
 #: Entries of the ``scalars`` argument of :func:`fixed_time_tick`.
 (MU, KA, KB, DELTA, V1, V2, BOUNDARY_LAYER, SMOOTHING, LINEAR_FRACTIONAL, ROBUST_AS_ACCELERATION,
@@ -184,6 +193,7 @@ class FixedTimeSMC(Controller):
         gains: Surface and reaching-law gains.
         period: Nominal control period [s].
         saturate: Clip at the effort limits.
+        operating_points: Reference samples for the period check (:meth:`check_period`).
     """
 
     kind = "fxtsmc"
@@ -195,6 +205,7 @@ class FixedTimeSMC(Controller):
         period: float = 1e-3,
         *,
         saturate: bool = True,
+        operating_points: OperatingPoints | None = None,
     ) -> None:
         super().__init__(model, period, saturate=saturate)
         self.gains = gains or FixedTimeGains()
@@ -210,17 +221,25 @@ class FixedTimeSMC(Controller):
         self._k1 = torque_scale * per_joint("k1", g.k1, n)
         self._k2 = torque_scale * per_joint("k2", g.k2, n)
         self._k3 = torque_scale * per_joint("k3", g.k3, n)
-        phi = g.boundary_layer
-        if phi > 0:  # the slope of the robust term at s = 0 (sig^v2 has none unless linear)
-            slope = self._k3 / phi
-            if g.linear_fractional:
-                slope = slope + self._k2 * phi ** (g.v2 - 1.0)
-            self._check_period(slope, g.scaling)
+        self._robust_through_mass = self.robust_as_acceleration
         self._rnea = model.unchecked.rigid_inverse_dynamics
         self._out = np.zeros((N_OUT, n))
         self._s, self._a_ref, self._partial, self._estimate = (
             self._out[S_OUT], self._out[A_REF_OUT], self._out[TORQUE_OUT], self._out[ESTIMATE_OUT])
         self._arguments: tuple | None = None  # the tick's packed arguments, built on first use
+        if type(self) is FixedTimeSMC:
+            self.check_period(operating_points)
+
+    def _robust_slope(self) -> np.ndarray | None:
+        """``k3 / phi + k2 phi^(v2 - 1)`` (the second only with ``linear_fractional``)."""
+        g = self.gains
+        phi = g.boundary_layer
+        if phi <= 0:
+            return None
+        slope = self._k3 / phi
+        if g.linear_fractional:
+            slope = slope + self._k2 * phi ** (g.v2 - 1.0)
+        return slope
 
     @property
     def uses_model(self) -> bool:

@@ -23,6 +23,7 @@ import numpy as np
 from ..errors import InvalidParameter
 from ..model import RobotModel
 from ..rbf import RBFNetwork, RBFParameters
+from .base import OperatingPoints
 from .fxtsmc import INVERSE_SCALE, N_MAP, OFFSET, FixedTimeGains, FixedTimeSMC
 
 Mode = Literal["residual", "paper"]
@@ -38,6 +39,7 @@ class FixedTimeSMCRBF(FixedTimeSMC):
         mode: ``"residual"`` (default) or ``"paper"``.
         period: Nominal control period [s].
         saturate: Clip at the effort limits.
+        operating_points: Reference samples for the period check (:meth:`check_period`).
     """
 
     kind = "fxtsmc_rbf"
@@ -51,6 +53,7 @@ class FixedTimeSMCRBF(FixedTimeSMC):
         period: float = 1e-3,
         *,
         saturate: bool = True,
+        operating_points: OperatingPoints | None = None,
     ) -> None:
         if mode not in ("residual", "paper"):
             raise InvalidParameter(f"mode must be 'residual' or 'paper', got {mode!r}")
@@ -73,6 +76,47 @@ class FixedTimeSMCRBF(FixedTimeSMC):
             model.velocity_limit,
         )
         self._phi = np.zeros(self.network.nodes)
+        self.check_period(operating_points)
+
+    def _check_adaptation(self, points: OperatingPoints, slope: np.ndarray) -> None:
+        """Refuse an adaptation gain F_W too large for the sampled loop.
+
+        Near s = 0 and with the features ``phi`` of the reference held, the sliding variable
+        and the network's error ``w = W~^T phi`` obey ``s_dot = -A s + M^-1 w``,
+        ``w_dot = -F_W ||phi||^2 D s`` (``A`` the linearised robust term, as in
+        :meth:`check_period`). Sampled at period ``dt`` (zero-order hold, explicit Euler for the
+        weights) this is ``x_(k+1) = T x_k`` with
+        ``T = [[I - dt A, dt M^-1], [-dt F_W ||phi||^2 D, I]]``; it is unstable when the
+        spectral radius of ``T`` exceeds 1 at an operating point. The message gives the largest
+        F_W that passes (bisection).
+        """
+        rate = abs(self.network.rate)
+        if self._adaptation_radius(points, slope, rate) <= 1.0:
+            return
+        low, high = 0.0, rate
+        for _ in range(40):
+            middle = 0.5 * (low + high)
+            low, high = (middle, high) if self._adaptation_radius(points, slope, middle) <= 1.0 \
+                else (low, middle)
+        raise InvalidParameter(
+            f"adaptation_gain F_W = {rate:g} is too large for a {self.period * 1e3:g} ms period "
+            f"on {self.model.name}: the sampled loop of the sliding variable and the network "
+            f"output is unstable along the reference; use adaptation_gain below {low:.3g}, a "
+            "shorter period, or a wider boundary layer")
+
+    def _adaptation_radius(self, points: OperatingPoints, slope: np.ndarray, rate: float) -> float:
+        """The largest spectral radius of the sampled (s, w) loop over the operating points."""
+        n, dt, net = self.n, self.period, self.network
+        zero = np.zeros(n)
+        worst = 0.0
+        for q, qd, qdd in zip(*points):
+            phi = net.features(np.concatenate((zero, zero, q, qd, qdd)))
+            inverse_mass = np.linalg.inv(self.model.mass(q))
+            a = np.diag(slope) if self._robust_through_mass else inverse_mass @ np.diag(slope)
+            loop = np.block([[np.eye(n) - dt * a, dt * inverse_mass],
+                             [-dt * rate * float(phi @ phi) * np.diag(self.scale), np.eye(n)]])
+            worst = max(worst, float(np.max(np.abs(np.linalg.eigvals(loop)))))
+        return worst
 
     @property
     def uses_model(self) -> bool:

@@ -13,7 +13,7 @@ from typing import Any
 from ..errors import InvalidParameter
 from ..model import RobotModel
 from ..rbf import RBFParameters
-from .base import Controller
+from .base import Controller, OperatingPoints
 from .ctc import ComputedTorque, CTCGains
 from .fxtsmc import FixedTimeGains, FixedTimeSMC
 from .fxtsmc_rbf import FixedTimeSMCRBF
@@ -54,8 +54,13 @@ class ControllerKind:
         gains: Any = None,
         rbf: RBFParameters | None = None,
         mode: str = "residual",
+        operating_points: OperatingPoints | None = None,
     ) -> Controller:
-        """The controller for the nominal ``model`` (default gains where ``gains`` is None)."""
+        """The controller for the nominal ``model`` (default gains where ``gains`` is None).
+
+        ``operating_points`` (reference samples ``(q_d, qd_d, qdd_d)``) is where the period
+        check is evaluated (:meth:`Controller.check_period`; default: the neutral pose).
+        """
         if gains is not None and not isinstance(gains, self.gains):
             raise InvalidParameter(
                 f"{self.name} takes gains of type {self.gains.__name__}, got {type(gains).__name__}"
@@ -63,10 +68,12 @@ class ControllerKind:
         if self.adaptive:
             if mode not in MODES:
                 raise InvalidParameter(f"mode must be one of {', '.join(MODES)}, got {mode!r}")
-            return FixedTimeSMCRBF(model, gains, rbf, mode, period)  # type: ignore[arg-type]
+            return FixedTimeSMCRBF(model, gains, rbf, mode, period,  # type: ignore[arg-type]
+                                   operating_points=operating_points)
         if rbf is not None:
             raise InvalidParameter(f"{self.name} has no RBF network: rbf settings do not apply")
-        return self.cls(model, gains, period)  # type: ignore[call-arg, arg-type]
+        return self.cls(model, gains, period,  # type: ignore[call-arg, arg-type]
+                        operating_points=operating_points)
 
 
 #: Every controller fxtrbf has, by kind name (the order reports use).
@@ -99,6 +106,7 @@ def build_controller(
     gains: Any = None,
     rbf: RBFParameters | None = None,
     mode: str = "residual",
+    operating_points: OperatingPoints | None = None,
 ) -> Controller:
     """A controller of ``kind`` (``fxtsmc_rbf``, ``fxtsmc``, ``smc``, ``ctc``) on ``model``.
 
@@ -106,4 +114,5 @@ def build_controller(
     "mass_matrix"``; ``"inertia"`` in the model-free paper mode), so they work on the paper's
     arm and on 6/7-DoF arms alike (docs/controllers/gains.md).
     """
-    return controller_kind(kind).build(model, period=period, gains=gains, rbf=rbf, mode=mode)
+    return controller_kind(kind).build(model, period=period, gains=gains, rbf=rbf, mode=mode,
+                                       operating_points=operating_points)

@@ -22,6 +22,7 @@ from ..model import RobotModel
 from .base import (
     Controller,
     Gain,
+    OperatingPoints,
     Scaling,
     check_positive_gain,
     check_scaling,
@@ -105,6 +106,7 @@ class SlidingModeControl(Controller):
         period: float = 1e-3,
         *,
         saturate: bool = True,
+        operating_points: OperatingPoints | None = None,
     ) -> None:
         super().__init__(model, period, saturate=saturate)
         self.gains = g = gains or SMCGains()
@@ -114,10 +116,16 @@ class SlidingModeControl(Controller):
         scale = np.ones(n) if self._through_mass else gain_scale(model, g.scaling)
         kd = scale * per_joint("kd", g.kd, n, allow_zero=True)
         k = scale * per_joint("k", g.k, n)
-        self._check_period(kd + k / g.boundary_layer, g.scaling)
+        self._slope = kd + k / g.boundary_layer
+        self._robust_through_mass = self._through_mass
+        self.check_period(operating_points)
         self._packed = np.vstack([lam, kd, k, model.friction])
         self._out = np.zeros((3, n))
         self._rnea = model.unchecked.rigid_inverse_dynamics
+
+    def _robust_slope(self) -> np.ndarray:
+        """``kd + k / Phi`` per joint (scaled)."""
+        return self._slope
 
     def _law(self, q, v, q_d, qd_d, qdd_d, elapsed):
         out = self._out

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from ...controllers import Controller, controller_kind
+from ...controllers.base import OperatingPoints
 from ...disturbances import Disturbance
 from ...errors import FxtrbfError, InvalidParameter, InvalidScenario
 from ...model import RobotModel
@@ -209,10 +210,12 @@ class ControllerSpec:
         """Whether the kind has an RBF network (and so a mode)."""
         return controller_kind(self.kind).adaptive
 
-    def build(self, nominal: RobotModel, period: float) -> Controller:
-        """The controller object for the nominal model."""
+    def build(self, nominal: RobotModel, period: float,
+              operating_points: OperatingPoints | None = None) -> Controller:
+        """The controller object for the nominal model (period checked along the points)."""
         return controller_kind(self.kind).build(nominal, period=period, gains=self.gains,
-                                                rbf=self.rbf, mode=self.mode)
+                                                rbf=self.rbf, mode=self.mode,
+                                                operating_points=operating_points)
 
 
 @dataclass(frozen=True)
@@ -329,7 +332,8 @@ class Scenario:
             true_plant = plant_spec.build(nominal)
         except FxtrbfError as error:
             raise self._error(f"plant: {error}") from error
-        ctrl = spec.build(nominal, self.dt)
+        samples = reference.tabulate(np.linspace(0.0, duration or self.duration, 101))
+        ctrl = spec.build(nominal, self.dt, operating_points=samples)
         metadata = {
             "scenario": self.name,
             "scenario_file": self.path,

@@ -1,0 +1,146 @@
+"""Velocity from sampled positions: finite differences, a low-pass filter, Levant's differentiator.
+
+Many drives report only positions (an encoder); the controller's sliding variable needs
+velocity. Each estimator here is a small stateful object with one call per sample,
+
+    v_hat = estimator.update(t, q)
+
+that uses the real time between samples (so jitter is handled), returns a new array, and starts
+from zero velocity at its first sample (``reset()`` restarts it). They work in a loop of your own
+as in the simulator (:class:`fxtrbf.sensing.SensorModel` builds them).
+
+* :class:`FiniteDifference`: ``(q_k - q_(k-1)) / (t_k - t_(k-1))``. Noise on q of standard
+  deviation ``sigma`` becomes velocity noise ``sqrt(2) sigma / dt``.
+* :class:`LowPassDifference`: the difference through a first-order low-pass of cutoff ``f_c``
+  [Hz], ``v += a (diff - v)`` with ``a = 1 - exp(-2 pi f_c dt)`` (exact discretisation of
+  ``tau v_dot = diff - v``, ``tau = 1 / (2 pi f_c)``). Less noise, a lag of about ``tau``.
+* :class:`LevantDifferentiator`: Levant's first-order robust exact differentiator (A. Levant,
+  "Robust exact differentiation via sliding mode technique", Automatica 34(3), 1998),
+
+  .. math::
+      \\dot z_0 = -\\lambda_1 L^{1/2} |z_0 - q|^{1/2} \\operatorname{sign}(z_0 - q) + z_1,
+      \\qquad \\dot z_1 = -\\lambda_0 L \\operatorname{sign}(z_0 - q),
+
+  with ``lambda_1 = 1.5``, ``lambda_0 = 1.1`` (Levant's values) and ``L`` a bound on
+  ``|q_ddot|`` [rad/s^2]; ``v_hat = z_1``. Exact for noise-free signals after a finite time;
+  with noise of size ``eps`` its error is ``O(sqrt(L eps))``, and of the sampling ``O(L dt)``.
+  Integrated by explicit Euler over the sample interval (its standard discrete form).
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+
+import numpy as np
+
+from .errors import InvalidParameter, InvalidState
+
+#: Levant's parameters of the first-order differentiator (Levant 1998, 2003).
+LEVANT_LAMBDA_1 = 1.5
+LEVANT_LAMBDA_0 = 1.1
+
+
+class VelocityEstimator(ABC):
+    """Base class: velocity from positions sampled at increasing times.
+
+    Args:
+        n: Number of joints.
+    """
+
+    def __init__(self, n: int) -> None:
+        if isinstance(n, bool) or not (isinstance(n, int) and n >= 1):
+            raise InvalidParameter(f"n must be a number of joints >= 1, got {n!r}")
+        self.n = n
+        self._last_time: float | None = None
+        self._estimate = np.zeros(n)
+
+    def reset(self) -> None:
+        """Forget the past: the next sample starts again from zero velocity."""
+        self._last_time = None
+        self._estimate = np.zeros(self.n)
+
+    def update(self, t: float, q: np.ndarray) -> np.ndarray:
+        """The velocity estimate [rad/s] after the sample ``q`` [rad] at time ``t`` [s]."""
+        if self._last_time is None:
+            self._start(np.asarray(q, dtype=float))
+        else:
+            dt = t - self._last_time
+            if dt < 0:
+                raise InvalidState(f"{type(self).__name__}: time went backward ({t} after "
+                                   f"{self._last_time}); call reset() to restart")
+            if dt > 0:
+                self._advance(dt, np.asarray(q, dtype=float))
+        self._last_time = t
+        return self._estimate.copy()
+
+    @abstractmethod
+    def _start(self, q: np.ndarray) -> None:
+        """Initialise on the first sample."""
+
+    @abstractmethod
+    def _advance(self, dt: float, q: np.ndarray) -> None:
+        """Update ``self._estimate`` over ``dt`` > 0 seconds to the sample ``q``."""
+
+
+class FiniteDifference(VelocityEstimator):
+    """The backward difference ``(q_k - q_(k-1)) / dt``."""
+
+    def _start(self, q: np.ndarray) -> None:
+        self._previous = q.copy()
+
+    def _advance(self, dt: float, q: np.ndarray) -> None:
+        self._estimate = (q - self._previous) / dt
+        self._previous = q.copy()
+
+
+class LowPassDifference(FiniteDifference):
+    """The backward difference through a first-order low-pass filter.
+
+    Args:
+        n: Number of joints.
+        cutoff: Cutoff frequency ``f_c`` [Hz], > 0.
+    """
+
+    def __init__(self, n: int, cutoff: float) -> None:
+        super().__init__(n)
+        _check_positive("cutoff", cutoff, "Hz")
+        self.cutoff = float(cutoff)
+
+    def _advance(self, dt: float, q: np.ndarray) -> None:
+        difference = (q - self._previous) / dt
+        self._previous = q.copy()
+        alpha = 1.0 - math.exp(-2.0 * math.pi * self.cutoff * dt)
+        self._estimate = self._estimate + alpha * (difference - self._estimate)
+
+
+class LevantDifferentiator(VelocityEstimator):
+    """Levant's first-order robust exact differentiator (see the module docstring).
+
+    Args:
+        n: Number of joints.
+        lipschitz: ``L``, a bound on ``|q_ddot|`` [rad/s^2], > 0 (per joint or one for all).
+    """
+
+    def __init__(self, n: int, lipschitz: float | np.ndarray) -> None:
+        super().__init__(n)
+        bound = np.broadcast_to(np.asarray(lipschitz, dtype=float), (n,)).copy()
+        if not (np.all(np.isfinite(bound)) and np.all(bound > 0)):
+            raise InvalidParameter(f"lipschitz (L) must be > 0 [rad/s^2], got {lipschitz!r}")
+        self.lipschitz = bound
+
+    def _start(self, q: np.ndarray) -> None:
+        self._z0 = q.copy()
+
+    def _advance(self, dt: float, q: np.ndarray) -> None:
+        error = self._z0 - q
+        root = np.sqrt(np.abs(error)) * np.sign(error)
+        z1 = self._estimate
+        self._z0 = self._z0 + dt * (-LEVANT_LAMBDA_1 * np.sqrt(self.lipschitz) * root + z1)
+        self._estimate = z1 - dt * LEVANT_LAMBDA_0 * self.lipschitz * np.sign(error)
+
+
+def _check_positive(name: str, value: float, unit: str) -> None:
+    if isinstance(value, bool) or not (isinstance(value, (int, float)) and math.isfinite(value)
+                                       and value > 0):
+        raise InvalidParameter(f"{name} must be a finite number > 0 [{unit}], got {value!r}")
