@@ -107,8 +107,9 @@ class RungeKutta4:
 
     def step(self, model: RobotModel, tau: np.ndarray, t: float,
              disturbances: Sequence[Disturbance], h: float | None = None) -> None:
-        """Advance ``(q, v)`` by one step ``h`` [s] (default: the step of the integrator) from
-        time ``t`` [s] under ``tau`` [N m] plus ``d(t)``.
+        """Advance ``(q, v)`` by one step from time ``t`` [s] under ``tau`` [N m] plus ``d(t)``.
+
+        ``h`` is the step [s]; default: the integrator's.
         """
         h = self.h if h is None else h
         half = 0.5 * h

@@ -194,12 +194,14 @@ def simulate(
     return result
 
 
-def operating_points(table: tuple[np.ndarray, ...], count: int = 100) -> tuple[np.ndarray, ...]:
-    """About ``count`` evenly spaced samples of a tabulated reference ``(q_d, qd_d, qdd_d)``,
-    where :meth:`~fxtrbf.controllers.Controller.check_period` evaluates the sampled loop.
+def operating_points(table: tuple[np.ndarray, ...], count: int = 100) -> OperatingPoints:
+    """About ``count`` evenly spaced samples of a tabulated reference ``(q_d, qd_d, qdd_d)``.
+
+    :meth:`~fxtrbf.controllers.Controller.check_period` evaluates the sampled loop there.
     """
     every = max(1, len(table[0]) // count)
-    return tuple(np.ascontiguousarray(t[::every]) for t in table)
+    q_d, qd_d, qdd_d = (np.ascontiguousarray(t[::every]) for t in table)
+    return q_d, qd_d, qdd_d
 
 
 def _closed_loop(plant, controller: Controller, integrator: RungeKutta4, recorder: Recorder,

@@ -301,7 +301,7 @@ class Controller(ABC):
     #: Whether the robust term is an acceleration applied through M(q).
     _robust_through_mass = False
 
-    def _check_adaptation(self, points: OperatingPoints, slope: np.ndarray) -> None:
+    def _check_adaptation(self, points: OperatingPoints, slope: np.ndarray) -> None:  # noqa: B027
         """Adaptive controllers refuse an adaptation gain too large for the period (none here)."""
 
     # ------------------------------------------------------------------ adaptive state
