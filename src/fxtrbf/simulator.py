@@ -22,7 +22,7 @@ from typing import Any, Protocol
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .controllers.base import Controller, ControlOutput
+from .controllers.base import Controller, ControlOutput, OperatingPoints
 from .disturbances import Disturbance
 from .errors import InvalidParameter, SimulationDiverged
 from .integrator import RungeKutta4, check_stiffness, state_error
