@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from fxtrbf import RBFParameters, RobotModel, SimulationDiverged, simulate
+from fxtrbf import InvalidParameter, RBFParameters, RobotModel, SimulationDiverged, simulate
 from fxtrbf.app.track import compare, metrics_table
 from fxtrbf.controllers import FixedTimeGains, FixedTimeSMCRBF
 from fxtrbf.perturb import payload_plant
@@ -37,21 +37,26 @@ for name in ("paper_arm", "ur5", "panda", "z1"):
 robot = RobotModel.load("ur5")
 plant, mass = payload_plant(robot, fraction=0.25)
 reference = default_sinusoid(robot)
-strong = FixedTimeGains(scaling="inertia", k1=40.0, k2=40.0, k3=4.0)
+tight = FixedTimeGains(scaling="inertia", boundary_layer=0.05)
+strong = FixedTimeGains(scaling="inertia", boundary_layer=0.05, k1=40.0, k2=40.0, k3=4.0)
+fast = RBFParameters(adaptation_gain=20000.0)
 variants = {
-    "defaults (inertia scale, F_W = 2000, 7 nodes of width 1)": FixedTimeSMCRBF(robot, mode="paper"),
-    "F_W = 20000": FixedTimeSMCRBF(robot, rbf=RBFParameters(adaptation_gain=20000.0), mode="paper"),
-    "F_W = 20000, gains x2": FixedTimeSMCRBF(robot, strong, RBFParameters(adaptation_gain=20000.0),
-                                           mode="paper"),
-    "F_W = 20000, gains x2, 15 nodes of width 2": FixedTimeSMCRBF(
+    "defaults (inertia scale, phi = 1, F_W = 400, 7 nodes of width 1)": lambda: FixedTimeSMCRBF(
+        robot, mode="paper"),
+    "phi = 0.05, F_W = 20000": lambda: FixedTimeSMCRBF(robot, tight, fast, mode="paper"),
+    "phi = 0.05, F_W = 20000, gains x2": lambda: FixedTimeSMCRBF(robot, strong, fast, mode="paper"),
+    "phi = 0.05, F_W = 20000, gains x2, 15 nodes of width 2": lambda: FixedTimeSMCRBF(
         robot, strong, RBFParameters(adaptation_gain=20000.0, nodes=15, width=2.0), mode="paper"),
 }
 lines += [f"#### UR5, model-free paper mode, payload {mass:.2f} kg", "",
           "| variant | RMSE [rad] | max abs(e) [rad] | note |", "|---|---|---|---|"]
-for label, controller in variants.items():
+for label, make in variants.items():
     note = ""
     try:
-        result = simulate(plant, controller, reference, duration=args.duration)
+        result = simulate(plant, make(), reference, duration=args.duration)
+    except InvalidParameter as error:
+        lines.append(f"| {label} | | | refused: {error} |")
+        continue
     except SimulationDiverged as error:
         result, note = error.result, "diverged"
     e = result.e[result.t >= window[0]] if len(result) > window[0] / result.dt else result.e

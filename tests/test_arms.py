@@ -26,7 +26,8 @@ def test_rbf_beats_fxtsmc_under_an_unknown_payload(name):
     rbf, fxt = (metrics.rmse(results[k], window) for k in ("fxtsmc_rbf", "fxtsmc"))
     assert all("diverged" not in r.metadata for r in results.values())
     assert np.sqrt(np.mean(rbf**2)) < np.sqrt(np.mean(fxt**2))
-    assert metrics.max_error(results["fxtsmc_rbf"], window).max() < 1e-2
+    worst = {k: metrics.max_error(results[k], window).max() for k in results}
+    assert worst["fxtsmc_rbf"] < 0.1 * worst["fxtsmc"]  # the network removes > 90 % of the error
     assert "fxtsmc_rbf (residual)" in metrics_table(results)
 
 

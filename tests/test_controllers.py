@@ -78,20 +78,24 @@ def test_torque_gains_of_the_paper_arm_are_refused_on_ur5(ur5, paper_arm):
     """Gains in N m that suit the 2-DoF arm do not suit UR5's wrist (1/1000 of the inertia):
     the sampled loop would be unstable at 1 kHz, and the controller says so."""
     k = float(np.min(np.diag(paper_arm.mass(paper_arm.neutral()))))  # ~0.88 kg m^2 (joint 2)
-    raw = FixedTimeGains(k1=20 * k, k2=20 * k, k3=2 * k, scaling="none")
+    raw = FixedTimeGains(k1=20 * k, k2=20 * k, k3=2 * k, boundary_layer=0.05, scaling="none")
     FixedTimeSMC(paper_arm, raw)  # fine on the arm they were made for
     with pytest.raises(InvalidParameter, match="control period 1 ms is too long for ur5"):
         FixedTimeSMC(ur5, raw)
-    scaled = FixedTimeSMC(ur5)  # the same gains as accelerations, scaled by M_ii(q0)
+    scaled = FixedTimeSMC(ur5, FixedTimeGains(boundary_layer=0.05))  # as accelerations
     assert scaled.fastest_rate * scaled.period < 2.0
 
 
 def test_a_period_too_long_is_refused_for_every_controller(panda):
-    for make in (lambda: FixedTimeSMC(panda, period=0.05),
+    tight = FixedTimeGains(boundary_layer=0.05)
+    for make in (lambda: FixedTimeSMC(panda, tight, period=0.05),
+                 lambda: FixedTimeSMC(panda, period=0.2),  # the default layer: a slower loop
                  lambda: SlidingModeControl(panda, period=0.05),
-                 lambda: FixedTimeSMC(panda, FixedTimeGains(scaling="inertia"), period=0.05),
+                 lambda: FixedTimeSMC(panda, FixedTimeGains(boundary_layer=0.05, scaling="inertia"),
+                                      period=0.05),
+                 lambda: FixedTimeSMCRBF(panda, period=0.02),  # refused for its adaptation
                  lambda: ComputedTorque(panda, period=0.3)):
-        with pytest.raises(InvalidParameter, match="too long"):
+        with pytest.raises(InvalidParameter, match="too long|too large for a 20 ms period"):
             make()
 
 
@@ -109,7 +113,8 @@ def test_the_period_check_is_right_about_divergence(paper_arm):
 
 def test_paper_mode_learns_gravity_while_holding(paper_arm):
     rbf = RBFParameters(adaptation_gain=200.0)
-    controller = FixedTimeSMCRBF(paper_arm, rbf=rbf, mode="paper")
+    tight = FixedTimeGains(boundary_layer=0.05, scaling="inertia")
+    controller = FixedTimeSMCRBF(paper_arm, tight, rbf, mode="paper")
     result = simulate(paper_arm, controller, hold(Q_HOLD), duration=20.0)
     assert np.abs(result.e[-2000:]).max() < 1e-3
     eta = -paper_arm.gravity(result.q[-1])  # eta (26) at rest on the reference
@@ -287,3 +292,34 @@ def test_bad_state_to_a_controller(paper_arm):
 def test_bad_period(paper_arm):
     with pytest.raises(InvalidParameter, match="period"):
         FixedTimeSMC(paper_arm, period=0.0)
+
+
+def test_saved_state_is_refused_by_a_controller_it_does_not_fit(paper_arm, panda, tmp_path):
+    controller = FixedTimeSMCRBF(paper_arm, mode="paper")
+    simulate(paper_arm, controller, hold(Q_HOLD), duration=0.2)
+    path = controller.save_state(tmp_path / "weights.npz")
+    for other, what in ((FixedTimeSMCRBF(paper_arm), "mode: saved 'paper', here 'residual'"),
+                        (FixedTimeSMCRBF(paper_arm, mode="paper", rbf=RBFParameters(width=2.0)),
+                         "layout"),
+                        (FixedTimeSMCRBF(panda, mode="paper"), "joint_names")):
+        with pytest.raises(InvalidParameter, match=what):
+            other.load_state(path)
+    same_layout = FixedTimeSMCRBF(paper_arm, mode="paper", rbf=RBFParameters(adaptation_gain=10.0))
+    same_layout.load_state(path)  # other gains, same meaning of the weights
+    np.testing.assert_array_equal(same_layout.weights, controller.weights)
+
+
+@pytest.mark.parametrize("make", [FixedTimeSMC, FixedTimeSMCRBF, SlidingModeControl, ComputedTorque])
+def test_controllers_survive_a_pickle_mid_run(ur5, make):
+    import pickle
+
+    controller = make(ur5)
+    q, zero = ur5.neutral(), np.zeros(6)
+    for k in range(5):
+        controller.update(k * 1e-3, q + 0.01, zero, q, zero, zero)
+    copy = pickle.loads(pickle.dumps(controller))
+    for k in range(5, 8):
+        a = controller.update(k * 1e-3, q + 0.02, zero, q, zero, zero)
+        b = copy.update(k * 1e-3, q + 0.02, zero, q, zero, zero)
+        np.testing.assert_array_equal(a.torque, b.torque)
+    assert copy.model.unchecked is not controller.model.unchecked

@@ -15,8 +15,8 @@ def test_your_loop_page_runs_as_written(tmp_path, monkeypatch):
     namespace: dict = {}
     for block in blocks[1:]:  # the first is the one-line signature
         exec(compile(block, "docs/your_loop.md", "exec"), namespace)
-    q, t, reference = namespace["q"], namespace["t"], namespace["reference"]
-    assert np.abs(q - reference.sample(t)[0]).max() < 1e-3  # it tracks, with the payload
+    arm, t, reference = namespace["arm"], namespace["t"], namespace["reference"]
+    assert np.abs(arm.q - reference.sample(t)[0]).max() < 2e-3  # it tracks, payload and noise
     assert namespace["controller"].saturated_ticks == 0
     assert (tmp_path / "weights.npz").is_file()
     assert np.linalg.norm(namespace["restarted"].weights) > 0  # something was learned and kept

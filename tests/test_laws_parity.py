@@ -25,11 +25,11 @@ from fxtrbf.simulator import simulate
 
 from .numpy_laws import NumpyFixedTime, NumpySMC
 
-GAIN_VARIANTS = {
+GAIN_VARIANTS = {  # a tight layer, so that every branch of the law is visited
     "exact": FixedTimeGains(boundary_layer=0.0),
-    "max": FixedTimeGains(),
-    "add": FixedTimeGains(smoothing="add"),
-    "unit_only": FixedTimeGains(linear_fractional=False),
+    "max": FixedTimeGains(boundary_layer=0.05),
+    "add": FixedTimeGains(boundary_layer=0.05, smoothing="add"),
+    "unit_only": FixedTimeGains(boundary_layer=0.05, linear_fractional=False),
 }
 RBF_VARIANTS = {
     "plain": RBFParameters(),

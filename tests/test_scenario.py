@@ -113,7 +113,7 @@ link = "link2"
 mass = 0.5
 [controllers.a]
 type = "fxtsmc_rbf"
-gains = {{ smoothing = "add", linear_fractional = false }}
+gains = {{ smoothing = "add", linear_fractional = false, boundary_layer = 0.05 }}
 rbf = {{ normalise_inputs = false, width = 3.0 }}
 """)
     scenario = load_scenario(path)

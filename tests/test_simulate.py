@@ -22,7 +22,8 @@ SHORT_CIRCLE = TwoLinkCircle(hold=0.5, duration=3.0)
 
 
 def test_exact_model_tracks_with_tiny_error(paper_arm):
-    result = simulate(paper_arm, FixedTimeSMC(paper_arm), SHORT_CIRCLE, duration=4.0)
+    tight = FixedTimeGains(boundary_layer=0.05)  # a stiff loop: what is left is the hold's error
+    result = simulate(paper_arm, FixedTimeSMC(paper_arm, tight), SHORT_CIRCLE, duration=4.0)
     assert metrics.max_error(result).max() < 1e-4  # zero-order hold over 1 ms, 3 s circle
     assert len(result) == 4000 and result.t[1] == pytest.approx(1e-3)
 

@@ -3,13 +3,20 @@
 import numpy as np
 import pytest
 
-from fxtrbf.controllers import ComputedTorque, FixedTimeSMC, FixedTimeSMCRBF, SlidingModeControl
+from fxtrbf.controllers import (
+    ComputedTorque,
+    FixedTimeGains,
+    FixedTimeSMC,
+    FixedTimeSMCRBF,
+    SlidingModeControl,
+)
 from fxtrbf.errors import InvalidState
 from fxtrbf.rbf import RBFParameters
 
 Q = np.array([0.3, 0.6])
 ZERO = np.zeros(2)
 RBF = RBFParameters(adaptation_gain=3000.0)
+TIGHT = FixedTimeGains(boundary_layer=0.05)  # fast adaptation needs a steep robust term
 
 
 def _tick(controller, t, offset=0.02):
@@ -17,7 +24,7 @@ def _tick(controller, t, offset=0.02):
 
 
 def test_a_repeated_tick_gives_the_same_output_and_advances_nothing(paper_arm):
-    controller = FixedTimeSMCRBF(paper_arm, rbf=RBF)
+    controller = FixedTimeSMCRBF(paper_arm, TIGHT, RBF)
     for k in range(5):
         _tick(controller, k * 1e-3)
     first, again = _tick(controller, 5e-3), _tick(controller, 5e-3)
@@ -28,14 +35,14 @@ def test_a_repeated_tick_gives_the_same_output_and_advances_nothing(paper_arm):
 
 def test_a_late_tick_integrates_the_time_that_passed(paper_arm):
     """Two ticks 2 ms apart learn what three ticks 1 ms apart learn at the same (held) state."""
-    steady, late = FixedTimeSMCRBF(paper_arm, rbf=RBF), FixedTimeSMCRBF(paper_arm, rbf=RBF)
+    steady, late = FixedTimeSMCRBF(paper_arm, TIGHT, RBF), FixedTimeSMCRBF(paper_arm, TIGHT, RBF)
     for t in (0.0, 1e-3, 2e-3):
         expected = _tick(steady, t)
     for t in (0.0, 2e-3):
         got = _tick(late, t)
     np.testing.assert_allclose(got.torque, expected.torque, rtol=1e-12)
     np.testing.assert_allclose(late.weights, steady.weights, rtol=1e-12)
-    once = FixedTimeSMCRBF(paper_arm, rbf=RBF)
+    once = FixedTimeSMCRBF(paper_arm, TIGHT, RBF)
     _tick(once, 0.0)
     _tick(once, 1e-3)
     assert np.linalg.norm(once.weights) == pytest.approx(0.5 * np.linalg.norm(late.weights))
@@ -52,7 +59,7 @@ def test_a_backward_tick_is_refused_until_reset(paper_arm, make):
 
 
 def test_preview_changes_nothing(paper_arm):
-    controller = FixedTimeSMCRBF(paper_arm, rbf=RBF)
+    controller = FixedTimeSMCRBF(paper_arm, TIGHT, RBF)
     for k in range(3):
         _tick(controller, k * 1e-3)
     weights, last = controller.weights, controller.last_output

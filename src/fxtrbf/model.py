@@ -350,6 +350,25 @@ class RobotModel:
     def __repr__(self) -> str:
         return f"RobotModel({self.name!r}, n={self.n}, joints={self.joint_names})"
 
+    def __getstate__(self) -> dict[str, Any]:
+        """What a pickle keeps: the Pinocchio model, the description, and the geometry.
+
+        Geometry already built is kept; otherwise it is rebuilt from :attr:`source` on demand
+        (a robot name or a URDF file; an in-memory URDF document cannot be rebuilt).
+        """
+        geometry = self._geometry
+        loader: Callable[[], tuple[Any, Any]] | None
+        if geometry.visual is not None:
+            loader = _Loaded(geometry.visual, geometry.collision)
+        else:
+            loader = _FromSource(self.source) if self.source.kind in ("name", "urdf") else None
+        return {"model": self._model, "name": self.name, "ee_frame": self.ee_frame,
+                "friction": self._friction, "source": self.source, "geometry_loader": loader}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        model = state.pop("model")
+        self.__init__(model, **state)  # type: ignore[misc]
+
     # ------------------------------------------------------------------ dynamics
     def mass(self, q: ArrayLike) -> np.ndarray:
         """Joint-space inertia matrix ``M(q)`` (CRBA), symmetric, [kg m^2]."""
@@ -422,6 +441,33 @@ class RobotModel:
 
     def _vector(self, name: str, x: Any, n: int) -> np.ndarray:
         return check_vector(name, x, n, owner=self.name)
+
+
+@dataclass(frozen=True)
+class _Loaded:
+    """A geometry loader that returns geometry already built (picklable)."""
+
+    visual: Any
+    collision: Any
+
+    def __call__(self) -> tuple[Any, Any]:
+        return self.visual, self.collision
+
+
+@dataclass(frozen=True)
+class _FromSource:
+    """A geometry loader that rebuilds the robot from its source (picklable)."""
+
+    source: ModelSource
+
+    def __call__(self) -> tuple[Any, Any]:
+        s = self.source
+        if s.kind == "name":
+            robot = RobotModel.load(s.reference, locked_joints=s.locked_joints or None)
+        else:
+            robot = RobotModel.from_urdf(s.reference, package_dirs=s.package_dirs,
+                                         gravity=s.gravity, locked_joints=s.locked_joints)
+        return robot.visual_and_collision_models()
 
 
 def check_joints(model: pin.Model) -> None:

@@ -51,7 +51,9 @@ class RBFParameters:
             diagonal of the normalised input cube ``[-1, 1]^(5n)``).
         width: Width ``b`` of every node in normalised units per input component; the node
             width of (27) is ``b_j = width * sqrt(5n)``, so phi does not vanish as n grows.
-        adaptation_gain: ``F_W`` (a scalar times identity) [see units in the docs], > 0.
+        adaptation_gain: ``F_W`` (a scalar times identity) [see units in the docs], > 0. The
+            default 400 keeps the sampled adaptation stable up to 4 ms periods on UR5 and Panda
+            with the default boundary layer (docs/sensing.md).
         leakage: ``"none"``, ``"sigma"`` (``- sigma W``) or ``"e"`` (``- sigma ||s|| W``).
         sigma: Leakage rate [1/s] (``"sigma"``) or [s/rad] (``"e"``), >= 0.
         error_scale: Normalising scale of ``e`` [rad].
@@ -69,7 +71,7 @@ class RBFParameters:
 
     nodes: int = 7
     width: float = 1.0
-    adaptation_gain: float = 2000.0
+    adaptation_gain: float = 400.0
     leakage: Leakage = "none"
     sigma: float = 0.0
     error_scale: float = 0.1

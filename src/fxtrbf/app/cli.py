@@ -142,8 +142,17 @@ def _track(args: argparse.Namespace) -> int:
                                     duration=max(args.duration - 2.0, 1.0))
     print(f"{robot.name}: {robot.n} joints, reference {args.reference}, plant: "
           f"{', '.join(notes) or 'exact model'}, dt = {args.dt * 1e3:g} ms, {args.duration:g} s")
+    from ..sensing import SensorModel
+
+    sensing = SensorModel(position_noise=args.position_noise, velocity_noise=args.velocity_noise,
+                          counts_per_revolution=args.counts, velocity=args.velocity,
+                          cutoff=args.cutoff, lipschitz=args.lipschitz, delay=args.delay,
+                          jitter=args.jitter, seed=args.seed)
+    if not sensing.is_exact:
+        print(f"sensing: {sensing}")
     results = track.compare(robot, plant, reference, controllers=args.controller,
-                            duration=args.duration, period=args.dt, mode=args.mode)
+                            duration=args.duration, period=args.dt, mode=args.mode,
+                            sensing=sensing)
     window = (min(1.0, args.duration / 2), args.duration)
     print(track.metrics_table(results, window))
     print(f"(metrics over t = {window[0]:g}..{window[1]:g} s)")
@@ -260,6 +269,22 @@ def build_parser() -> argparse.ArgumentParser:
                     help="scale a link's length in the plant (repeatable)")
     tr.add_argument("--duration", type=float, default=10.0, help="simulated time [s]")
     tr.add_argument("--dt", type=float, default=1e-3, help="control period [s]")
+    sensing = tr.add_argument_group("sensing (what the controller measures; docs/sensing.md)")
+    sensing.add_argument("--position-noise", type=float, default=0.0, metavar="RAD",
+                         help="standard deviation of the noise on q [rad]")
+    sensing.add_argument("--velocity-noise", type=float, default=0.0, metavar="RAD_S",
+                         help="standard deviation of the noise on a measured v [rad/s]")
+    sensing.add_argument("--counts", type=int, default=0,
+                         help="encoder counts per revolution (default: no quantisation)")
+    sensing.add_argument("--velocity", default="measured",
+                         choices=["measured", "difference", "low_pass", "levant"],
+                         help="velocity from the drive, or estimated from q")
+    sensing.add_argument("--cutoff", type=float, default=100.0, help="low_pass cutoff [Hz]")
+    sensing.add_argument("--lipschitz", type=float, default=50.0,
+                         help="levant: bound on |q_ddot| [rad/s^2]")
+    sensing.add_argument("--delay", type=int, default=0, help="measurement delay [ticks]")
+    sensing.add_argument("--jitter", type=float, default=0.0, help="tick-time jitter [s]")
+    sensing.add_argument("--seed", type=int, default=0, help="seed of noise and jitter")
     tr.add_argument("--out", help="folder to save the results in (for plot and play)")
     tr.add_argument("--force", action="store_true", help="overwrite existing result files")
     tr.set_defaults(func=_track)

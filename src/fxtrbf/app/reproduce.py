@@ -505,8 +505,9 @@ def _write_summary(out: Path, sc: Scenario, report: Report, duration: float | No
         lines += ["", f"Full tables: {links} (CSV beside them).", ""]
     lines += ["## Section 5.1 (link-2 mass ramp)", "",
               "| Controller | RMSE e1 [rad] | RMSE e2 [rad] | max e [rad] | RMS torque [N m] | "
-              "chattering [N m/tick] | wall time [s] | paper's time [s] |",
-              "|---|---|---|---|---|---|---|---|"]
+              "mean abs(dtau) [N m/tick] | TV [N m/s] | power > 20 Hz | wall time [s] | "
+              "paper's time [s] |",
+              "|---|---|---|---|---|---|---|---|---|---|"]
     for name, outcome in report.section51.items():
         result = outcome.result
         if result is None:
@@ -514,15 +515,17 @@ def _write_summary(out: Path, sc: Scenario, report: Report, duration: float | No
         kind = sc.controller(name)
         paper = paper_tables.PAPER_WALL_TIME.get(paper_tables.printed_kind(kind.kind, kind.mode) or "")
         if outcome.diverged:
-            lines.append(f"| {labels[name]} | diverged: {outcome.diverged} |||||||")
+            lines.append(f"| {labels[name]} | diverged: {outcome.diverged} |||||||||")
             continue
         window = sc.metric_window if duration is None else None
         lines.append(
             f"| {labels[name]} | {outcome.rmse[0]:.3g} | {outcome.rmse[1]:.3g} | "
             f"{metrics.max_error(result, window).max():.3g} | "
             + ", ".join(f"{x:.3g}" for x in metrics.rms_torque(result, window)) + " | "
-            + ", ".join(f"{x:.3g}" for x in metrics.chattering_index(result, window)) + " | "
-            f"{outcome.wall_time:.3f} | {paper if paper else '—'} |"
+            + ", ".join(f"{x:.3g}" for x in metrics.torque_change_per_tick(result, window)) + " | "
+            + ", ".join(f"{x:.3g}" for x in metrics.total_variation_rate(result, window)) + " | "
+            + ", ".join(f"{x:.2g}" for x in metrics.high_frequency_power_fraction(result, window))
+            + f" | {outcome.wall_time:.3f} | {paper if paper else '—'} |"
         )
     lines += ["", "Wall time: the closed-loop simulation of one run in this process (1 kHz "
               "control, RK4); the paper's times are its MATLAB runs.", ""]

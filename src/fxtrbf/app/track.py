@@ -24,6 +24,7 @@ from ..errors import InvalidParameter, SimulationDiverged
 from ..model import RobotModel
 from ..reference import Reference
 from ..result import Result
+from ..sensing import SensorModel
 from ..simulator import simulate
 
 
@@ -37,6 +38,7 @@ def compare(
     period: float = 1e-3,
     mode: str = "residual",
     q0: Sequence[float] | None = None,
+    sensing: SensorModel | None = None,
 ) -> dict[str, Result]:
     """Run each controller (built on the nominal ``robot``) on ``plant`` and return the results.
 
@@ -49,7 +51,8 @@ def compare(
     results: dict[str, Result] = {}
     for kind, controller in zip(controllers, built):
         try:
-            results[kind] = simulate(plant, controller, reference, duration=duration, q0=q0)
+            results[kind] = simulate(plant, controller, reference, duration=duration, q0=q0,
+                                     sensing=sensing)
         except SimulationDiverged as error:
             results[kind] = error.result
     return results
@@ -58,11 +61,14 @@ def compare(
 def metrics_table(results: dict[str, Result], window: tuple[float, float] | None = None) -> str:
     """A Markdown table of the metrics of each run, which ``fxtrbf run`` and ``fxtrbf track`` print.
 
-    One row per run: RMSE over all joints and per joint, max error, RMS torque, chattering and
-    saturated time, over ``window`` [s] (the whole run if None).
+    One row per run: RMSE over all joints and per joint, max error, RMS torque, the chattering
+    measures of :mod:`fxtrbf.metrics` (mean |delta tau| per tick, total variation per second,
+    fraction of the torque power above 20 Hz; means over the joints) and saturated time, over
+    ``window`` [s] (the whole run if None).
     """
     header = ["controller", "RMSE [rad]", "RMSE per joint [rad]", "max abs(e) [rad]",
-              "RMS torque [N m]", "chattering [N m/tick]", "saturated [s]", "note"]
+              "RMS torque [N m]", "mean abs(dtau) [N m/tick]", "TV [N m/s]", "power > 20 Hz",
+              "saturated [s]", "note"]
     rows = []
     for name, result in results.items():
         try:
@@ -80,7 +86,9 @@ def metrics_table(results: dict[str, Result], window: tuple[float, float] | None
             " ".join(f"{x:.2g}" for x in per_joint),
             f"{metrics.max_error(result, mask_window).max():.3g}",
             f"{torque:.3g}",
-            f"{metrics.chattering_index(result, mask_window).mean():.3g}",
+            f"{metrics.torque_change_per_tick(result, mask_window).mean():.3g}",
+            f"{metrics.total_variation_rate(result, mask_window).mean():.3g}",
+            _power_fraction(result, mask_window),
             f"{metrics.time_saturated(result, mask_window):.3g}",
             note,
         ])
@@ -90,3 +98,11 @@ def metrics_table(results: dict[str, Result], window: tuple[float, float] | None
              "|" + "|".join("-" * (w + 2) for w in widths) + "|"]
     lines += ["| " + " | ".join(c.ljust(w) for c, w in zip(r, widths)) + " |" for r in rows]
     return "\n".join(lines)
+
+
+def _power_fraction(result: Result, window) -> str:
+    """The high-frequency power fraction as text, or "—" where the run's Nyquist is <= 20 Hz."""
+    try:
+        return f"{metrics.high_frequency_power_fraction(result, window).mean():.2g}"
+    except InvalidParameter:
+        return "—"

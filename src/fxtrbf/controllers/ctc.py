@@ -53,7 +53,6 @@ class ComputedTorque(Controller):
         self.gains = g = gains or CTCGains()
         self._kp = per_joint("kp", g.kp, model.n)
         self._kd = per_joint("kd", g.kd, model.n)
-        self._inverse_dynamics = model.unchecked.inverse_dynamics
         self.check_period(operating_points)
 
     def check_period(self, operating_points: OperatingPoints | None = None) -> None:
@@ -72,4 +71,5 @@ class ComputedTorque(Controller):
     def _law(self, q, v, q_d, qd_d, qdd_d, elapsed):
         e, e_dot = q - q_d, v - qd_d
         s = e_dot + self._kp / self._kd * e
-        return self._inverse_dynamics(q, v, qdd_d - self._kd * e_dot - self._kp * e), s, 0.0
+        tau = self.model.unchecked.inverse_dynamics(q, v, qdd_d - self._kd * e_dot - self._kp * e)
+        return tau, s, 0.0

@@ -142,7 +142,8 @@ class FixedTimeGains:
         v1: Exponent of E^v1, > 1.
         v2: Exponent of E^v2, in (0, 1).
         boundary_layer: Width ``phi`` of the boundary layer [rad/s], >= 0 (0: the law as
-            printed).
+            printed). The default 1.0 is chosen for realistic sensing (velocity estimated from
+            noisy encoders, docs/sensing.md); with clean velocities 0.05 tracks ~4x tighter.
         smoothing: ``"max"`` (``s/max(||s||, phi)``, default) or ``"add"``
             (``s/(||s|| + phi)``); see :mod:`fxtrbf.reaching`.
         linear_fractional: Make ``sig^v2(s_i)`` linear inside ``|s_i| < phi`` (default); with
@@ -159,7 +160,7 @@ class FixedTimeGains:
     k3: Gain = 2.0
     v1: float = 1.5
     v2: float = 0.5
-    boundary_layer: float = 0.05
+    boundary_layer: float = 1.0
     smoothing: Smoothing = "max"
     linear_fractional: bool = True
     scaling: Scaling = "mass_matrix"
@@ -222,11 +223,8 @@ class FixedTimeSMC(Controller):
         self._k2 = torque_scale * per_joint("k2", g.k2, n)
         self._k3 = torque_scale * per_joint("k3", g.k3, n)
         self._robust_through_mass = self.robust_as_acceleration
-        self._rnea = model.unchecked.rigid_inverse_dynamics
         self._out = np.zeros((N_OUT, n))
-        self._s, self._a_ref, self._partial, self._estimate = (
-            self._out[S_OUT], self._out[A_REF_OUT], self._out[TORQUE_OUT], self._out[ESTIMATE_OUT])
-        self._arguments: tuple | None = None  # the tick's packed arguments, built on first use
+        self._bind_rows()
         if type(self) is FixedTimeSMC:
             self.check_period(operating_points)
 
@@ -240,6 +238,23 @@ class FixedTimeSMC(Controller):
         if g.linear_fractional:
             slope = slope + self._k2 * phi ** (g.v2 - 1.0)
         return slope
+
+    def _bind_rows(self) -> None:
+        """Views of the tick's output rows, and the packed arguments (built on first use)."""
+        self._s, self._a_ref, self._partial, self._estimate = (
+            self._out[S_OUT], self._out[A_REF_OUT], self._out[TORQUE_OUT], self._out[ESTIMATE_OUT])
+        self._arguments: tuple | None = None
+
+    def __getstate__(self) -> dict:
+        """A pickle keeps the arrays, not the views of them (rebuilt on unpickling)."""
+        state = self.__dict__.copy()
+        for key in ("_s", "_a_ref", "_partial", "_estimate", "_arguments"):
+            del state[key]
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._bind_rows()
 
     @property
     def uses_model(self) -> bool:
@@ -271,7 +286,8 @@ class FixedTimeSMC(Controller):
             self._arguments = self._pack()
         weight_norm = fixed_time_tick(q, v, q_d, qd_d, qdd_d, elapsed, *self._arguments)
         if self.uses_model:
-            return self._rnea(q, v, self._a_ref) + self._partial, self._s, weight_norm
+            tau = self.model.unchecked.rigid_inverse_dynamics(q, v, self._a_ref) + self._partial
+            return tau, self._s, weight_norm
         return self._partial.copy(), self._s, weight_norm
 
     def _state_arrays(self) -> list[np.ndarray]:

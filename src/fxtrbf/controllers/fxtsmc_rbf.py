@@ -16,6 +16,8 @@ see :mod:`fxtrbf.rbf`), integrated over the real time between ticks (:mod:`.base
 
 from __future__ import annotations
 
+import hashlib
+import json
 from typing import Literal
 
 import numpy as np
@@ -145,12 +147,41 @@ class FixedTimeSMCRBF(FixedTimeSMC):
         self._out[:] = 0.0
         self._phi[:] = 0.0
 
+    def fingerprint(self) -> dict:
+        """What learned weights belong to: the law, the robot's joints and the network layout.
+
+        Weights saved from one controller fit another only if these agree (the gains may
+        differ: they change how the weights evolve, not what they mean).
+        """
+        net = self.network
+        layout = hashlib.sha256()
+        for array in (net.centres, net.widths, net.offset, net.inverse_scale):
+            layout.update(np.ascontiguousarray(array, dtype=float).tobytes())
+        return {"kind": self.kind, "mode": self.mode, "robot": self.model.name,
+                "joint_names": self.model.joint_names, "nodes": net.nodes,
+                "normalise_inputs": net.params.normalise_inputs, "layout": layout.hexdigest()}
+
     def get_state(self) -> dict[str, np.ndarray]:
-        """``{"weights": W}``."""
-        return {"weights": self.network.weights.copy()}
+        """``{"weights": W, "fingerprint": <JSON of fingerprint()>}``."""
+        return {"weights": self.network.weights.copy(),
+                "fingerprint": np.array(json.dumps(self.fingerprint()))}
 
     def set_state(self, state: dict[str, np.ndarray]) -> None:
-        """Restore the weights saved by :meth:`get_state`; the clock restarts at the next tick."""
+        """Restore the weights saved by :meth:`get_state`; the clock restarts at the next tick.
+
+        Raises:
+            InvalidParameter: The state belongs to another law, mode, robot or network layout
+                (named in the message), or its weights have the wrong shape or are not finite.
+        """
+        if "fingerprint" in state:
+            theirs = json.loads(str(np.asarray(state["fingerprint"])))
+            ours = self.fingerprint()
+            differ = [f"{key}: saved {theirs.get(key)!r}, here {ours[key]!r}" for key in ours
+                      if key != "robot" and theirs.get(key) != ours[key]]
+            if differ:
+                raise InvalidParameter(
+                    "this adaptive state belongs to another controller (" + "; ".join(differ)
+                    + "): load it into a controller of the same mode, joints and RBF layout")
         weights = np.asarray(state.get("weights"), dtype=float)
         expected = self.network.weights.shape
         if weights.shape != expected or not np.all(np.isfinite(weights)):

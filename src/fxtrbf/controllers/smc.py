@@ -121,7 +121,6 @@ class SlidingModeControl(Controller):
         self.check_period(operating_points)
         self._packed = np.vstack([lam, kd, k, model.friction])
         self._out = np.zeros((3, n))
-        self._rnea = model.unchecked.rigid_inverse_dynamics
 
     def _robust_slope(self) -> np.ndarray:
         """``kd + k / Phi`` per joint (scaled)."""
@@ -131,4 +130,4 @@ class SlidingModeControl(Controller):
         out = self._out
         smc_tick(q, v, q_d, qd_d, qdd_d, self._packed, float(self.gains.boundary_layer),
                  self._through_mass, out)
-        return self._rnea(q, v, out[1]) + out[2], out[0], 0.0
+        return self.model.unchecked.rigid_inverse_dynamics(q, v, out[1]) + out[2], out[0], 0.0

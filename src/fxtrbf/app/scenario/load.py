@@ -19,7 +19,7 @@ from ...controllers.registry import MODES
 from ...disturbances import Disturbance, SinusoidalDisturbance, StepDisturbance
 from ...errors import InvalidScenario
 from ...rbf import RBFParameters
-from ...sensing import MeasurementNoise
+from ...sensing import MeasurementNoise, SensorModel
 from .reader import TableReader
 from .spec import (
     REFERENCE_SPECS,
@@ -107,6 +107,10 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     plant = _read_plant(top.table("plant"))
     disturbances = tuple(_read_disturbance(t) for t in top.tables("disturbance"))
     noise = _read_noise(top.table("noise"))
+    sensing = top.dataclass("sensing", SensorModel) if top.has("sensing") else None
+    if noise is not None and sensing is not None:
+        raise top.error("noise", "give [noise] or [sensing], not both ([sensing] has "
+                                 "position_noise and velocity_noise)")
     controllers = _read_controllers(top.table("controllers"), top)
     tables = _read_tables(top.table("tables"), [c.name for c in controllers]) \
         if top.has("tables") else None
@@ -115,7 +119,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         name=name, description=description, path=file, robot=robot, reference=reference,
         plant=plant, controllers=controllers, duration=duration, dt=dt, substeps=substeps,
         metric_window=(window[0], window[1]) if window else None, error_bound=error_bound,
-        q_offset=q_offset, noise=noise, disturbances=disturbances, tables=tables,
+        q_offset=q_offset, noise=noise, sensing=sensing, disturbances=disturbances, tables=tables,
     )
 
 

@@ -23,7 +23,7 @@ from ...perturb import LinearRamp, TimeVaryingMass, add_payload, scale_link_leng
 from ...rbf import RBFParameters
 from ...reference import JointSinusoid, QuinticMove, Reference, TwoLinkCircle
 from ...result import Result
-from ...sensing import MeasurementNoise
+from ...sensing import MeasurementNoise, SensorModel
 from ...simulator import simulate
 
 
@@ -255,7 +255,9 @@ class Scenario:
         metric_window: ``(start, end)`` [s] of the metrics, or None for the whole run.
         error_bound: Position error [rad] at which a run is stopped as diverged.
         q_offset: Initial ``q(0) - q_d(0)`` [rad], or None (start on the reference).
-        noise: Measurement noise, or None.
+        noise: Measurement noise, or None (a shorthand for ``sensing``).
+        sensing: What the controller measures (noise, quantisation, velocity estimator,
+            delay, jitter), or None for the true state.
         disturbances: Torque disturbances on the plant.
         tables: Tables 2-3, or None.
     """
@@ -274,6 +276,7 @@ class Scenario:
     error_bound: float = np.pi
     q_offset: tuple[float, ...] | None = None
     noise: MeasurementNoise | None = None
+    sensing: SensorModel | None = None
     disturbances: tuple[Disturbance, ...] = ()
     tables: TablesSpec | None = None
 
@@ -351,6 +354,7 @@ class Scenario:
             substeps=self.substeps,
             disturbances=self.disturbances,
             noise=self.noise,
+            sensing=self.sensing,
             error_bound=self.error_bound,
             progress=progress,
             metadata=metadata,

@@ -1,0 +1,84 @@
+"""The period check: along the reference, and of the sampled adaptation of FxTSMC-RBF."""
+
+import re
+import warnings
+
+import numpy as np
+import pytest
+
+from fxtrbf import (
+    FixedTimeGains,
+    FixedTimeSMC,
+    FixedTimeSMCRBF,
+    RBFParameters,
+    TorqueSaturationWarning,
+    add_payload,
+    simulate,
+)
+from fxtrbf.errors import InvalidParameter
+from fxtrbf.reference import QuinticMove
+
+Q = np.array([0.3, 0.6])
+MOVE = QuinticMove(Q, Q + 0.3, 0.5, 2.0)
+
+
+class Unchecked(FixedTimeSMCRBF):
+    """The same controller without the check, to see what the check prevents."""
+
+    def check_period(self, operating_points=None):
+        pass
+
+
+def _largest_gain(robot, period, points):
+    with pytest.raises(InvalidParameter, match="adaptation_gain F_W = 1e.06 is too large") as caught:
+        FixedTimeSMCRBF(robot, rbf=RBFParameters(adaptation_gain=1e6), period=period,
+                        operating_points=points)
+    return float(re.search(r"use adaptation_gain below ([0-9.e+]+)", str(caught.value)).group(1))
+
+
+def test_the_adaptation_limit_separates_a_quiet_loop_from_a_chattering_one(paper_arm):
+    period = 8e-3
+    limit = _largest_gain(paper_arm, period, MOVE.tabulate(np.linspace(0.0, 6.0, 60)))
+    plant = add_payload(paper_arm, "ee_link", 2.0)
+    runs = {}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", TorqueSaturationWarning)
+        for factor in (0.9, 3.0):
+            controller = Unchecked(paper_arm, rbf=RBFParameters(adaptation_gain=factor * limit),
+                                   period=period)
+            runs[factor] = simulate(plant, controller, MOVE, duration=6.0)
+    quiet, loud = runs[0.9], runs[3.0]
+    assert not quiet.saturated.any() and np.abs(quiet.e[-100:]).max() < 1e-6
+    assert np.abs(np.diff(loud.tau[-100:], axis=0)).mean() > 1e3 * np.abs(
+        np.diff(quiet.tau[-100:], axis=0)).mean()  # an oscillating torque
+    assert loud.weight_norm[-1] > 10 * quiet.weight_norm[-1]  # and weights that drift away
+    FixedTimeSMCRBF(paper_arm, rbf=RBFParameters(adaptation_gain=0.9 * limit), period=period,
+                    operating_points=MOVE.tabulate(np.linspace(0.0, 6.0, 60)))  # accepted
+
+
+def test_the_period_is_checked_along_the_reference_not_only_at_the_neutral_pose(paper_arm):
+    """Torque gains on the paper's arm are fastest stretched out (q2 = 0, the neutral pose): a
+    period refused there is fine for a reference that keeps the elbow folded, and simulate
+    refuses it again for one that stretches the arm."""
+    gains = FixedTimeGains(k1=1.0, k2=1.0, k3=2.0, boundary_layer=0.02, scaling="none")
+    period = 7.5e-3
+    with pytest.raises(InvalidParameter, match="too long"):
+        FixedTimeSMC(paper_arm, gains, period=period)
+    folded = QuinticMove([0.0, 2.0], [0.2, 2.8], 0.5, 2.0)
+    controller = FixedTimeSMC(paper_arm, gains, period=period,
+                              operating_points=folded.tabulate(np.linspace(0.0, 3.0, 50)))
+    result = simulate(paper_arm, controller, folded, duration=3.0)
+    assert np.abs(result.e[-100:]).max() < 1e-2 and controller.fastest_rate * period < 2
+    stretched = QuinticMove([0.0, 0.5], [0.2, 0.0], 0.5, 2.0)
+    with pytest.raises(InvalidParameter, match="too long"):
+        simulate(paper_arm, controller, stretched, duration=3.0)
+
+
+@pytest.mark.parametrize("points, match", [
+    ((np.zeros((3, 2)),), "operating_points must be"),
+    ((np.zeros((3, 3)), np.zeros((3, 3)), np.zeros((3, 3))), r"shape \(N, 2\)"),
+    ((np.full((3, 2), np.nan), np.zeros((3, 2)), np.zeros((3, 2))), "three finite arrays"),
+])
+def test_bad_operating_points_are_refused(paper_arm, points, match):
+    with pytest.raises(InvalidParameter, match=match):
+        FixedTimeSMCRBF(paper_arm, operating_points=points)
