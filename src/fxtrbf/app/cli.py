@@ -183,6 +183,8 @@ def _play(args: argparse.Namespace) -> int:
     from .. import playback
     from ..result import Result
 
+    if args.html and Path(args.html).exists() and not args.force:
+        raise_exists(Path(args.html))  # before loading and drawing anything
     result = Result.load(args.result)
     if args.html:
         path = playback.export_html(result, args.html, fps=args.fps, geometry=args.geometry,

@@ -152,7 +152,8 @@ def reproduce(
     if existing and not force:
         raise OutputExists(
             f"{out} already holds a reproduction ({', '.join(existing)}); choose another --out or "
-            "pass --force to overwrite fxtrbf's files there (nothing else is touched)"
+            "pass --force (force=True in Python) to overwrite fxtrbf's files there (nothing else "
+            "is touched)"
         )
     requests = [RunRequest(c.name, sc.plant, keep_result=True) for c in sc.controllers]
     if sc.tables is not None:
