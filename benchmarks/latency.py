@@ -185,6 +185,35 @@ def set_gc(enabled: bool) -> None:
         gc.disable()
 
 
+def fixed_work(t, q, v, q_d, qd_d, qdd_d):
+    """A call of the controllers' signature doing a fixed amount of pure-Python work.
+
+    Timed like the controllers, it shows the machine's own jitter: the tail a tick of that
+    duration gets from the OS and the hypervisor alone.
+    """
+    total = 0
+    for i in range(200):
+        total += i
+    return total
+
+
+def steal_jiffies() -> int | None:
+    """CPU time the hypervisor gave to others (the ``steal`` column of /proc/stat), or None."""
+    try:
+        fields = Path("/proc/stat").read_text().split("\n", 1)[0].split()
+        return int(fields[8])
+    except (OSError, IndexError, ValueError):
+        return None
+
+
+def cpu_jiffies() -> int | None:
+    """Total CPU time of /proc/stat's first line [jiffies], or None."""
+    try:
+        return sum(int(x) for x in Path("/proc/stat").read_text().split("\n", 1)[0].split()[1:9])
+    except (OSError, ValueError):
+        return None
+
+
 def timer_floor(ticks: int) -> dict:
     """Percentiles of an empty timed region: two back-to-back ``perf_counter_ns`` calls."""
     clock = time.perf_counter_ns
@@ -203,7 +232,7 @@ def measure_latency(call, inputs: Inputs, k: int, ticks: int) -> tuple[int, dict
     latencies = {True: np.empty(ticks, dtype=np.int64), False: np.empty(ticks, dtype=np.int64)}
     runs = {True: 0, False: 0}
     rounds = max(1, min(ROUNDS, ticks // 1000))
-    bounds = np.linspace(0, ticks, rounds + 1).astype(int)
+    bounds = [ticks * i // rounds for i in range(rounds + 1)]
     try:
         for start, stop in zip(bounds[:-1], bounds[1:]):
             for enabled in (True, False):
@@ -230,11 +259,14 @@ def measure_allocation(call, inputs: Inputs, k: int, ticks: int, enabled: bool,
     rows, t0 = inputs.rows, inputs.t0
     try:
         set_gc(enabled)
+        settle = max(1, ticks // 10)  # untimed ticks first: the baseline after one-off allocations
+        k = plain_ticks(call, rows, t0, k, settle)
         blocks = sys.getallocatedblocks()
         k = plain_ticks(call, rows, t0, k, ticks)
         retained_blocks = (sys.getallocatedblocks() - blocks) / ticks
 
         tracemalloc.start()
+        k = plain_ticks(call, rows, t0, k, settle)
         start = tracemalloc.get_traced_memory()[0]
         k = plain_ticks(call, rows, t0, k, ticks)
         current, peak = tracemalloc.get_traced_memory()
@@ -255,7 +287,7 @@ def measure_allocation(call, inputs: Inputs, k: int, ticks: int, enabled: bool,
         "retained_blocks_per_tick": retained_blocks,
         "transient_bytes_per_tick": float(np.median(peaks)) - floor,
         "transient_bytes_max": float(peaks.max()) - floor,
-        "loop_peak_bytes": peak - start,
+        "loop_peak_bytes": int(peak - start),
         "objects_kept_per_tick": kept_objects,
         "allocation_ticks": ticks,
     }
@@ -282,9 +314,10 @@ def where(call, inputs: Inputs, k: int, ticks: int = 1000, top: int = 6) -> tupl
     after, before = after.filter_traces([here]), before.filter_traces([here])
     lines = []
     for diff in after.compare_to(before, "traceback")[:top]:
-        frame = diff.traceback[0]
-        lines.append(f"{diff.size_diff / ticks:7.1f} B/tick {diff.count_diff / ticks:4.1f} blocks/tick  "
-                     f"{Path(frame.filename).name}:{frame.lineno}")
+        frames = [f"{Path(frame.filename).parent.name}/{Path(frame.filename).name}:{frame.lineno}"
+                  for frame in diff.traceback if frame.filename != __file__]
+        lines.append(f"{diff.size_diff / ticks:6.1f} B/tick {diff.count_diff / ticks:4.1f} blocks/tick  "
+                     + " <- ".join(reversed(frames[-3:])))
     return k, lines
 
 
@@ -325,13 +358,19 @@ def benchmark(ticks: int, warmup: int, allocation_ticks: int, show_where: bool) 
 
 def markdown(results: dict) -> str:
     """The results as Markdown tables."""
-    timer = results["timer_floor"]
+    timer, work = results["timer_floor"], results["fixed_work"]
     first = results["rows"][0]
     lines = [f"Measured with `{results['command']}` on {results['machine']} ({results['date']}). "
              f"{first['ticks']} ticks per row, each timed alone after {results['warmup']} warm-up "
              f"ticks; the timer floor (two back-to-back `perf_counter_ns`) is p50 "
              f"{timer['p50_us'] * 1e3:.0f} ns, p99.9 {timer['p999_us'] * 1e3:.0f} ns, max "
-             f"{timer['max_us']:.1f} us.", "",
+             f"{timer['max_us']:.1f} us. Machine jitter: a fixed pure-Python call timed alike "
+             f"(gc on) has p50 {work['p50_us']:.2f}, p99 {work['p99_us']:.2f}, p99.9 "
+             f"{work['p999_us']:.2f}, max {work['max_us']:.1f} us"
+             + (f"; the hypervisor stole {100 * results['steal_fraction']:.1f} % of the CPU time "
+                "during the run" if "steal_fraction" in results else "")
+             + (f"; 1-minute load average {results['load_average'][0]:.2f} before, "
+                f"{results['load_average'][1]:.2f} after." if "load_average" in results else "."), "",
              "### Latency of one tick [us]", "",
              "| robot | controller | call | gc | p50 | p99 | p99.9 | max | collections |",
              "|---|---|---|---|---|---|---|---|---|"]
@@ -351,7 +390,12 @@ def markdown(results: dict) -> str:
     lines += ["", "Retained: net growth over the loop (target 0). Transient: median peak within one "
               "tick above the level before it (the new ControlOutput and its arrays, and "
               "temporaries). Objects kept: Python objects one tick leaves alive while its output "
-              "is held."]
+              "is held.", "",
+              "The measured state does not respond to the torque (open loop), so the adaptive "
+              "weights drift without leakage (largest final |W| "
+              f"{max(row['final_weight_norm'] for row in results['rows']):.3g}) and the torque is "
+              f"clipped on up to {100 * max(row['saturated_fraction'] for row in results['rows']):.1f} % "
+              "of the ticks of a row; the cost of a tick does not depend on these values."]
     return "\n".join(lines) + "\n"
 
 
@@ -380,9 +424,18 @@ def main(argv: list[str] | None = None) -> int:
                    f"Python {platform.python_version()}, pinocchio {pin.__version__}",
         "date": time.strftime("%Y-%m-%d"),
         "warmup": args.warmup,
-        "timer_floor": timer_floor(min(ticks, 100_000)),
-        "rows": benchmark(ticks, args.warmup, min(args.allocation_ticks, ticks), args.where),
+        "timer_floor": timer_floor(ticks),
     }
+    steal, total = steal_jiffies(), cpu_jiffies()
+    load = os.getloadavg() if hasattr(os, "getloadavg") else None
+    results["rows"] = benchmark(ticks, args.warmup, min(args.allocation_ticks, ticks), args.where)
+    robot = RobotModel.load(ROBOTS[0])
+    _, jitter = measure_latency(fixed_work, Inputs(robot), 0, ticks)
+    results["fixed_work"] = jitter[True]
+    if load is not None:  # 1-minute load average before and after: other work on the machine
+        results["load_average"] = [round(load[0], 2), round(os.getloadavg()[0], 2)]
+    if steal is not None and total is not None:
+        results["steal_fraction"] = (steal_jiffies() - steal) / max(1, cpu_jiffies() - total)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "latency.json").write_text(json.dumps(results, indent=2) + "\n")

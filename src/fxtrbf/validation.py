@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -19,6 +20,10 @@ def check_vector(name: str, x: Any, n: int, *, owner: str = "robot") -> np.ndarr
     message naming ``name``: strings, booleans, complex numbers, a wrong length, NaN or inf.
     """
     if isinstance(x, np.ndarray):
+        if x.dtype == np.float64 and x.shape == (n,):  # the common case, kept cheap (~0.5 us)
+            if not all(map(math.isfinite, x.tolist())):
+                raise InvalidState(f"{name} has NaN or inf entries: {x}")
+            return x
         if x.dtype.kind not in "fiu":
             raise InvalidState(f"{name} must hold real numbers, got an array of dtype {x.dtype}")
         array = x.astype(float, copy=False)
