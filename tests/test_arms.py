@@ -47,11 +47,6 @@ def test_reference_outside_the_limits_is_refused_by_simulate(ur5):
         simulate(ur5, build_controller("fxtsmc", ur5), reference, duration=5.0)
 
 
-def test_continuous_joints_are_refused_by_name():
-    with pytest.raises(ModelError, match="continuous"):
-        RobotModel.load("kinova")
-
-
 def test_a_plant_too_stiff_for_the_step_is_refused():
     robot = RobotModel.load("xarm7")
     controller = build_controller("fxtsmc", robot)

@@ -142,7 +142,7 @@ def _urdf_with_joint(tmp_path, kind):
     return path
 
 
-@pytest.mark.parametrize("kind", ["floating", "continuous", "planar"])
+@pytest.mark.parametrize("kind", ["floating", "planar"])
 def test_unsupported_joint_kinds(tmp_path, kind):
     with pytest.raises(ModelError, match=kind):
         RobotModel.from_urdf(_urdf_with_joint(tmp_path, kind))

@@ -29,6 +29,8 @@ def from_urdf(
     locked_joints: Iterable[str] = (),
     ee_frame: str | None = None,
     friction: ArrayLike | None = None,
+    base: str | None = None,
+    tip: str | None = None,
 ) -> RobotModel:
     """Build a model from a URDF file.
 
@@ -36,25 +38,34 @@ def from_urdf(
         path: The URDF file.
         package_dirs: Folders that hold the ``package://`` meshes (for playback only).
         gravity: Gravity in the base frame [m/s^2]; URDF carries none.
-        locked_joints: Joints to lock at their neutral position (grippers, ...).
-        ee_frame: End-effector frame; default: the last frame of the model.
+        locked_joints: Joints to lock at their neutral position (grippers, mimic joints, ...).
+        ee_frame: End-effector frame; default: ``tip``, else the last frame of the model.
         friction: Viscous friction per joint [N m s/rad]; default: ``<dynamics damping>``.
+        base: With ``tip``: control the chain of joints between these two links (the
+            KDL / MoveIt convention); every other joint is locked at its neutral position.
+        tip: The last link of the chain.
 
     Raises:
-        ModelError: The file is missing, is not valid URDF, or has a floating base,
-            continuous or mimic joints.
+        ModelError: The file is missing or not valid URDF; a floating base or a tree without
+            a named chain; a mimic joint that is not locked. Continuous joints become revolute
+            joints with unwrapped angles (:func:`revolute_twin`).
     """
     path = Path(path)
     if not path.is_file():
         raise ModelError(f"URDF file not found: {path} (give the path to an existing .urdf)")
-    text = path.read_text()
+    try:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as error:
+        raise ModelError(f"{path} is not UTF-8 text ({error}); is it a URDF file?") from error
     gravity_vector = check_gravity(gravity)
-    model = build_from_xml(text, str(path))
+    requested = list(locked_joints)
+    chain = base is not None or tip is not None
+    model = build_from_xml(text, str(path), locked=requested, chain=chain)
     dirs: tuple[str, ...] = tuple(str(p) for p in package_dirs) or (str(path.parent),)
-    to_lock = list(locked_joints)
+    to_lock = select_joints(model, str(path), base=base, tip=tip, locked_joints=requested)
 
     def geometry() -> tuple[Any, Any]:
-        full = build_from_xml(text, str(path))
+        full = build_from_xml(text, str(path), locked=requested, chain=chain)
         geoms = [
             pin.buildGeomFromUrdf(full, str(path), kind, list(dirs))
             for kind in (pin.GeometryType.VISUAL, pin.GeometryType.COLLISION)
@@ -63,13 +74,11 @@ def from_urdf(
             _, geoms = lock_joints(full, geoms, to_lock)
         return geoms[0], geoms[1]
 
-    if to_lock:
-        check_joint_names(model, to_lock)
-        model, _ = lock_joints(model, [], to_lock)
+    model = finish(model, to_lock, str(path))
     model.gravity.linear = gravity_vector
     source = ModelSource("urdf", str(path.resolve()), dirs, tuple(to_lock), gravity_of(model))
-    return RobotModel(model, name=path.stem, ee_frame=ee_frame, friction=friction, source=source,
-                      geometry_loader=geometry)
+    return RobotModel(model, name=path.stem, ee_frame=ee_frame or tip, friction=friction,
+                      source=source, geometry_loader=geometry)
 
 
 def from_urdf_string(
@@ -100,8 +109,14 @@ def from_urdf_string(
                       geometry_loader=geometry)
 
 
-def build_from_xml(text: str, where: str) -> pin.Model:
-    """Vet a URDF document and parse it with Pinocchio; ``where`` names it in messages."""
+def build_from_xml(text: str, where: str, *, locked: Iterable[str] = (),
+                   chain: bool = False) -> pin.Model:
+    """Vet a URDF document and parse it with Pinocchio; ``where`` names it in messages.
+
+    Mimic joints are refused unless they are among the ``locked`` joints; floating and planar
+    joints unless a ``chain`` is named (they are then locked).
+    """
+    locked = set(locked)
     try:
         root = ET.fromstring(text)
     except ET.ParseError as error:
@@ -110,25 +125,103 @@ def build_from_xml(text: str, where: str) -> pin.Model:
         raise ModelError(f"{where} is not a URDF document (root element <{root.tag}>, not <robot>)")
     for joint in root.iter("joint"):
         kind, name = joint.get("type"), joint.get("name")
-        if kind in ("floating", "planar"):
+        if kind in ("floating", "planar") and not chain:
             raise ModelError(
-                f"{where}: joint {name!r} is {kind}; fxtrbf controls fixed-base serial arms "
-                "with revolute or prismatic joints only (fix the base to the world)"
+                f"{where}: joint {name!r} is {kind}; fxtrbf controls fixed-base serial arms: fix "
+                "the base to the world, or name the arm as a chain (base=LINK, tip=LINK)"
             )
-        if kind == "continuous":
-            raise ModelError(
-                f"{where}: joint {name!r} is continuous; fxtrbf needs one coordinate per joint: "
-                "make it a revolute joint with limits (e.g. -2*pi..2*pi)"
-            )
-        if joint.find("mimic") is not None:
+        if joint.find("mimic") is not None and name not in locked:
             raise ModelError(
                 f"{where}: joint {name!r} mimics another joint; the controllers need every joint "
                 "independently actuated: lock it (locked_joints=[...]) or remove the <mimic> tag"
             )
+    joints = {j.get("name") for j in root.iter("joint")}
+    clash = sorted(n for n in joints if n in {link.get("name") for link in root.iter("link")})
+    if clash:
+        raise ModelError(f"{where}: {', '.join(map(repr, clash))} names both a joint and a link; "
+                         "Pinocchio needs distinct names: rename one of them in the URDF")
     try:
         return pin.buildModelFromXML(text)
     except (RuntimeError, ValueError) as error:
         raise ModelError(f"Pinocchio cannot read {where}: {error}") from error
+
+
+def select_joints(model: pin.Model, where: str, *, base: str | None = None,
+                  tip: str | None = None, locked_joints: Iterable[str] = ()) -> list[str]:
+    """The joints to lock: those named, and with a chain every joint outside it.
+
+    Raises:
+        LinkNotFound: A named joint or link does not exist (the message lists the valid ones).
+        ModelError: Only one of ``base``, ``tip``; no chain between them; a floating base or a
+            tree without a chain (the message lists candidate tips).
+    """
+    to_lock = list(locked_joints)
+    check_joint_names(model, to_lock)
+    if (base is None) != (tip is None):
+        raise ModelError(f"{where}: give both base and tip (the two ends of the chain), or neither")
+    if base is not None and tip is not None:
+        chain = set(chain_joints(model, base, tip))
+        to_lock += [str(model.names[j]) for j in range(1, model.njoints)
+                    if j not in chain and str(model.names[j]) not in to_lock]
+        return to_lock
+    remaining = [j for j in range(1, model.njoints) if str(model.names[j]) not in to_lock]
+    floating = [j for j in remaining if model.joints[j].shortname() in _FLOATING]
+    children = {j: [k for k in remaining if model.parents[k] == j] for j in remaining}
+    branching = [j for j, kids in children.items() if len(kids) > 1]
+    roots = [k for k in remaining if int(model.parents[k]) not in remaining]
+    if floating or branching or len(roots) > 1:
+        what = "has a floating base" if floating else "is a tree, not a serial arm"
+        tips = [_body_of(model, j) for j, kids in children.items() if not kids]
+        fixed = [f.name for f in model.frames if f.parentJoint == 0 and f.type == pin.FrameType.BODY]
+        base_hint = _body_of(model, floating[0]) if floating else (fixed or ["universe"])[-1]
+        raise ModelError(
+            f"{where} {what}: name the arm to control as a chain, base=LINK tip=LINK (every other "
+            f"joint is then locked at its neutral position); base e.g. {base_hint!r}; candidate "
+            f"tips: {', '.join(tips)}"
+        )
+    return to_lock
+
+
+def chain_joints(model: pin.Model, base: str, tip: str) -> list[int]:
+    """Indices of the joints between link ``base`` and link ``tip``, from base to tip."""
+    for link in (base, tip):
+        if not (isinstance(link, str) and model.existFrame(link)):
+            valid = ", ".join(f.name for f in model.frames if f.type == pin.FrameType.BODY)
+            raise LinkNotFound(f"no link {link!r} for the chain; valid links: {valid}")
+    base_joint = int(model.frames[model.getFrameId(base)].parentJoint)
+    joint = int(model.frames[model.getFrameId(tip)].parentJoint)
+    path = []
+    while joint != base_joint:
+        if joint == 0:
+            raise ModelError(f"link {tip!r} is not below link {base!r}: there is no chain from "
+                             f"{base!r} to {tip!r} (swap them, or pick another base)")
+        path.append(joint)
+        joint = int(model.parents[joint])
+    if not path:
+        raise ModelError(f"no joint between {base!r} and {tip!r}: pick links further apart")
+    return path[::-1]
+
+
+def finish(model: pin.Model, to_lock: list[str], where: str) -> pin.Model:
+    """Lock ``to_lock`` and replace continuous joints by their revolute twins."""
+    if to_lock:
+        if len(set(to_lock)) >= model.njoints - 1:
+            raise ModelError(f"{where}: locking {', '.join(to_lock)} leaves no movable joint; "
+                             "lock fewer joints (or give another chain)")
+        model, _ = lock_joints(model, [], to_lock)
+    return revolute_twin(model) if continuous_joints(model) else model
+
+
+_FLOATING = ("JointModelFreeFlyer", "JointModelPlanar", "JointModelSpherical",
+             "JointModelSphericalZYX", "JointModelTranslation")
+
+
+def _body_of(model: pin.Model, joint: int) -> str:
+    """The name of the body a joint moves (its first BODY frame)."""
+    for frame in model.frames:
+        if frame.parentJoint == joint and frame.type == pin.FrameType.BODY:
+            return frame.name
+    return str(model.names[joint])
 
 
 def check_joint_names(model: pin.Model, names: Iterable[str]) -> None:
@@ -158,3 +251,58 @@ def check_gravity(gravity: Sequence[float]) -> np.ndarray:
     if g.shape != (3,) or not np.all(np.isfinite(g)):
         raise ModelError(f"gravity must be 3 finite numbers [m/s^2], got {gravity!r}")
     return g
+
+
+#: Pinocchio's unbounded (continuous) revolute joints and their bounded twins.
+_UNBOUNDED = {
+    "JointModelRUBX": pin.JointModelRX,
+    "JointModelRUBY": pin.JointModelRY,
+    "JointModelRUBZ": pin.JointModelRZ,
+}
+
+
+def continuous_joints(model: pin.Model) -> list[str]:
+    """Names of the continuous (unbounded revolute) joints of ``model``."""
+    return [str(model.names[j]) for j in range(1, model.njoints)
+            if model.joints[j].shortname() in _UNBOUNDED
+            or model.joints[j].shortname() == "JointModelRevoluteUnboundedUnaligned"]
+
+
+def revolute_twin(model: pin.Model) -> pin.Model:
+    """``model`` with each continuous joint replaced by a revolute joint on the same axis.
+
+    Pinocchio represents a continuous joint by ``(cos q, sin q)`` (nq = 2, nv = 1); the twin
+    uses the angle itself, **unwrapped** (it is not reduced modulo 2 pi, so the tracking error
+    ``q - q_d`` is the true angular distance along the motion), with position limits of
+    +-inf. Placements, inertias, limits, friction, damping, armature and every frame are kept,
+    with the same joint and frame indices, so geometry models built for ``model`` draw the twin.
+    The dynamics are identical (``tests/test_loading.py`` checks RNEA, ABA and CRBA).
+    """
+    twin = pin.Model()
+    twin.name = model.name
+    twin.gravity = model.gravity
+    for j in range(1, model.njoints):
+        joint = model.joints[j]
+        kind = joint.shortname()
+        iq, iv = joint.idx_q, joint.idx_v
+        if kind in _UNBOUNDED:
+            new_joint = _UNBOUNDED[kind]()
+            lower, upper = np.array([-np.inf]), np.array([np.inf])
+        elif kind == "JointModelRevoluteUnboundedUnaligned":
+            new_joint = pin.JointModelRevoluteUnaligned(np.asarray(joint.extract().axis))
+            lower, upper = np.array([-np.inf]), np.array([np.inf])
+        else:
+            new_joint = joint
+            lower = np.array(model.lowerPositionLimit[iq:iq + joint.nq])
+            upper = np.array(model.upperPositionLimit[iq:iq + joint.nq])
+        effort = np.array(model.effortLimit[iv:iv + joint.nv])
+        velocity = np.array(model.velocityLimit[iv:iv + joint.nv])
+        new_id = twin.addJoint(int(model.parents[j]), new_joint, model.jointPlacements[j],
+                               str(model.names[j]), effort, velocity, lower, upper)
+        twin.appendBodyToJoint(new_id, model.inertias[j], pin.SE3.Identity())
+    for name in ("damping", "friction", "armature", "rotorInertia", "rotorGearRatio"):
+        if hasattr(model, name):
+            setattr(twin, name, np.array(getattr(model, name)))
+    for frame in list(model.frames)[1:]:
+        twin.addFrame(pin.Frame(frame), False)
+    return twin

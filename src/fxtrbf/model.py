@@ -182,11 +182,13 @@ class RobotModel:
 
     # ------------------------------------------------------------------ construction
     @classmethod
-    def load(cls, name: str, *, locked_joints: Iterable[str] | None = None) -> RobotModel:
-        """A robot by name: ``paper_arm`` or an arm of example-robot-data (see :func:`fxtrbf.robots.load`)."""
+    def load(cls, name: str, *, locked_joints: Iterable[str] | None = None,
+             base: str | None = None, tip: str | None = None) -> RobotModel:
+        """A robot by name: ``paper_arm`` or a robot of example-robot-data, or an arm of it
+        as the chain ``base`` to ``tip`` (see :func:`fxtrbf.robots.load`)."""
         from .robots import load
 
-        return load(name, locked_joints=locked_joints)
+        return load(name, locked_joints=locked_joints, base=base, tip=tip)
 
     @classmethod
     def from_urdf(
@@ -198,12 +200,15 @@ class RobotModel:
         locked_joints: Iterable[str] = (),
         ee_frame: str | None = None,
         friction: ArrayLike | None = None,
+        base: str | None = None,
+        tip: str | None = None,
     ) -> RobotModel:
         """A model from a URDF file (see :func:`fxtrbf.loading.from_urdf` for the arguments)."""
         from .loading import from_urdf
 
         return from_urdf(path, package_dirs=package_dirs, gravity=gravity,
-                         locked_joints=locked_joints, ee_frame=ee_frame, friction=friction)
+                         locked_joints=locked_joints, ee_frame=ee_frame, friction=friction,
+                         base=base, tip=tip)
 
     @classmethod
     def from_urdf_string(

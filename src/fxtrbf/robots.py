@@ -7,8 +7,8 @@ from collections.abc import Iterable
 import pinocchio as pin
 
 from .errors import ModelError, RobotNotFound
-from .loading import check_joint_names, lock_joints
-from .model import ModelSource, RobotModel, gravity_of
+from .loading import chain_joints, finish, lock_joints, select_joints
+from .model import ModelSource, RobotModel, _Loaded, gravity_of
 from .paper_arm import paper_arm
 
 #: Robots fxtrbf builds itself, beside those of example-robot-data.
@@ -21,18 +21,28 @@ GRIPPER_JOINT_MARKERS = ("finger", "gripper")
 END_EFFECTOR_FRAMES = ("tool0", "panda_hand_tcp", "link_eef", "ee_link")
 
 
-def load(name: str, *, locked_joints: Iterable[str] | None = None) -> RobotModel:
-    """Load a robot by name: ``paper_arm`` or any arm of example-robot-data (``ur5``, ...).
+def load(name: str, *, locked_joints: Iterable[str] | None = None, base: str | None = None,
+         tip: str | None = None) -> RobotModel:
+    """Load a robot by name: ``paper_arm`` or a robot of example-robot-data (``ur5``, ...).
 
     Gripper and finger joints (names containing ``finger`` or ``gripper``) are locked at
     their neutral position with ``pinocchio.buildReducedModel`` unless ``locked_joints``
-    names the joints to lock explicitly.
+    names the joints to lock explicitly. A robot that is not a fixed-base serial arm (a
+    humanoid, a mobile manipulator, a two-armed robot) is controlled as a chain: ``base`` and
+    ``tip`` name its first and last link, every other joint (the floating base included) is
+    locked at its neutral position, and the end effector is ``tip``. Continuous joints become
+    revolute joints with unwrapped angles (:func:`fxtrbf.loading.revolute_twin`).
 
     Raises:
         RobotNotFound: The name is unknown; the message lists the valid names.
-        ModelError: The robot is not a fixed-base serial arm of 1-DoF joints.
+        ModelError: The robot is not a serial arm and no chain is named (the message lists
+            candidate tips); example-robot-data loads another robot than the name says and the
+            right one cannot be found.
     """
     if name in OWN_ROBOTS:
+        if base is not None or tip is not None or locked_joints:
+            raise ModelError(f"{name} is already a 2-joint arm: base, tip and locked_joints do "
+                             "not apply")
         robot = paper_arm(convention="paper" if name.endswith("paper_convention") else "rigid")
         robot.source = ModelSource("name", name, gravity=robot.source.gravity)
         return robot
@@ -42,39 +52,64 @@ def load(name: str, *, locked_joints: Iterable[str] | None = None) -> RobotModel
         raise RobotNotFound(
             f"unknown robot {name!r}; valid names: {', '.join(OWN_ROBOTS + tuple(sorted(erd.ROBOTS)))}"
         )
-    wrapper = erd.load(name)
+    wrapper = _loader(name).robot
     model = wrapper.model
-    _check_fixed_base(model, name)
-    to_lock = _joints_to_lock(model, locked_joints)
+    where = f"{name} (example-robot-data)"
+    if locked_joints is None:
+        requested = [str(n) for n in list(model.names)[1:]
+                     if any(marker in str(n).lower() for marker in GRIPPER_JOINT_MARKERS)]
+        if len(requested) == model.njoints - 1:  # the robot is a gripper or a finger itself
+            requested = []
+        if tip is not None:  # a chain that ends in the gripper keeps its joints
+            chain = {str(model.names[j]) for j in chain_joints(model, base or "", tip)} \
+                if base is not None else set()
+            requested = [n for n in requested if n not in chain]
+    else:
+        requested = list(locked_joints)
+    to_lock = select_joints(model, where, base=base, tip=tip, locked_joints=requested)
     visual, collision = wrapper.visual_model, wrapper.collision_model
     if to_lock:
+        if len(set(to_lock)) >= model.njoints - 1:
+            raise ModelError(f"{where}: locking {', '.join(to_lock)} leaves no movable joint; lock "
+                             "fewer joints (pass locked_joints=[...] to choose them)")
         model, (visual, collision) = lock_joints(model, [visual, collision], to_lock)
+    model = finish(model, [], where)
     source = ModelSource("name", name, locked_joints=tuple(to_lock), gravity=gravity_of(model))
-    return RobotModel(model, name=name, ee_frame=_default_ee_frame(model), source=source,
-                      geometry_loader=lambda: (visual, collision))
+    return RobotModel(model, name=name, ee_frame=tip or _default_ee_frame(model), source=source,
+                      geometry_loader=_Loaded(visual, collision))
 
 
-def _check_fixed_base(model: pin.Model, name: str) -> None:
-    if model.njoints > 1 and model.joints[1].shortname() in ("JointModelFreeFlyer", "JointModelPlanar"):
-        raise ModelError(
-            f"{name} has a floating base ({model.names[1]}); fxtrbf controls fixed-base arms"
-        )
+def _loader(name: str):
+    """example-robot-data's loader for ``name``, or the right one where its registry is wrong.
+
+    Its registry maps ``ur3`` to the UR5 loader (a UR5 under the UR3's name). A loader whose
+    class and URDF file both fail to mention the name is replaced by the loader class named
+    after it, if there is one; otherwise the name is refused.
+    """
+    from example_robot_data import robots_loader
+
+    cls = robots_loader.ROBOTS[name]
+    key = name.replace("_", "").lower()
+    if key in cls.__name__.lower() or name in cls.urdf_filename:
+        return cls()
+    for candidate in vars(robots_loader).values():
+        if (isinstance(candidate, type) and issubclass(candidate, robots_loader.RobotLoader)
+                and candidate.__name__.lower() == f"{key}loader"):
+            return candidate()
+    raise ModelError(f"example-robot-data's loader for {name!r} loads {cls.urdf_filename} "
+                     f"({cls.__name__}), another robot; load the URDF you mean with from_urdf")
 
 
-def _joints_to_lock(model: pin.Model, locked_joints: Iterable[str] | None) -> list[str]:
-    if locked_joints is not None:
-        names = list(locked_joints)
-        check_joint_names(model, names)
-        return names
-    return [
-        str(name)
-        for name in list(model.names)[1:]
-        if any(marker in str(name).lower() for marker in GRIPPER_JOINT_MARKERS)
-    ]
+#: Endings of frame names that mark an end effector, tried after :data:`END_EFFECTOR_FRAMES`.
+END_EFFECTOR_SUFFIXES = ("end_effector", "_tcp", "_ee", "ee_link", "tool0")
 
 
 def _default_ee_frame(model: pin.Model) -> str:
     for name in END_EFFECTOR_FRAMES:
         if model.existFrame(name):
             return name
+    for suffix in END_EFFECTOR_SUFFIXES:
+        for frame in model.frames:
+            if frame.name.endswith(suffix) and frame.type == pin.FrameType.BODY:
+                return frame.name
     return model.frames[len(model.frames) - 1].name
