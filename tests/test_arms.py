@@ -8,7 +8,7 @@ import pytest
 from fxtrbf import metrics
 from fxtrbf.app.track import compare, metrics_table
 from fxtrbf.controllers import build_controller
-from fxtrbf.errors import InvalidParameter, LinkNotFound, ModelError
+from fxtrbf.errors import InvalidParameter, LinkNotFound
 from fxtrbf.model import RobotModel
 from fxtrbf.perturb import payload_plant
 from fxtrbf.reference import ReferenceAdjusted, default_sinusoid

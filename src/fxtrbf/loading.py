@@ -135,8 +135,8 @@ def build_from_xml(text: str, where: str, *, locked: Iterable[str] = (),
                 f"{where}: joint {name!r} mimics another joint; the controllers need every joint "
                 "independently actuated: lock it (locked_joints=[...]) or remove the <mimic> tag"
             )
-    joints = {j.get("name") for j in root.iter("joint")}
-    clash = sorted(n for n in joints if n in {link.get("name") for link in root.iter("link")})
+    joints = {str(j.get("name")) for j in root.iter("joint")}
+    clash = sorted(n for n in joints if n in {str(link.get("name")) for link in root.iter("link")})
     if clash:
         raise ModelError(f"{where}: {', '.join(map(repr, clash))} names both a joint and a link; "
                          "Pinocchio needs distinct names: rename one of them in the URDF")

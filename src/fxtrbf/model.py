@@ -184,8 +184,7 @@ class RobotModel:
     @classmethod
     def load(cls, name: str, *, locked_joints: Iterable[str] | None = None,
              base: str | None = None, tip: str | None = None) -> RobotModel:
-        """A robot by name: ``paper_arm`` or a robot of example-robot-data, or an arm of it
-        as the chain ``base`` to ``tip`` (see :func:`fxtrbf.robots.load`)."""
+        """A robot by name, or the arm ``base`` to ``tip`` of it (:func:`fxtrbf.robots.load`)."""
         from .robots import load
 
         return load(name, locked_joints=locked_joints, base=base, tip=tip)
