@@ -84,7 +84,8 @@ class NumpyFixedTime(Controller):
             self.net = RBFNetwork(rbf, model.lower_position_limit, model.upper_position_limit,
                                   model.velocity_limit)
             self.W = np.zeros((self.net.nodes, n))
-            self.rate = rbf.adaptation_gain * (1.0 if rbf.sign == "lyapunov" else -1.0)
+            gain = 400.0 if rbf.adaptation_gain is None else rbf.adaptation_gain  # the default
+            self.rate = gain * (1.0 if rbf.sign == "lyapunov" else -1.0)
         self.previous = None
 
     def reset(self):

@@ -93,7 +93,8 @@ def test_a_period_too_long_is_refused_for_every_controller(panda):
                  lambda: SlidingModeControl(panda, period=0.05),
                  lambda: FixedTimeSMC(panda, FixedTimeGains(boundary_layer=0.05, scaling="inertia"),
                                       period=0.05),
-                 lambda: FixedTimeSMCRBF(panda, period=0.02),  # refused for its adaptation
+                 lambda: FixedTimeSMCRBF(panda, rbf=RBFParameters(adaptation_gain=400.0),
+                                         period=0.02),  # refused for its adaptation
                  lambda: ComputedTorque(panda, period=0.3)):
         with pytest.raises(InvalidParameter, match="too long|too large for a 20 ms period"):
             make()

@@ -82,3 +82,24 @@ def test_the_period_is_checked_along_the_reference_not_only_at_the_neutral_pose(
 def test_bad_operating_points_are_refused(paper_arm, points, match):
     with pytest.raises(InvalidParameter, match=match):
         FixedTimeSMCRBF(paper_arm, operating_points=points)
+
+
+def test_the_default_adaptation_gain_is_lowered_where_the_loop_needs_it():
+    """rbf.adaptation_gain = None: 400, or half the limit; an explicit gain is refused instead."""
+    from fxtrbf import RobotModel, default_sinusoid
+
+    z1 = RobotModel.load("z1")
+    reference = default_sinusoid(z1)
+    points = reference.tabulate(np.linspace(0.0, 4.0, 101))
+    limit = _largest_gain(z1, 4e-3, points)
+    automatic = FixedTimeSMCRBF(z1, period=4e-3, operating_points=points)
+    assert automatic.adaptation_gain == pytest.approx(0.5 * limit, rel=0.01)
+    assert automatic.adaptation_gain < 400.0
+    with pytest.raises(InvalidParameter, match="adaptation_gain F_W = 400 is too large"):
+        FixedTimeSMCRBF(z1, rbf=RBFParameters(adaptation_gain=400.0), period=4e-3,
+                        operating_points=points)
+    plant = add_payload(z1, z1.ee_frame, 0.5)
+    result = simulate(plant, automatic, reference, duration=4.0, substeps=3)
+    assert result.metadata["adaptation_gain"] == automatic.adaptation_gain
+    assert np.abs(result.e[result.t > 2.0]).max() < 0.05
+    assert FixedTimeSMCRBF(z1, period=1e-3).adaptation_gain == 400.0  # fast loop: the default

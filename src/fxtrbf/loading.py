@@ -18,7 +18,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike
 
 from .errors import LinkNotFound, ModelError
-from .model import ModelSource, RobotModel, gravity_of
+from .model import ModelSource, RobotModel, frame_index, gravity_of
 
 
 def from_urdf(
@@ -175,7 +175,8 @@ def select_joints(model: pin.Model, where: str, *, base: str | None = None,
         fixed = [f.name for f in model.frames if f.parentJoint == 0 and f.type == pin.FrameType.BODY]
         base_hint = _body_of(model, floating[0]) if floating else (fixed or ["universe"])[-1]
         raise ModelError(
-            f"{where} {what}: name the arm to control as a chain, base=LINK tip=LINK (every other "
+            f"{where} {what}: name the arm to control as a chain, base=LINK tip=LINK (--base, --tip on "
+            f"the command line; every other "
             f"joint is then locked at its neutral position); base e.g. {base_hint!r}; candidate "
             f"tips: {', '.join(tips)}"
         )
@@ -188,8 +189,8 @@ def chain_joints(model: pin.Model, base: str, tip: str) -> list[int]:
         if not (isinstance(link, str) and model.existFrame(link)):
             valid = ", ".join(f.name for f in model.frames if f.type == pin.FrameType.BODY)
             raise LinkNotFound(f"no link {link!r} for the chain; valid links: {valid}")
-    base_joint = int(model.frames[model.getFrameId(base)].parentJoint)
-    joint = int(model.frames[model.getFrameId(tip)].parentJoint)
+    base_joint = int(model.frames[frame_index(model, base)].parentJoint)
+    joint = int(model.frames[frame_index(model, tip)].parentJoint)
     path = []
     while joint != base_joint:
         if joint == 0:
@@ -236,10 +237,18 @@ def lock_joints(model: pin.Model, geometries: list[Any], joint_names: list[str])
     """Lock ``joint_names`` at the neutral position: ``(reduced model, reduced geometries)``."""
     ids = [model.getJointId(name) for name in joint_names]
     q_lock = pin.neutral(model)
-    if geometries:
-        reduced, reduced_geometries = pin.buildReducedModel(model, geometries, ids, q_lock)
-        return reduced, list(reduced_geometries)
-    return pin.buildReducedModel(model, ids, q_lock), []
+    try:
+        if geometries:
+            reduced, reduced_geometries = pin.buildReducedModel(model, geometries, ids, q_lock)
+            return reduced, list(reduced_geometries)
+        return pin.buildReducedModel(model, ids, q_lock), []
+    except (RuntimeError, ValueError) as error:
+        names = [f.name for f in model.frames]
+        clash = sorted({n for n in names if names.count(n) > 1})
+        reason = (f"{', '.join(map(repr, clash))} names both a joint and a link, which Pinocchio "
+                  "cannot reduce: rename one of them in the URDF and load it with from_urdf"
+                  if clash else str(error))
+        raise ModelError(f"{model.name}: cannot lock {', '.join(joint_names)}: {reason}") from error
 
 
 def check_gravity(gravity: Sequence[float]) -> np.ndarray:

@@ -281,18 +281,29 @@ class RobotModel:
 
     @property
     def lower_position_limit(self) -> np.ndarray:
-        """Lower joint limits [rad or m]."""
-        return np.array(self._model.lowerPositionLimit, dtype=float)
+        """Lower joint limits [rad or m]; ``-inf`` where none is known (continuous joints, and
+        a range of zero width, a common placeholder of URDF files)."""
+        return self._position_limits()[0]
 
     @property
     def upper_position_limit(self) -> np.ndarray:
-        """Upper joint limits [rad or m]."""
-        return np.array(self._model.upperPositionLimit, dtype=float)
+        """Upper joint limits [rad or m]; ``inf`` where none is known (see the lower limit)."""
+        return self._position_limits()[1]
+
+    def _position_limits(self) -> tuple[np.ndarray, np.ndarray]:
+        lower = np.array(self._model.lowerPositionLimit, dtype=float)
+        upper = np.array(self._model.upperPositionLimit, dtype=float)
+        placeholder = ~(upper > lower)
+        lower[placeholder], upper[placeholder] = -np.inf, np.inf
+        return lower, upper
 
     @property
     def velocity_limit(self) -> np.ndarray:
-        """Joint speed limits [rad/s or m/s]."""
-        return np.array(self._model.velocityLimit, dtype=float)
+        """Joint speed limits [rad/s or m/s]; ``inf`` where the URDF gives none (0, a common
+        placeholder, or a negative value)."""
+        limit = np.array(self._model.velocityLimit, dtype=float)
+        limit[~(limit > 0)] = np.inf
+        return limit
 
     @property
     def effort_limit(self) -> np.ndarray:
@@ -322,7 +333,7 @@ class RobotModel:
             raise LinkNotFound(
                 f"{self.name} has no frame {frame!r}; valid frames: {', '.join(self.frame_names)}"
             )
-        return int(self._model.getFrameId(frame))
+        return frame_index(self._model, frame)
 
     def joint_id(self, link_or_joint: str) -> int:
         """Pinocchio index of the joint that moves ``link_or_joint`` (a link, frame or joint name).
@@ -334,7 +345,7 @@ class RobotModel:
             if self._model.existJointName(link_or_joint):
                 return int(self._model.getJointId(link_or_joint))
             if self._model.existFrame(link_or_joint):
-                joint = int(self._model.frames[self._model.getFrameId(link_or_joint)].parentJoint)
+                joint = int(self._model.frames[frame_index(self._model, link_or_joint)].parentJoint)
                 if joint > 0:
                     return joint
         raise LinkNotFound(
@@ -472,6 +483,13 @@ class _FromSource:
             robot = RobotModel.from_urdf(s.reference, package_dirs=s.package_dirs,
                                          gravity=s.gravity, locked_joints=s.locked_joints)
         return robot.visual_and_collision_models()
+
+
+def frame_index(model: pin.Model, name: str) -> int:
+    """The index of frame ``name``; where a joint frame and a body frame share it, the body's."""
+    matches = [i for i, f in enumerate(model.frames) if f.name == name]
+    bodies = [i for i in matches if model.frames[i].type == pin.FrameType.BODY]
+    return (bodies or matches)[0]
 
 
 def check_joints(model: pin.Model) -> None:

@@ -15,7 +15,7 @@ import numpy as np
 import pinocchio as pin
 
 from .errors import InvalidParameter
-from .model import RobotModel
+from .model import RobotModel, frame_index
 
 
 def scale_link_mass(robot: RobotModel, link: str, factor: float) -> RobotModel:
@@ -98,7 +98,7 @@ def add_payload(
     joint = robot.joint_id(link)
     model = robot.pinocchio_model
     if model.existFrame(link):
-        frame = model.frames[model.getFrameId(link)]
+        frame = model.frames[frame_index(model, link)]
         in_joint = frame.placement
     else:
         in_joint = pin.SE3.Identity()

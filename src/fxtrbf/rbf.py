@@ -38,6 +38,8 @@ from .errors import InvalidParameter
 from .jit import jit
 
 Leakage = Literal["none", "sigma", "e"]
+#: ``F_W`` when ``RBFParameters.adaptation_gain`` is None and the sampled loop allows twice it.
+DEFAULT_ADAPTATION_GAIN = 400.0
 #: Codes of the leakage kinds in the compiled update.
 LEAKAGES: dict[str, int] = {"none": 0, "sigma": 1, "e": 2}
 
@@ -51,9 +53,9 @@ class RBFParameters:
             diagonal of the normalised input cube ``[-1, 1]^(5n)``).
         width: Width ``b`` of every node in normalised units per input component; the node
             width of (27) is ``b_j = width * sqrt(5n)``, so phi does not vanish as n grows.
-        adaptation_gain: ``F_W`` (a scalar times identity) [see units in the docs], > 0. The
-            default 400 keeps the sampled adaptation stable up to 4 ms periods on UR5 and Panda
-            with the default boundary layer (docs/sensing.md).
+        adaptation_gain: ``F_W`` (a scalar times identity) [see units in the docs], > 0, or
+            None (the default): :data:`DEFAULT_ADAPTATION_GAIN` (400), lowered to half the
+            largest gain the sampled loop allows where that is less (docs/sensing.md).
         leakage: ``"none"``, ``"sigma"`` (``- sigma W``) or ``"e"`` (``- sigma ||s|| W``).
         sigma: Leakage rate [1/s] (``"sigma"``) or [s/rad] (``"e"``), >= 0.
         error_scale: Normalising scale of ``e`` [rad].
@@ -71,7 +73,7 @@ class RBFParameters:
 
     nodes: int = 7
     width: float = 1.0
-    adaptation_gain: float = 400.0
+    adaptation_gain: float | None = None
     leakage: Leakage = "none"
     sigma: float = 0.0
     error_scale: float = 0.1
@@ -90,7 +92,8 @@ class RBFParameters:
         if isinstance(self.nodes, bool) or not (isinstance(self.nodes, int) and self.nodes >= 1):
             raise InvalidParameter(f"RBF nodes must be an integer >= 1, got {self.nodes!r}")
         _positive("RBF width", self.width)
-        _positive("RBF adaptation_gain (F_W)", self.adaptation_gain)
+        if self.adaptation_gain is not None:
+            _positive("RBF adaptation_gain (F_W)", self.adaptation_gain)
         for name in ("error_scale", "error_rate_scale", "acceleration_scale"):
             _positive(f"RBF {name}", getattr(self, name))
         if self.velocity_scale is not None:
@@ -174,7 +177,7 @@ class RBFNetwork:
         self.centres = np.ascontiguousarray(centres)
         self.widths = widths
         self.inverse_two_b2 = 1.0 / (2.0 * widths**2)
-        self.rate = params.adaptation_gain * (1.0 if params.sign == "lyapunov" else -1.0)
+        self.set_adaptation_gain(params.adaptation_gain or DEFAULT_ADAPTATION_GAIN)
         self.leak_kind = LEAKAGES[params.leakage]
         self.weights = np.zeros((len(centres), n))
 
@@ -182,6 +185,15 @@ class RBFNetwork:
     def nodes(self) -> int:
         """Number of hidden nodes."""
         return len(self.centres)
+
+    @property
+    def adaptation_gain(self) -> float:
+        """``F_W`` in use [see units in the docs]."""
+        return abs(self.rate)
+
+    def set_adaptation_gain(self, gain: float) -> None:
+        """Use ``F_W = gain`` (> 0), with the sign of ``params.sign``."""
+        self.rate = float(gain) * (1.0 if self.params.sign == "lyapunov" else -1.0)
 
     def reset(self) -> None:
         """Set the weights to zero (W(0) = 0)."""

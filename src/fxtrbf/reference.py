@@ -19,6 +19,10 @@ from .errors import InvalidParameter
 from .model import RobotModel
 
 
+#: Share of each effort limit a reference may not use: left for what the model does not know.
+TORQUE_HEADROOM = 0.1
+
+
 class Reference(ABC):
     """A joint-space reference for ``n`` joints."""
 
@@ -34,13 +38,23 @@ class Reference(ABC):
         return q[0], qd[0], qdd[0]
 
     def check_limits(
-        self, robot: RobotModel, times: np.ndarray, *, margin: float = 0.0, table=None
+        self, robot: RobotModel, times: np.ndarray, *, margin: float = 0.0, table=None,
+        torque_headroom: float | None = TORQUE_HEADROOM,
     ) -> None:
-        """Raise :class:`InvalidParameter` if the reference leaves the joint or speed limits.
+        """Raise :class:`InvalidParameter` if the reference is not finite or leaves the joint,
+        speed or torque limits of ``robot``.
 
+        The torque is the inverse dynamics of the nominal model along the reference (about 200
+        samples), against ``(1 - torque_headroom)`` of each effort limit: the headroom is what
+        is left for the unknown (payload, friction, the robust term). ``None`` skips it.
         ``table`` is ``tabulate(times)`` when the caller has it already.
         """
-        q, qd, _ = table if table is not None else self.tabulate(times)
+        q, qd, qdd = table if table is not None else self.tabulate(times)
+        for name, values in (("position", q), ("velocity", qd), ("acceleration", qdd)):
+            if not np.all(np.isfinite(values)):
+                k, j = np.argwhere(~np.isfinite(values))[0]
+                raise InvalidParameter(f"the reference's {name} of {robot.joint_names[j]} is "
+                                       f"{values[k, j]} at t={times[k]:.3f} s: it must be finite")
         low, high = robot.lower_position_limit + margin, robot.upper_position_limit - margin
         for name, bad in (("below the lower", q < low), ("above the upper", q > high)):
             if np.any(bad):
@@ -58,6 +72,33 @@ class Reference(ABC):
                 f"the reference exceeds the speed limit of {robot.joint_names[j]} at "
                 f"t={times[k]:.3f} s (|qd_d|={abs(qd[k, j]):.3f} > {robot.velocity_limit[j]:.3f} "
                 "rad/s); slow it down"
+            )
+        if torque_headroom is not None:
+            check_torque(robot, times, (q, qd, qdd), torque_headroom)
+
+
+def check_torque(robot: RobotModel, times: np.ndarray, table, headroom: float = TORQUE_HEADROOM,
+                 samples: int = 200) -> None:
+    """Raise :class:`InvalidParameter` where the nominal inverse dynamics along the reference
+    needs more than ``(1 - headroom)`` of an effort limit (no controller could track there)."""
+    if not 0.0 <= headroom < 1.0:
+        raise InvalidParameter(f"torque_headroom must lie in [0, 1), got {headroom!r}")
+    limit = (1.0 - headroom) * robot.effort_limit
+    if not np.any(np.isfinite(limit)):
+        return
+    q, qd, qdd = table
+    every = max(1, len(q) // samples)
+    for k in range(0, len(q), every):
+        tau = robot.unchecked.inverse_dynamics(q[k], qd[k], qdd[k])
+        over = np.abs(tau) > limit
+        if np.any(over):
+            j = int(np.argmax(np.abs(tau) / limit))
+            raise InvalidParameter(
+                f"the reference needs {abs(tau[j]):.4g} N m on {robot.joint_names[j]} at "
+                f"t={times[k]:.3f} s, beyond {100 * (1 - headroom):.0f} % of its effort limit "
+                f"({robot.effort_limit[j]:.4g} N m; the rest is headroom for what the model does "
+                "not know): no controller can track it. Move it where gravity is lower, slow it "
+                "down, or pass torque_headroom=None to check_limits to run anyway"
             )
 
 
@@ -407,5 +448,31 @@ def default_sinusoid(
             stacklevel=2,
         )
     phases = np.linspace(0.0, math.pi, robot.n, endpoint=False)
-    return JointSinusoid(joint_centre(robot), amplitudes, frequencies, phases, fade_in=fade_in)
+    centre = _feasible_centre(robot, amplitudes)
+    return JointSinusoid(centre, amplitudes, frequencies, phases, fade_in=fade_in)
 
+
+def _feasible_centre(robot: RobotModel, amplitudes: np.ndarray) -> np.ndarray:
+    """The middle of the joint ranges or, where gravity there needs more than 90 % of an effort
+    limit, the pose that needs the least among the neutral pose, the zero pose and 1000 seeded
+    samples of the box that keeps the sinusoid inside the limits (with a warning)."""
+    limit = (1.0 - TORQUE_HEADROOM) * robot.effort_limit
+    low = np.maximum(robot.lower_position_limit, -math.pi) + amplitudes
+    high = np.minimum(robot.upper_position_limit, math.pi) - amplitudes
+    centre = joint_centre(robot)
+
+    def need(q: np.ndarray) -> float:
+        return float(np.max(np.abs(robot.gravity(q)) / limit))
+
+    if need(centre) <= 1.0:
+        return centre
+    samples = np.random.default_rng(0).uniform(low, high, (1000, robot.n))
+    candidates = [np.clip(robot.neutral(), low, high), np.clip(np.zeros(robot.n), low, high),
+                  *samples]
+    best = min(candidates, key=need)
+    warnings.warn(
+        f"gravity at the middle of the joint ranges of {robot.name} needs {need(centre):.2f} x "
+        f"90 % of an effort limit; the sinusoid is centred where it needs {need(best):.2f} x: "
+        f"{np.round(best, 3).tolist()} rad",
+        ReferenceAdjusted, stacklevel=3)
+    return best

@@ -260,6 +260,7 @@ def _metadata(plant, controller: Controller, nominal: RobotModel, frame: str | N
         "controller": controller.kind,
         "controller_label": controller.label,
         "mode": getattr(controller, "mode", None),
+        "adaptation_gain": getattr(controller, "adaptation_gain", None),
         "plant": getattr(plant, "name", "plant"),
         "saturated_ticks": saturated,
     }

@@ -14,16 +14,30 @@ import numpy as np
 from ..errors import FxtrbfError, InvalidParameter, OutputExists
 
 
-def _load_robot(spec: str, gravity: Sequence[float] | None):
+def _load_robot(args: argparse.Namespace):
     from ..model import RobotModel
 
+    spec = args.robot
     if spec.endswith(".urdf") or Path(spec).is_file():
-        return RobotModel.from_urdf(spec, gravity=gravity or (0.0, 0.0, -9.81))
-    return RobotModel.load(spec)
+        return RobotModel.from_urdf(spec, gravity=args.gravity or (0.0, 0.0, -9.81),
+                                    base=args.base, tip=args.tip)
+    if args.gravity is not None:
+        raise InvalidParameter("--gravity applies to a URDF file; a robot by name has its own")
+    return RobotModel.load(spec, base=args.base, tip=args.tip)
+
+
+def _robot_arguments(parser: argparse.ArgumentParser) -> None:
+    """The robot: a name or a URDF file, with gravity for a file and an optional chain."""
+    parser.add_argument("robot", help="robot name (paper_arm, ur5, panda, talos, ...) or .urdf path")
+    parser.add_argument("--gravity", type=float, nargs=3, metavar=("GX", "GY", "GZ"),
+                        help="gravity for a URDF file [m/s^2] (default 0 0 -9.81)")
+    parser.add_argument("--base", help="first link of the arm to control (with --tip): a chain "
+                                       "of a humanoid, mobile manipulator or tree")
+    parser.add_argument("--tip", help="last link of the chain (the end effector)")
 
 
 def _info(args: argparse.Namespace) -> int:
-    robot = _load_robot(args.robot, args.gravity)
+    robot = _load_robot(args)
     q = robot.neutral()
     print(f"robot: {robot.name}  ({robot.n} joints, end effector '{robot.ee_frame}')")
     print(f"gravity [m/s^2]: {robot.gravity_vector.tolist()}")
@@ -109,7 +123,7 @@ def _track(args: argparse.Namespace) -> int:
 
     if not (args.duration > 0 and args.dt > 0):
         raise InvalidParameter(f"--duration and --dt must be > 0 s, got {args.duration}, {args.dt}")
-    robot = _load_robot(args.robot, args.gravity)
+    robot = _load_robot(args)
     targets = {kind: Path(args.out) / f"{robot.name}_{kind}" for kind in args.controller} \
         if args.out else {}
     if not args.force:
@@ -152,7 +166,7 @@ def _track(args: argparse.Namespace) -> int:
         print(f"sensing: {sensing}")
     results = track.compare(robot, plant, reference, controllers=args.controller,
                             duration=args.duration, period=args.dt, mode=args.mode,
-                            sensing=sensing)
+                            sensing=sensing, substeps=args.substeps)
     window = (min(1.0, args.duration / 2), args.duration)
     print(track.metrics_table(results, window))
     print(f"(metrics over t = {window[0]:g}..{window[1]:g} s)")
@@ -224,9 +238,7 @@ def build_parser() -> argparse.ArgumentParser:
     commands = parser.add_subparsers(dest="command", required=True)
 
     info = commands.add_parser("info", help="describe a robot (name or URDF file)")
-    info.add_argument("robot", help="paper_arm, ur5, panda, ... or a .urdf path")
-    info.add_argument("--gravity", type=float, nargs=3, metavar=("GX", "GY", "GZ"),
-                      help="gravity for a URDF file [m/s^2] (default 0 0 -9.81)")
+    _robot_arguments(info)
     info.set_defaults(func=_info)
 
     rep = commands.add_parser("reproduce", help="run the paper's Section 5 (figures and tables)")
@@ -248,9 +260,7 @@ def build_parser() -> argparse.ArgumentParser:
     run.set_defaults(func=_run)
 
     tr = commands.add_parser("track", help="compare controllers on any arm under uncertainty")
-    tr.add_argument("robot", help="robot name (ur5, panda, z1, paper_arm, ...) or .urdf path")
-    tr.add_argument("--gravity", type=float, nargs=3, metavar=("GX", "GY", "GZ"),
-                    help="gravity for a URDF file [m/s^2] (default 0 0 -9.81)")
+    _robot_arguments(tr)
     tr.add_argument("--controller", nargs="+", default=list(CONTROLLERS),
                     choices=list(CONTROLLERS), help="controllers to compare")
     tr.add_argument("--mode", default="residual", choices=list(MODES),
@@ -271,6 +281,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="scale a link's length in the plant (repeatable)")
     tr.add_argument("--duration", type=float, default=10.0, help="simulated time [s]")
     tr.add_argument("--dt", type=float, default=1e-3, help="control period [s]")
+    tr.add_argument("--substeps", type=int, default=1,
+                    help="RK4 steps per control period (a stiff plant asks for more)")
     sensing = tr.add_argument_group("sensing (what the controller measures; docs/sensing.md)")
     sensing.add_argument("--position-noise", type=float, default=0.0, metavar="RAD",
                          help="standard deviation of the noise on q [rad]")

@@ -39,6 +39,7 @@ def compare(
     mode: str = "residual",
     q0: Sequence[float] | None = None,
     sensing: SensorModel | None = None,
+    substeps: int = 1,
 ) -> dict[str, Result]:
     """Run each controller (built on the nominal ``robot``) on ``plant`` and return the results.
 
@@ -52,7 +53,7 @@ def compare(
     for kind, controller in zip(controllers, built):
         try:
             results[kind] = simulate(plant, controller, reference, duration=duration, q0=q0,
-                                     sensing=sensing)
+                                     sensing=sensing, substeps=substeps)
         except SimulationDiverged as error:
             results[kind] = error.result
     return results

@@ -18,13 +18,14 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 from typing import Literal
 
 import numpy as np
 
 from ..errors import InvalidParameter
 from ..model import RobotModel
-from ..rbf import RBFNetwork, RBFParameters
+from ..rbf import DEFAULT_ADAPTATION_GAIN, RBFNetwork, RBFParameters
 from .base import OperatingPoints
 from .fxtsmc import INVERSE_SCALE, N_MAP, OFFSET, FixedTimeGains, FixedTimeSMC
 
@@ -90,21 +91,41 @@ class FixedTimeSMCRBF(FixedTimeSMC):
         weights) this is ``x_(k+1) = T x_k`` with
         ``T = [[I - dt A, dt M^-1], [-dt F_W ||phi||^2 D, I]]``; it is unstable when the
         spectral radius of ``T`` exceeds 1 at an operating point. The message gives the largest
-        F_W that passes (bisection).
+        F_W that passes (bisection). With ``rbf.adaptation_gain = None`` nothing is refused:
+        the gain in use becomes :data:`~fxtrbf.rbf.DEFAULT_ADAPTATION_GAIN`, or half the
+        largest that passes where twice the default does not.
         """
-        rate = abs(self.network.rate)
+        automatic = self.network.params.adaptation_gain is None
+        rate = 2.0 * DEFAULT_ADAPTATION_GAIN if automatic else self.network.adaptation_gain
         if self._adaptation_radius(points, slope, rate) <= 1.0:
+            if automatic:
+                self._use_adaptation_gain(DEFAULT_ADAPTATION_GAIN)
             return
-        low, high = 0.0, rate
-        for _ in range(40):
-            middle = 0.5 * (low + high)
-            low, high = (middle, high) if self._adaptation_radius(points, slope, middle) <= 1.0 \
+        # bisection on a log scale over at most 25 of the points: 0.3 % of the limit is enough
+        every = max(1, len(points[0]) // 25)
+        few = tuple(p[::every] for p in points)
+        low, high = rate * 1e-6, rate
+        for _ in range(16):
+            middle = math.sqrt(low * high)
+            low, high = (middle, high) if self._adaptation_radius(few, slope, middle) <= 1.0 \
                 else (low, middle)
+        if automatic:  # half the limit: margin for what the linearisation does not see
+            self._use_adaptation_gain(0.5 * low)
+            return
         raise InvalidParameter(
             f"adaptation_gain F_W = {rate:g} is too large for a {self.period * 1e3:g} ms period "
             f"on {self.model.name}: the sampled loop of the sliding variable and the network "
             f"output is unstable along the reference; use adaptation_gain below {low:.3g}, a "
             "shorter period, or a wider boundary layer")
+
+    def _use_adaptation_gain(self, gain: float) -> None:
+        self.network.set_adaptation_gain(gain)
+        self._arguments = None  # repacked with the new rate at the next tick
+
+    @property
+    def adaptation_gain(self) -> float:
+        """``F_W`` in use (resolved by the period check when ``rbf.adaptation_gain`` is None)."""
+        return self.network.adaptation_gain
 
     def _adaptation_radius(self, points: OperatingPoints, slope: np.ndarray, rate: float) -> float:
         """The largest spectral radius of the sampled (s, w) loop over the operating points."""

@@ -386,6 +386,6 @@ def planar_link_lengths(robot: RobotModel) -> tuple[float, float]:
     """``(l1, l2)`` of a 2-DoF planar arm [m]: joint 1 to joint 2, joint 2 to the end effector."""
     model = robot.pinocchio_model
     l1 = float(np.linalg.norm(model.jointPlacements[2].translation))
-    ee = model.frames[model.getFrameId(robot.ee_frame)]
+    ee = model.frames[robot.frame_id(robot.ee_frame)]
     l2 = float(np.linalg.norm(ee.placement.translation))
     return l1, l2
