@@ -98,7 +98,8 @@ def main() -> int:
         ours, fxtsmc = values["fxtsmc_rbf (residual)"], values["fxtsmc"]
         beats = isinstance(ours, float) and isinstance(fxtsmc, float) and ours < fxtsmc
         counts["beats"] += beats
-        note = "FxTSMC-RBF (residual) beats FxTSMC" if beats else "**FxTSMC-RBF (residual) does not beat FxTSMC**"
+        note = ("FxTSMC-RBF (residual) beats FxTSMC" if beats
+                else "**FxTSMC-RBF (residual) does not beat FxTSMC**")
         lines.append(f"| {label} | tracks | " + " | ".join(cells) + f" | {ratio:.2f} | {note} |")
     summary = (f"{counts['tracks']} of {len(ARMS)} arms load and run, {counts['refused']} are refused "
                f"before simulating; FxTSMC-RBF (residual) beats FxTSMC on {counts['beats']} of the "

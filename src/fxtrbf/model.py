@@ -281,8 +281,11 @@ class RobotModel:
 
     @property
     def lower_position_limit(self) -> np.ndarray:
-        """Lower joint limits [rad or m]; ``-inf`` where none is known (continuous joints, and
-        a range of zero width, a common placeholder of URDF files)."""
+        """Lower joint limits [rad or m]; ``-inf`` where none is known.
+
+        None is known for continuous joints and for a range of zero width (a common placeholder
+        of URDF files).
+        """
         return self._position_limits()[0]
 
     @property
@@ -299,8 +302,10 @@ class RobotModel:
 
     @property
     def velocity_limit(self) -> np.ndarray:
-        """Joint speed limits [rad/s or m/s]; ``inf`` where the URDF gives none (0, a common
-        placeholder, or a negative value)."""
+        """Joint speed limits [rad/s or m/s]; ``inf`` where the URDF gives none.
+
+        None is given by 0 (a common placeholder) or a negative value.
+        """
         limit = np.array(self._model.velocityLimit, dtype=float)
         limit[~(limit > 0)] = np.inf
         return limit

@@ -18,7 +18,6 @@ from numpy.typing import ArrayLike
 from .errors import InvalidParameter
 from .model import RobotModel
 
-
 #: Share of each effort limit a reference may not use: left for what the model does not know.
 TORQUE_HEADROOM = 0.1
 
@@ -41,10 +40,9 @@ class Reference(ABC):
         self, robot: RobotModel, times: np.ndarray, *, margin: float = 0.0, table=None,
         torque_headroom: float | None = TORQUE_HEADROOM,
     ) -> None:
-        """Raise :class:`InvalidParameter` if the reference is not finite or leaves the joint,
-        speed or torque limits of ``robot``.
+        """Raise :class:`InvalidParameter` if the reference is not finite or leaves a limit.
 
-        The torque is the inverse dynamics of the nominal model along the reference (about 200
+        The limits are the joint positions, speeds and torques of ``robot``. The torque is the inverse dynamics of the nominal model along the reference (about 200
         samples), against ``(1 - torque_headroom)`` of each effort limit: the headroom is what
         is left for the unknown (payload, friction, the robust term). ``None`` skips it.
         ``table`` is ``tabulate(times)`` when the caller has it already.
@@ -79,8 +77,11 @@ class Reference(ABC):
 
 def check_torque(robot: RobotModel, times: np.ndarray, table, headroom: float = TORQUE_HEADROOM,
                  samples: int = 200) -> None:
-    """Raise :class:`InvalidParameter` where the nominal inverse dynamics along the reference
-    needs more than ``(1 - headroom)`` of an effort limit (no controller could track there)."""
+    """Raise :class:`InvalidParameter` where the reference needs more than the allowed torque.
+
+    The torque is the nominal inverse dynamics along the reference; allowed is
+    ``(1 - headroom)`` of each effort limit (beyond it no controller could track).
+    """
     if not 0.0 <= headroom < 1.0:
         raise InvalidParameter(f"torque_headroom must lie in [0, 1), got {headroom!r}")
     limit = (1.0 - headroom) * robot.effort_limit
@@ -453,9 +454,12 @@ def default_sinusoid(
 
 
 def _feasible_centre(robot: RobotModel, amplitudes: np.ndarray) -> np.ndarray:
-    """The middle of the joint ranges or, where gravity there needs more than 90 % of an effort
-    limit, the pose that needs the least among the neutral pose, the zero pose and 1000 seeded
-    samples of the box that keeps the sinusoid inside the limits (with a warning)."""
+    """The middle of the joint ranges, or a pose where gravity needs less torque.
+
+    Where gravity at the middle needs more than 90 % of an effort limit: the pose that needs the
+    least among the neutral pose, the zero pose and 1000 seeded samples of the box that keeps
+    the sinusoid inside the limits (with a warning).
+    """
     limit = (1.0 - TORQUE_HEADROOM) * robot.effort_limit
     low = np.maximum(robot.lower_position_limit, -math.pi) + amplitudes
     high = np.minimum(robot.upper_position_limit, math.pi) - amplitudes

@@ -103,7 +103,7 @@ class FixedTimeSMCRBF(FixedTimeSMC):
             return
         # bisection on a log scale over at most 25 of the points: 0.3 % of the limit is enough
         every = max(1, len(points[0]) // 25)
-        few = tuple(p[::every] for p in points)
+        few = (points[0][::every], points[1][::every], points[2][::every])
         low, high = rate * 1e-6, rate
         for _ in range(16):
             middle = math.sqrt(low * high)
