@@ -42,9 +42,10 @@ class Reference(ABC):
     ) -> None:
         """Raise :class:`InvalidParameter` if the reference is not finite or leaves a limit.
 
-        The limits are the joint positions, speeds and torques of ``robot``. The torque is the inverse dynamics of the nominal model along the reference (about 200
-        samples), against ``(1 - torque_headroom)`` of each effort limit: the headroom is what
-        is left for the unknown (payload, friction, the robust term). ``None`` skips it.
+        The limits are the joint positions, speeds and torques of ``robot``. The torque is the
+        inverse dynamics of the nominal model along the reference (about 200 samples), against
+        ``(1 - torque_headroom)`` of each effort limit: the headroom is what is left for the
+        unknown (payload, friction, the robust term). ``None`` skips it.
         ``table`` is ``tabulate(times)`` when the caller has it already.
         """
         q, qd, qdd = table if table is not None else self.tabulate(times)
