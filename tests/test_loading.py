@@ -132,3 +132,17 @@ def test_a_file_that_is_not_utf8_is_refused(tmp_path):
     path.write_bytes(paper_arm_urdf().replace("link1", "link\xe91").encode("latin-1"))
     with pytest.raises(ModelError, match="not UTF-8"):
         RobotModel.from_urdf(path)
+
+
+def test_the_geometry_of_a_continuous_arm_draws_with_its_twin():
+    """Playback poses the original meshes with the twin's kinematics (same joint indices)."""
+    robot = RobotModel.load("kinova")
+    visual, _ = robot.visual_and_collision_models()
+    model = robot.pinocchio_model
+    data, visual_data = model.createData(), pin.GeometryData(visual)
+    q = robot.neutral() + 0.3
+    pin.updateGeometryPlacements(model, data, visual, visual_data, q)
+    assert len(visual.geometryObjects) > 0
+    assert all(g.parentJoint < model.njoints for g in visual.geometryObjects)
+    tip = visual_data.oMg[len(visual.geometryObjects) - 1].translation
+    assert np.all(np.isfinite(tip)) and np.linalg.norm(tip) > 0.3  # posed out at the arm's reach
