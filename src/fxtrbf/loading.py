@@ -8,6 +8,7 @@ Gravity is set on the model (URDF carries none). Robots by name are :mod:`fxtrbf
 
 from __future__ import annotations
 
+import math
 import xml.etree.ElementTree as ET
 from collections.abc import Iterable, Sequence
 from pathlib import Path
@@ -18,7 +19,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike
 
 from .errors import LinkNotFound, ModelError
-from .model import ModelSource, RobotModel, frame_index, gravity_of
+from .model import ModelSource, RobotModel, check_physics, frame_index, gravity_of
 
 
 def from_urdf(
@@ -75,6 +76,7 @@ def from_urdf(
         return geoms[0], geoms[1]
 
     model = finish(model, to_lock, str(path))
+    check_physics(model, triangle=True)
     model.gravity.linear = gravity_vector
     source = ModelSource("urdf", str(path.resolve()), dirs, tuple(to_lock), gravity_of(model))
     return RobotModel(model, name=path.stem, ee_frame=ee_frame or tip, friction=friction,
@@ -94,6 +96,7 @@ def from_urdf_string(
         raise ModelError(f"urdf must be the URDF document as a string, got {type(urdf).__name__}")
     gravity_vector = check_gravity(gravity)
     model = build_from_xml(urdf, name)
+    check_physics(model, triangle=True)
     model.gravity.linear = gravity_vector
 
     def geometry() -> tuple[Any, Any]:
@@ -117,6 +120,9 @@ def build_from_xml(text: str, where: str, *, locked: Iterable[str] = (),
     joints unless a ``chain`` is named (they are then locked).
     """
     locked = set(locked)
+    if "<!DOCTYPE" in text or "<!ENTITY" in text:
+        raise ModelError(f"{where} declares a DOCTYPE or an entity, which URDF never needs (and "
+                         "which can expand without bound): remove the declaration")
     try:
         root = ET.fromstring(text)
     except ET.ParseError as error:
@@ -135,6 +141,21 @@ def build_from_xml(text: str, where: str, *, locked: Iterable[str] = (),
                 f"{where}: joint {name!r} mimics another joint; the controllers need every joint "
                 "independently actuated: lock it (locked_joints=[...]) or remove the <mimic> tag"
             )
+    for link in root.iter("link"):
+        for element, attributes in (("inertial/mass", ("value",)),
+                                    ("inertial/inertia", ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"))):
+            node = link.find(element)
+            for attribute in attributes if node is not None else ():
+                text_value = node.get(attribute, "0")
+                try:
+                    value = float(text_value)
+                except ValueError:
+                    value = math.nan
+                if not math.isfinite(value) or (attribute == "value" and value < 0):
+                    raise ModelError(
+                        f"{where}: link {link.get('name')!r} has {element.split('/')[-1]} "
+                        f"{attribute}={text_value!r}: give a finite number"
+                        + (" >= 0 [kg]" if attribute == "value" else " [kg m^2]"))
     joints = {str(j.get("name")) for j in root.iter("joint")}
     clash = sorted(n for n in joints if n in {str(link.get("name")) for link in root.iter("link")})
     if clash:

@@ -17,6 +17,7 @@ is the documented fast path for callers that check their own (controllers, the s
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -162,6 +163,7 @@ class RobotModel:
         if not isinstance(model, pin.Model):
             raise ModelError(f"model must be a pinocchio.Model, got {type(model).__name__}")
         check_joints(model)
+        check_physics(model)
         self._model = pin.Model(model)
         self._data = self._model.createData()
         self.name = name
@@ -296,7 +298,7 @@ class RobotModel:
     def _position_limits(self) -> tuple[np.ndarray, np.ndarray]:
         lower = np.array(self._model.lowerPositionLimit, dtype=float)
         upper = np.array(self._model.upperPositionLimit, dtype=float)
-        placeholder = ~(upper > lower)
+        placeholder = upper == lower
         lower[placeholder], upper[placeholder] = -np.inf, np.inf
         return lower, upper
 
@@ -513,6 +515,49 @@ def check_joints(model: pin.Model) -> None:
                 f"joint {model.names[joint_id]!r} is of kind {kind}; fxtrbf handles revolute and "
                 "prismatic joints only"
             )
+
+
+def check_physics(model: pin.Model, *, triangle: bool = False) -> None:
+    """Raise :class:`ModelError` for inertial parameters or limits no physical arm has.
+
+    Every body: a finite mass >= 0 and a rotational inertia that is finite, symmetric and
+    positive semi-definite; with ``triangle`` (what a URDF describes: real bodies) also the
+    triangle inequality of its principal moments (models built on purpose otherwise, like the
+    paper's convention that moves link 2's inertia to a rotor, skip it). Every joint:
+    lower <= upper (equal means "no limit given"), no NaN limit. Then M at the neutral
+    configuration must be finite and positive definite (a moving joint carries some inertia).
+    """
+    def body(joint: int) -> str:
+        names = [f.name for f in model.frames if f.parentJoint == joint and f.type == pin.FrameType.BODY]
+        return names[0] if names else str(model.names[joint])
+
+    for j in range(1, model.njoints):
+        inertia = model.inertias[j]
+        mass, rotational = float(inertia.mass), np.array(inertia.inertia, dtype=float)
+        if not (math.isfinite(mass) and mass >= 0):
+            raise ModelError(f"link {body(j)!r} has mass {mass!r} kg: give a finite mass >= 0")
+        if not np.all(np.isfinite(rotational)) or np.abs(rotational - rotational.T).max() > 1e-9 * (
+                1 + np.abs(rotational).max()):
+            raise ModelError(f"link {body(j)!r} has an inertia tensor that is not finite and "
+                             f"symmetric: {rotational.tolist()}")
+        moments = np.linalg.eigvalsh(rotational)
+        scale = 1e-9 * max(1.0, float(np.abs(moments).max()))
+        if moments.min() < -scale or (triangle and 2 * moments.max() > moments.sum() + scale):
+            raise ModelError(
+                f"link {body(j)!r} has principal moments of inertia {moments.tolist()} kg m^2: "
+                "they must be >= 0 and each at most the sum of the other two (the triangle "
+                "inequality of a real body); check ixx..izz and their signs in the URDF")
+        iq, nq = model.joints[j].idx_q, model.joints[j].nq
+        low, high = model.lowerPositionLimit[iq:iq + nq], model.upperPositionLimit[iq:iq + nq]
+        if np.any(np.isnan(low)) or np.any(np.isnan(high)) or np.any(low > high):
+            raise ModelError(f"joint {model.names[j]!r} has position limits [{low}, {high}]: the "
+                             "lower limit must not exceed the upper one")
+    data = model.createData()
+    mass_matrix = pin.crba(model, data, pin.neutral(model))
+    mass_matrix = np.triu(mass_matrix) + np.triu(mass_matrix, 1).T
+    if not np.all(np.isfinite(mass_matrix)) or np.linalg.eigvalsh(mass_matrix).min() <= 0:
+        raise ModelError("the mass matrix at the neutral pose is not positive definite: a moving "
+                         "joint carries no mass or inertia (give its link a mass and inertia)")
 
 
 def gravity_of(model: pin.Model) -> tuple[float, float, float]:

@@ -172,7 +172,7 @@ class Result:
                 f"version {FORMAT_VERSION}: rerun the scenario to write a new file"
             )
         try:
-            with np.load(npz) as archive:
+            with np.load(npz, allow_pickle=False) as archive:
                 arrays = {name: archive[name] for name in _ARRAYS}
         except (zipfile.BadZipFile, OSError, EOFError, ValueError, KeyError) as error:
             raise ResultFileError(f"{npz} cannot be read ({error}); is it truncated?") from error

@@ -8,7 +8,7 @@ import pinocchio as pin
 
 from .errors import ModelError, RobotNotFound
 from .loading import chain_joints, finish, lock_joints, select_joints
-from .model import ModelSource, RobotModel, _Loaded, gravity_of
+from .model import ModelSource, RobotModel, _Loaded, check_physics, gravity_of
 from .paper_arm import paper_arm
 
 #: Robots fxtrbf builds itself, beside those of example-robot-data.
@@ -74,6 +74,7 @@ def load(name: str, *, locked_joints: Iterable[str] | None = None, base: str | N
                              "fewer joints (pass locked_joints=[...] to choose them)")
         model, (visual, collision) = lock_joints(model, [visual, collision], to_lock)
     model = finish(model, [], where)
+    check_physics(model, triangle=True)
     source = ModelSource("name", name, locked_joints=tuple(to_lock), gravity=gravity_of(model))
     return RobotModel(model, name=name, ee_frame=tip or _default_ee_frame(model), source=source,
                       geometry_loader=_Loaded(visual, collision))

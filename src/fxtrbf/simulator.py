@@ -24,13 +24,18 @@ from numpy.typing import ArrayLike
 
 from .controllers.base import Controller, ControlOutput, OperatingPoints
 from .disturbances import Disturbance
-from .errors import InvalidParameter, SimulationDiverged
+from .errors import InvalidParameter, InvalidState, SimulationDiverged
 from .integrator import RungeKutta4, check_stiffness, state_error
 from .model import RobotModel
 from .reference import Reference
 from .result import Result
 from .sensing import MeasurementNoise, SensorModel
 from .validation import check_vector
+
+#: Largest run simulate accepts: 1e8 control ticks (a day at 1 kHz, ~10 GB of records for 6
+#: joints) and 1e9 RK4 steps.
+MAX_TICKS = 100_000_000
+MAX_STEPS = 1_000_000_000
 
 
 class Plant(Protocol):
@@ -154,6 +159,12 @@ def simulate(
     if not isinstance(sensing, SensorModel):
         raise InvalidParameter(f"sensing must be a SensorModel, got {type(sensing).__name__}")
     ticks = max(1, int(round(duration / dt)))
+    if ticks > MAX_TICKS or ticks * substeps > MAX_STEPS:
+        raise InvalidParameter(
+            f"duration {duration:g} s at a {dt:g} s period and {substeps} substeps asks for "
+            f"{ticks:.3g} ticks ({ticks * substeps:.3g} RK4 steps, about "
+            f"{ticks * controller.n * 8 * 9 / 1e9:.3g} GB of records); at most {MAX_TICKS:.0e} "
+            f"ticks and {MAX_STEPS:.0e} steps: shorten the run")
     times = sensing.tick_times(ticks, dt)
     table = reference.tabulate(times)
     if check_limits:
@@ -226,7 +237,10 @@ def _closed_loop(plant, controller: Controller, integrator: RungeKutta4, recorde
             q_meas, v_meas = q.copy(), v.copy()
         else:
             q_meas, v_meas = measure(t, q, v)
-        out = step(t, q_meas, v_meas, q_rows[k], qd_rows[k], qdd_rows[k])
+        try:
+            out = step(t, q_meas, v_meas, q_rows[k], qd_rows[k], qdd_rows[k])
+        except InvalidState as error:  # a non-finite torque: the record up to the last tick
+            return k, f"the controller failed at t={t:.4f} s: {error}"
         record(k, q, v, out)
         for i in range(substeps):
             if time_varying:

@@ -322,7 +322,7 @@ class Controller(ABC):
 
     def load_state(self, path: str | Path) -> None:
         """Restore the state saved by :meth:`save_state`."""
-        with np.load(Path(path)) as archive:
+        with np.load(Path(path), allow_pickle=False) as archive:
             self.set_state({key: archive[key] for key in archive.files})
 
     def __repr__(self) -> str:
