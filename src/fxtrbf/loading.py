@@ -145,7 +145,9 @@ def build_from_xml(text: str, where: str, *, locked: Iterable[str] = (),
         for element, attributes in (("inertial/mass", ("value",)),
                                     ("inertial/inertia", ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"))):
             node = link.find(element)
-            for attribute in attributes if node is not None else ():
+            if node is None:
+                continue
+            for attribute in attributes:
                 text_value = node.get(attribute, "0")
                 try:
                     value = float(text_value)
