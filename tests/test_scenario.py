@@ -144,3 +144,14 @@ def test_new_keys_are_checked(tmp_path, replace, match):
     path.write_text(text)
     with pytest.raises(InvalidScenario, match=match):
         load_scenario(path)
+
+
+@pytest.mark.parametrize("replace, match", [
+    (('name = "section5"', 'name = "../escape"'), r"name: '../escape' becomes part of output"),
+    (('name = "section5"', 'name = "/tmp/abs"'), r"name: '/tmp/abs' becomes part of output"),
+    (("[controllers.smc]", '[controllers."../smc"]'), r"controllers\.\.\./smc: '\.\./smc' becomes"),
+])
+def test_names_that_would_leave_the_output_folder_are_refused(tmp_path, replace, match):
+    path = _copy(tmp_path, replace)
+    with pytest.raises(InvalidScenario, match=match):
+        load_scenario(path)

@@ -10,6 +10,7 @@ one, change a value, run it with ``fxtrbf run``.
 from __future__ import annotations
 
 import math
+import re
 import sys
 from importlib import resources
 from pathlib import Path
@@ -83,7 +84,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     except tomllib.TOMLDecodeError as error:
         raise InvalidScenario(f"{file} is not valid TOML: {error}") from error
     top = TableReader(data, "", file)
-    name = top.string("name", path.stem)
+    name = _file_name_part(top, "name", top.string("name", path.stem))
     description = top.string("description", "")
 
     run = top.table("run")
@@ -121,6 +122,18 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         metric_window=(window[0], window[1]) if window else None, error_bound=error_bound,
         q_offset=q_offset, noise=noise, sensing=sensing, disturbances=disturbances, tables=tables,
     )
+
+
+#: What a name that becomes part of an output file name may hold.
+_SAFE_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.+-]*")
+
+
+def _file_name_part(table: TableReader, key: str, value: str) -> str:
+    """``value`` if it is safe as part of a file name (no folder, no ``..``), else an error."""
+    if not _SAFE_NAME.fullmatch(value) or ".." in value:
+        raise table.error(key, f"{value!r} becomes part of output file names: use letters, digits "
+                               "and _ . + - only (no / or ..), starting with a letter or digit")
+    return value
 
 
 def _resolve(path: Path, value: str) -> str:
@@ -246,6 +259,7 @@ def _read_noise(table: TableReader) -> MeasurementNoise | None:
 def _read_controllers(table: TableReader, top: TableReader) -> tuple[ControllerSpec, ...]:
     specs = []
     for key in list(table.data):
+        _file_name_part(table, key, key)
         sub = table.table(key)
         kind = CONTROLLERS[sub.string("type", choices=tuple(CONTROLLERS))]
         label = sub.string("label", key)
