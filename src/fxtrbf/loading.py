@@ -75,8 +75,7 @@ def from_urdf(
             _, geoms = lock_joints(full, geoms, to_lock)
         return geoms[0], geoms[1]
 
-    model = finish(model, to_lock, str(path))
-    check_physics(model, triangle=True)
+    model, _ = finish(model, to_lock, str(path))
     model.gravity.linear = gravity_vector
     source = ModelSource("urdf", str(path.resolve()), dirs, tuple(to_lock), gravity_of(model))
     return RobotModel(model, name=path.stem, ee_frame=ee_frame or tip, friction=friction,
@@ -95,8 +94,7 @@ def from_urdf_string(
     if not isinstance(urdf, str):
         raise ModelError(f"urdf must be the URDF document as a string, got {type(urdf).__name__}")
     gravity_vector = check_gravity(gravity)
-    model = build_from_xml(urdf, name)
-    check_physics(model, triangle=True)
+    model, _ = finish(build_from_xml(urdf, name), [], name)
     model.gravity.linear = gravity_vector
 
     def geometry() -> tuple[Any, Any]:
@@ -226,14 +224,23 @@ def chain_joints(model: pin.Model, base: str, tip: str) -> list[int]:
     return path[::-1]
 
 
-def finish(model: pin.Model, to_lock: list[str], where: str) -> pin.Model:
-    """Lock ``to_lock`` and replace continuous joints by their revolute twins."""
+def finish(model: pin.Model, to_lock: list[str], where: str,
+           geometries: list[Any] | None = None) -> tuple[pin.Model, list[Any]]:
+    """The model every loader ends with.
+
+    ``to_lock`` locked (with ``geometries``, if given), continuous joints replaced by their
+    revolute twins, and the physics checked.
+    """
+    geometries = list(geometries or [])
     if to_lock:
         if len(set(to_lock)) >= model.njoints - 1:
             raise ModelError(f"{where}: locking {', '.join(to_lock)} leaves no movable joint; "
-                             "lock fewer joints (or give another chain)")
-        model, _ = lock_joints(model, [], to_lock)
-    return revolute_twin(model) if continuous_joints(model) else model
+                             "lock fewer joints (pass locked_joints=[...], or give another chain)")
+        model, geometries = lock_joints(model, geometries, to_lock)
+    if continuous_joints(model):
+        model = revolute_twin(model)
+    check_physics(model, triangle=True)
+    return model, geometries
 
 
 _FLOATING = ("JointModelFreeFlyer", "JointModelPlanar", "JointModelSpherical",

@@ -504,7 +504,9 @@ def check_joints(model: pin.Model) -> None:
     if model.nq != model.nv:
         raise ModelError(
             f"the model has nq={model.nq} != nv={model.nv}: it has a floating base, continuous or "
-            "spherical joints; fxtrbf controls fixed-base arms of revolute/prismatic joints"
+            "spherical joints; fxtrbf controls fixed-base arms of revolute/prismatic joints: use "
+            "fxtrbf.loading.revolute_twin(model) for continuous joints, a chain (base/tip) for "
+            "the rest"
         )
     if model.nv == 0:
         raise ModelError("the model has no movable joint")

@@ -7,8 +7,8 @@ from collections.abc import Iterable
 import pinocchio as pin
 
 from .errors import ModelError, RobotNotFound
-from .loading import chain_joints, finish, lock_joints, select_joints
-from .model import ModelSource, RobotModel, _Loaded, check_physics, gravity_of
+from .loading import chain_joints, finish, select_joints
+from .model import ModelSource, RobotModel, _Loaded, gravity_of
 from .paper_arm import paper_arm
 
 #: Robots fxtrbf builds itself, beside those of example-robot-data.
@@ -67,14 +67,8 @@ def load(name: str, *, locked_joints: Iterable[str] | None = None, base: str | N
     else:
         requested = list(locked_joints)
     to_lock = select_joints(model, where, base=base, tip=tip, locked_joints=requested)
-    visual, collision = wrapper.visual_model, wrapper.collision_model
-    if to_lock:
-        if len(set(to_lock)) >= model.njoints - 1:
-            raise ModelError(f"{where}: locking {', '.join(to_lock)} leaves no movable joint; lock "
-                             "fewer joints (pass locked_joints=[...] to choose them)")
-        model, (visual, collision) = lock_joints(model, [visual, collision], to_lock)
-    model = finish(model, [], where)
-    check_physics(model, triangle=True)
+    model, (visual, collision) = finish(model, to_lock, where,
+                                        [wrapper.visual_model, wrapper.collision_model])
     source = ModelSource("name", name, locked_joints=tuple(to_lock), gravity=gravity_of(model))
     return RobotModel(model, name=name, ee_frame=tip or _default_ee_frame(model), source=source,
                       geometry_loader=_Loaded(visual, collision))
