@@ -62,6 +62,8 @@ _EXPORTS = {
     "InvalidScenario": "errors",
     "ResultFileError": "errors",
     "OutputExists": "errors",
+    "OutputNotWritable": "errors",
+    "IncompleteOutput": "errors",
     "SimulationDiverged": "errors",
 }
 
@@ -105,7 +107,9 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs
         InvalidState,
         LinkNotFound,
         ModelError,
+        IncompleteOutput,
         OutputExists,
+        OutputNotWritable,
         ResultFileError,
         RobotNotFound,
         SimulationDiverged,

@@ -46,6 +46,14 @@ class OutputExists(FxtrbfError, FileExistsError):
     """An output path that already holds files which would be overwritten."""
 
 
+class OutputNotWritable(FxtrbfError, PermissionError):
+    """An output folder that cannot be created or written."""
+
+
+class IncompleteOutput(FxtrbfError, ValueError):
+    """An output folder whose run did not finish (no manifest) or whose files changed since."""
+
+
 class SimulationDiverged(FxtrbfError, RuntimeError):
     """A closed-loop run whose state became non-finite or whose error passed its bound.
 

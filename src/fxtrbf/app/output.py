@@ -1,0 +1,229 @@
+"""An output folder a command owns: checked before any work, written atomically, complete only last.
+
+Every command that writes a folder (``reproduce``, ``run``, ``track``, ``campaign``, ``tune``)
+goes through :class:`OutputFolder`:
+
+- **Checked first.** The folder is created (or found empty) and a write is tried before the
+  expensive work starts, so an unwritable ``--out`` fails in a second, not after the simulation.
+- **Nothing escapes it.** :meth:`OutputFolder.path` refuses absolute names and ``..``.
+- **Atomic files.** Each file is written under a temporary name in the same folder and renamed
+  into place (:func:`os.replace`), so a kill leaves either the old file, the new one, or a
+  ``.partial`` file that no reader takes for a result.
+- **A ledger and a manifest.** ``.fxtrbf-output`` lists every file fxtrbf wrote there (it marks
+  the folder as fxtrbf's); ``manifest.json`` (sizes and SHA-256 of every file) is written last,
+  by :meth:`OutputFolder.finish`. A folder counts as complete only with a manifest that matches
+  its files (:func:`check_complete`).
+- **Replaced whole.** ``force`` removes fxtrbf's earlier files (manifest first) before writing, so
+  old and new outputs never mix; a folder holding files fxtrbf did not write is never emptied.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import datetime
+import hashlib
+import json
+import os
+from collections.abc import Iterator
+from pathlib import Path, PurePosixPath
+
+from ..errors import IncompleteOutput, OutputExists, OutputNotWritable
+from ..result import result_paths
+
+#: The file written last: what makes a folder complete.
+MANIFEST = "manifest.json"
+#: The list of files fxtrbf wrote in the folder (first line: the command).
+LEDGER = ".fxtrbf-output"
+_PARTIAL = ".partial"
+
+
+class OutputFolder:
+    """The folder ``path`` for the output of ``command``.
+
+    Args:
+        path: The folder (created with its parents if missing).
+        command: What writes it (``"reproduce"``, ``"campaign"``, ...), stored in the ledger.
+        force: Replace an earlier fxtrbf output there as a whole.
+        resume: Keep an earlier, unfinished output of the same command and add to it (campaigns).
+
+    Raises:
+        OutputExists: ``path`` is a file, holds an earlier output and neither ``force`` nor
+            ``resume`` is given, or holds files fxtrbf did not write.
+        OutputNotWritable: The folder cannot be created or written.
+    """
+
+    def __init__(self, path: str | Path, command: str, *, force: bool = False,
+                 resume: bool = False) -> None:
+        self.root = Path(path)
+        self.command = command
+        if self.root.exists() and not self.root.is_dir():
+            raise OutputExists(f"--out {self.root} is a file; name a folder (it is created if missing)")
+        entries = _entries(self.root)
+        if entries:
+            self._take_over(entries, force=force, resume=resume)
+        try:
+            self.root.mkdir(parents=True, exist_ok=True)
+            probe = self.root / f".write-test{_PARTIAL}"
+            probe.write_bytes(b"")
+            probe.unlink()
+            if not (self.root / LEDGER).exists():
+                (self.root / LEDGER).write_text(f"# {command}\n")
+        except OSError as error:
+            raise OutputNotWritable(f"cannot write to {self.root}: {error.strerror or error}; "
+                                    "choose a folder you can write with --out") from error
+
+    def _take_over(self, entries: list[str], *, force: bool, resume: bool) -> None:
+        ledger = _read_ledger(self.root)
+        if ledger is None:
+            raise OutputExists(
+                f"{self.root} holds files fxtrbf did not write ({_some(entries)}); choose an empty "
+                "or new folder with --out (fxtrbf never deletes files it did not write)")
+        command, written = ledger
+        if resume and command == self.command:
+            (self.root / MANIFEST).unlink(missing_ok=True)
+            return
+        if not force:
+            state = "complete" if (self.root / MANIFEST).exists() else "unfinished"
+            hint = " or --resume to go on with it" if command == self.command == "campaign" else ""
+            raise OutputExists(
+                f"{self.root} holds an earlier, {state} fxtrbf {command} output; choose another "
+                f"--out, or pass --force to replace it whole{hint}")
+        foreign = [name for name in entries if name not in written and name != LEDGER
+                   and not _is_leftover(name)]
+        if foreign:
+            raise OutputExists(
+                f"{self.root} holds files fxtrbf did not write ({_some(foreign)}); --force replaces "
+                "only fxtrbf's own output: move those files or choose another --out")
+        (self.root / MANIFEST).unlink(missing_ok=True)
+        for name in sorted(entries, key=lambda n: -n.count("/")):
+            target = self.root / name
+            if target.is_file() or target.is_symlink():
+                target.unlink()
+        for folder in sorted({p for p in self.root.rglob("*") if p.is_dir()},
+                             key=lambda p: -len(p.parts)):
+            with contextlib.suppress(OSError):
+                folder.rmdir()
+        (self.root / LEDGER).write_text(f"# {self.command}\n")
+
+    def path(self, name: str) -> Path:
+        """``root / name`` for a relative name inside the folder (no absolute path, no ``..``)."""
+        parts = PurePosixPath(name)
+        if parts.is_absolute() or ".." in parts.parts or not parts.parts or "\\" in name:
+            raise OutputExists(f"refusing to write {name!r}: outputs stay inside {self.root}")
+        return self.root.joinpath(*parts.parts)
+
+    @contextlib.contextmanager
+    def atomic(self, name: str) -> Iterator[Path]:
+        """A temporary path to write ``name`` to; renamed into place when the block ends cleanly."""
+        final = self.path(name)
+        final.parent.mkdir(parents=True, exist_ok=True)
+        temporary = final.with_name(f".{final.name}{_PARTIAL}")
+        try:
+            yield temporary
+            os.replace(temporary, final)
+        finally:
+            temporary.unlink(missing_ok=True)
+        self.adopt(name)
+
+    def write_text(self, name: str, text: str) -> Path:
+        """Write a text file atomically; returns its path."""
+        with self.atomic(name) as temporary:
+            temporary.write_text(text)
+        return self.path(name)
+
+    def save_result(self, result, stem: str) -> Path:
+        """Save a :class:`~fxtrbf.result.Result` as ``stem.npz`` + ``stem.json``; returns the ``.npz``."""
+        with self.atomic(f"{stem}.npz") as npz, self.atomic(f"{stem}.json") as meta:
+            staged_npz, staged_meta = result_paths(npz.with_name(f".partial-{Path(stem).name}"))
+            try:
+                result.save(staged_npz, overwrite=True)
+                os.replace(staged_npz, npz)
+                os.replace(staged_meta, meta)
+            finally:
+                staged_npz.unlink(missing_ok=True)
+                staged_meta.unlink(missing_ok=True)
+        return self.path(f"{stem}.npz")
+
+    def adopt(self, name: str) -> None:
+        """Record in the ledger a file written in place (a database that commits as it goes)."""
+        written = _read_ledger(self.root)
+        if written is None or name not in written[1]:
+            with open(self.root / LEDGER, "a") as ledger:
+                ledger.write(name + "\n")
+
+    def finish(self, **summary) -> Path:
+        """Write ``manifest.json`` (every file with its size and SHA-256): the folder is complete."""
+        _, written = _read_ledger(self.root) or ("", set())
+        files = []
+        for name in sorted(written - {MANIFEST}):
+            target = self.root / name
+            if target.is_file():
+                files.append({"name": name, "size": target.stat().st_size, "sha256": _sha256(target)})
+        from .. import __version__
+
+        document = {
+            "format": "fxtrbf-output", "command": self.command, "fxtrbf": __version__,
+            "finished": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+            **summary, "files": files,
+        }
+        return self.write_text(MANIFEST, json.dumps(document, indent=2) + "\n")
+
+
+def check_complete(path: str | Path) -> dict:
+    """The manifest of a finished output folder, after checking every file's size and hash.
+
+    Raises:
+        IncompleteOutput: No manifest (the run did not finish), or a file is missing or changed.
+    """
+    root = Path(path)
+    manifest = root / MANIFEST
+    if not manifest.is_file():
+        raise IncompleteOutput(f"{root} is not a finished fxtrbf output (no {MANIFEST}): its run "
+                               "was interrupted or failed; run the command again with --force")
+    try:
+        document = json.loads(manifest.read_text())
+        files = document["files"]
+    except (ValueError, KeyError, TypeError, UnicodeDecodeError) as error:
+        raise IncompleteOutput(f"{manifest} is not an fxtrbf manifest ({error})") from error
+    for entry in files:
+        target = root / entry["name"]
+        if not target.is_file() or target.stat().st_size != entry["size"] \
+                or _sha256(target) != entry["sha256"]:
+            raise IncompleteOutput(f"{target} is missing or changed since {manifest} was written")
+    return document
+
+
+def _entries(root: Path) -> list[str]:
+    """Every file below ``root``, as POSIX names relative to it ([] if it does not exist)."""
+    if not root.is_dir():
+        return []
+    return sorted(p.relative_to(root).as_posix() for p in root.rglob("*") if not p.is_dir())
+
+
+def _is_leftover(name: str) -> bool:
+    """A temporary file of an interrupted write (``.NAME.partial``, ``.partial-NAME.npz``)."""
+    base = PurePosixPath(name).name
+    return base.startswith(".") and "partial" in base
+
+
+def _read_ledger(root: Path) -> tuple[str, set[str]] | None:
+    try:
+        lines = (root / LEDGER).read_text().splitlines()
+    except (OSError, UnicodeDecodeError):
+        return None
+    if not lines or not lines[0].startswith("# "):
+        return None
+    return lines[0][2:], {line for line in lines[1:] if line}
+
+
+def _sha256(path: Path) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as file:
+        for block in iter(lambda: file.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def _some(names: list[str], count: int = 3) -> str:
+    shown = ", ".join(names[:count])
+    return shown + (f" and {len(names) - count} more" if len(names) > count else "")
