@@ -7,14 +7,15 @@ goes through :class:`OutputFolder`:
   expensive work starts, so an unwritable ``--out`` fails in a second, not after the simulation.
 - **Nothing escapes it.** :meth:`OutputFolder.path` refuses absolute names and ``..``.
 - **Atomic files.** Each file is written under a temporary name in the same folder and renamed
-  into place (:func:`os.replace`), so a kill leaves either the old file, the new one, or a
-  ``.partial`` file that no reader takes for a result.
-- **A ledger and a manifest.** ``.fxtrbf-output`` lists every file fxtrbf wrote there (it marks
-  the folder as fxtrbf's); ``manifest.json`` (sizes and SHA-256 of every file) is written last,
-  by :meth:`OutputFolder.finish`. A folder counts as complete only with a manifest that matches
-  its files (:func:`check_complete`).
+  into place (:func:`fxtrbf.files.atomic_path`), so a kill leaves either the old file, the new
+  one, or a hidden ``.NAME.partial.SUFFIX`` file that no reader takes for a result.
+- **A ledger and a manifest.** ``.fxtrbf-output`` lists every file fxtrbf writes there, before
+  writing it (it marks the folder as fxtrbf's); ``manifest.json`` (sizes and SHA-256 of every
+  file) is written last, by :meth:`OutputFolder.finish`. A folder counts as complete only with
+  a manifest that matches its files (:func:`check_complete`).
 - **Replaced whole.** ``force`` removes fxtrbf's earlier files (manifest first) before writing, so
   old and new outputs never mix; a folder holding files fxtrbf did not write is never emptied.
+  A folder holding only the ledger (a command stopped before it wrote anything) is taken over.
 """
 
 from __future__ import annotations
@@ -28,13 +29,13 @@ from collections.abc import Iterator
 from pathlib import Path, PurePosixPath
 
 from ..errors import IncompleteOutput, OutputExists, OutputNotWritable
+from ..files import PARTIAL, atomic_path, is_partial
 from ..result import result_paths
 
 #: The file written last: what makes a folder complete.
 MANIFEST = "manifest.json"
 #: The list of files fxtrbf wrote in the folder (first line: the command).
 LEDGER = ".fxtrbf-output"
-_PARTIAL = ".partial"
 
 
 class OutputFolder:
@@ -63,7 +64,7 @@ class OutputFolder:
             self._take_over(entries, force=force, resume=resume)
         try:
             self.root.mkdir(parents=True, exist_ok=True)
-            probe = self.root / f".write-test{_PARTIAL}"
+            probe = self.root / f".write-test{PARTIAL}"
             probe.write_bytes(b"")
             probe.unlink()
             if not (self.root / LEDGER).exists():
@@ -79,6 +80,8 @@ class OutputFolder:
                 f"{self.root} holds files fxtrbf did not write ({_some(entries)}); choose an empty "
                 "or new folder with --out (fxtrbf never deletes files it did not write)")
         command, written = ledger
+        if not written:  # a command stopped before it wrote anything: nothing to keep
+            force = True
         if resume and command == self.command:
             (self.root / MANIFEST).unlink(missing_ok=True)
             return
@@ -89,7 +92,7 @@ class OutputFolder:
                 f"{self.root} holds an earlier, {state} fxtrbf {command} output; choose another "
                 f"--out, or pass --force to replace it whole{hint}")
         foreign = [name for name in entries if name not in written and name != LEDGER
-                   and not _is_leftover(name)]
+                   and not is_partial(name)]
         if foreign:
             raise OutputExists(
                 f"{self.root} holds files fxtrbf did not write ({_some(foreign)}); --force replaces "
@@ -114,16 +117,15 @@ class OutputFolder:
 
     @contextlib.contextmanager
     def atomic(self, name: str) -> Iterator[Path]:
-        """A temporary path to write ``name`` to; renamed into place when the block ends cleanly."""
+        """A temporary path to write ``name`` to; renamed into place when the block ends cleanly.
+
+        The name goes into the ledger first, so that a kill between the rename and the ledger
+        cannot leave a file fxtrbf wrote but does not know (and would refuse to replace).
+        """
         final = self.path(name)
-        final.parent.mkdir(parents=True, exist_ok=True)
-        temporary = final.with_name(f".{final.name}{_PARTIAL}")
-        try:
-            yield temporary
-            os.replace(temporary, final)
-        finally:
-            temporary.unlink(missing_ok=True)
         self.adopt(name)
+        with atomic_path(final) as temporary:
+            yield temporary
 
     def write_text(self, name: str, text: str) -> Path:
         """Write a text file atomically; returns its path."""
@@ -133,8 +135,10 @@ class OutputFolder:
 
     def save_result(self, result, stem: str) -> Path:
         """Save a :class:`~fxtrbf.result.Result` as ``stem.npz`` + ``stem.json``; returns the ``.npz``."""
-        with self.atomic(f"{stem}.npz") as npz, self.atomic(f"{stem}.json") as meta:
-            staged_npz, staged_meta = result_paths(npz.with_name(f".partial-{Path(stem).name}"))
+        with self.atomic(f"{stem}.json") as meta, self.atomic(f"{stem}.npz") as npz:
+            # Result.save names its pair after a stem and drops anything after a dot in it
+            # (result_paths): stage it under a name without one, then move each file on.
+            staged_npz, staged_meta = result_paths(npz.with_name(".partial-result"))
             try:
                 result.save(staged_npz, overwrite=True)
                 os.replace(staged_npz, npz)
@@ -182,14 +186,19 @@ def check_complete(path: str | Path) -> dict:
                                "was interrupted or failed; run the command again with --force")
     try:
         document = json.loads(manifest.read_text())
-        files = document["files"]
-    except (ValueError, KeyError, TypeError, UnicodeDecodeError) as error:
-        raise IncompleteOutput(f"{manifest} is not an fxtrbf manifest ({error})") from error
-    for entry in files:
-        target = root / entry["name"]
-        if not target.is_file() or target.stat().st_size != entry["size"] \
-                or _sha256(target) != entry["sha256"]:
-            raise IncompleteOutput(f"{target} is missing or changed since {manifest} was written")
+        if document.get("format") != "fxtrbf-output":
+            raise ValueError("its format is not fxtrbf-output")
+        entries = [(PurePosixPath(e["name"]), e["size"], e["sha256"]) for e in document["files"]]
+    except (ValueError, KeyError, TypeError, AttributeError, RecursionError) as error:
+        raise IncompleteOutput(f"{manifest} is not an fxtrbf manifest ({error}); run the command "
+                               "again with --force") from error
+    for name, size, digest in entries:
+        if name.is_absolute() or ".." in name.parts:
+            raise IncompleteOutput(f"{manifest} lists {name}, outside its folder: not fxtrbf's")
+        target = root.joinpath(*name.parts)
+        if not target.is_file() or target.stat().st_size != size or _sha256(target) != digest:
+            raise IncompleteOutput(f"{target} is missing or changed since {manifest} was written; "
+                                   "run the command again with --force")
     return document
 
 
@@ -198,12 +207,6 @@ def _entries(root: Path) -> list[str]:
     if not root.is_dir():
         return []
     return sorted(p.relative_to(root).as_posix() for p in root.rglob("*") if not p.is_dir())
-
-
-def _is_leftover(name: str) -> bool:
-    """A temporary file of an interrupted write (``.NAME.partial``, ``.partial-NAME.npz``)."""
-    base = PurePosixPath(name).name
-    return base.startswith(".") and "partial" in base
 
 
 def _read_ledger(root: Path) -> tuple[str, set[str]] | None:
