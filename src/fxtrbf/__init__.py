@@ -65,6 +65,7 @@ _EXPORTS = {
     "OutputNotWritable": "errors",
     "IncompleteOutput": "errors",
     "SimulationDiverged": "errors",
+    "ViewerError": "errors",
 }
 
 __all__ = sorted(_EXPORTS) + ["__version__"]
@@ -113,6 +114,7 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs
         ResultFileError,
         RobotNotFound,
         SimulationDiverged,
+        ViewerError,
     )
     from .model import RobotModel
     from .perturb import (

@@ -54,6 +54,10 @@ class IncompleteOutput(FxtrbfError, ValueError):
     """An output folder whose run did not finish (no manifest) or whose files changed since."""
 
 
+class ViewerError(FxtrbfError, RuntimeError):
+    """The live viewer's server cannot start (the address cannot be listened on, a timeout)."""
+
+
 class SimulationDiverged(FxtrbfError, RuntimeError):
     """A closed-loop run whose state became non-finite or whose error passed its bound.
 

@@ -23,13 +23,17 @@ from typing import Any
 
 import numpy as np
 
+from . import viewer_server
 from .errors import FxtrbfError, InvalidParameter, OutputExists, ResultFileError
+from .files import atomic_path
 from .model import RobotModel
 from .result import Result
 
 #: Colours of the overlays (hex RGB).
 REFERENCE_COLOUR = 0xD62728
 ACTUAL_COLOUR = 0x1F77B4
+#: The frame rates playback accepts [frames per simulated second].
+MIN_FPS, MAX_FPS = 1.0, 240.0
 
 
 def robot_of(result: Result) -> RobotModel:
@@ -60,10 +64,28 @@ def robot_of(result: Result) -> RobotModel:
     )
 
 
+def check_fps(fps: float, option: str = "fps") -> float:
+    """``fps`` as a float if it lies in [``MIN_FPS``, ``MAX_FPS``] frames per simulated second.
+
+    A replay holds duration x fps frames: far above a screen's rate they cost memory and time
+    for nothing (``--fps 1e7`` would ask for gigabytes).
+
+    Args:
+        fps: Frames per simulated second.
+        option: The name the message gives the value (``"--fps"`` on the command line).
+
+    Raises:
+        InvalidParameter: ``fps`` is not a number in that range.
+    """
+    if isinstance(fps, bool) or not isinstance(fps, (int, float)) or not MIN_FPS <= fps <= MAX_FPS:
+        raise InvalidParameter(f"{option} must lie in [{MIN_FPS:g}, {MAX_FPS:g}] frames per simulated "
+                               f"second, got {fps!r}")
+    return float(fps)
+
+
 def frame_indices(result: Result, fps: float) -> np.ndarray:
-    """Indices of the samples shown at ``fps`` frames per simulated second."""
-    if not (fps > 0 and math.isfinite(fps)):
-        raise InvalidParameter(f"fps must be a positive number of frames per second, got {fps!r}")
+    """Indices of the samples shown at ``fps`` frames per simulated second (:func:`check_fps`)."""
+    fps = check_fps(fps)
     duration = float(result.t[-1] - result.t[0]) if len(result) > 1 else 0.0
     count = max(1, int(math.floor(duration * fps)) + 1)
     times = result.t[0] + np.arange(count) / fps
@@ -198,14 +220,22 @@ def _reload_stl_with_normals(visualizer, colour) -> None:
         node.set_object(g.StlMeshGeometry.from_stream(io.BytesIO(contents)), material)
 
 
-def _viewer():
+def _viewer(host: str = viewer_server.LOCALHOST):
+    """A meshcat viewer on a server of our own, listening on ``host`` (:mod:`fxtrbf.viewer_server`)."""
     import contextlib
     import io
 
     import meshcat
 
-    with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its URL; we report it
-        return meshcat.Visualizer()  # starts its own local server on a free port
+    server = viewer_server.start(host)
+    try:
+        with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its URL; we report it
+            viewer = meshcat.Visualizer(zmq_url=server.zmq_url)
+    except BaseException:
+        viewer_server.stop(server.process)
+        raise
+    viewer.window.server_proc = server.process  # what _close stops
+    return viewer
 
 
 def _close(viewer) -> None:
@@ -216,8 +246,7 @@ def _close(viewer) -> None:
         socket.close(linger=0)
     process = getattr(window, "server_proc", None)
     if process is not None:
-        process.kill()
-        process.wait(timeout=10)
+        viewer_server.stop(process)
 
 
 def export_html(
@@ -231,10 +260,13 @@ def export_html(
 ) -> Path:
     """Write a self-contained HTML replay (meshcat's own viewer inlined, no server needed).
 
+    The page is built first and written under a temporary name, then renamed onto ``path``
+    (:func:`fxtrbf.files.atomic_path`): an interrupted export leaves no truncated file.
+
     Args:
         result: The run to replay.
         path: Output ``.html`` file.
-        fps: Frames per simulated second in the replay.
+        fps: Frames per simulated second in the replay, in [``MIN_FPS``, ``MAX_FPS``].
         geometry: ``"visual"`` or ``"collision"`` meshes; default: collision for UR arms (their
             visual ``.dae`` meshes draw incompletely in meshcat), visual otherwise.
         ghost: Draw the translucent reference arm too.
@@ -242,12 +274,28 @@ def export_html(
 
     Returns:
         The path written.
-    """
-    import meshcat.animation
 
+    Raises:
+        OutputExists: ``path`` exists and ``overwrite`` is false.
+    """
     path = Path(path)
     if path.exists() and not overwrite:
         raise OutputExists(f"{path} exists; choose another name or pass overwrite=True (--force)")
+    page = replay_html(result, fps=fps, geometry=geometry, ghost=ghost)
+    with atomic_path(path) as temporary:
+        temporary.write_text(page)
+    return path
+
+
+def replay_html(result: Result, *, fps: float = 30.0, geometry: str | None = None,
+                ghost: bool = True) -> str:
+    """The self-contained HTML replay page of ``result``, which :func:`export_html` writes.
+
+    Args: as :func:`export_html`.
+    """
+    import meshcat.animation
+
+    check_fps(fps)
     robot = robot_of(result)
     viewer = _viewer()
     try:
@@ -263,9 +311,7 @@ def export_html(
     finally:
         _close(viewer)
     title, lines = caption(result, result.metadata.get("robot_name") or robot.name, ghost=ghost)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(with_caption(page, title, lines, start=float(result.t[0])))
-    return path
+    return with_caption(page, title, lines, start=float(result.t[0]))
 
 
 def _seconds(value: float) -> str:
@@ -364,29 +410,38 @@ def play(
     on_url: Callable[[str], None] = print,
     wait_for_browser: float = 0.0,
     viewer: Any = None,
+    host: str = viewer_server.LOCALHOST,
 ) -> None:
     """Play a run in a live meshcat viewer, in real time times ``speed``.
 
-    The viewer's local server is started here and stopped when playback ends or on Ctrl-C
-    (KeyboardInterrupt propagates after the cleanup). Its URL goes to ``on_url`` once the
-    scene is loaded, before the playback starts.
+    The viewer's local server is started here, listening on ``host`` only, and stopped when
+    playback ends or on Ctrl-C (KeyboardInterrupt propagates after the cleanup); it dies with
+    this process whatever ends it (:mod:`fxtrbf.viewer_server`). Its URL goes to ``on_url`` once
+    the scene is loaded, before the playback starts.
 
     Args:
         result: The run to play.
         speed: Playback speed (2 = twice real time).
-        fps: Frames per simulated second.
+        fps: Frames per simulated second, in [``MIN_FPS``, ``MAX_FPS``].
         geometry: ``"visual"`` or ``"collision"``; see :func:`export_html`.
         ghost: Draw the translucent reference arm.
         loops: How many times to play it.
         on_url: Called with the viewer URL.
-        wait_for_browser: Seconds to wait after printing the URL, to let a browser connect.
+        wait_for_browser: Seconds to wait after printing the URL, to let a browser connect [s].
         viewer: An existing ``meshcat.Visualizer`` to use instead of a new server (not closed).
+        host: Address the new server's page is served on: 127.0.0.1 (this machine only) unless
+            you ask for another, e.g. ``"0.0.0.0"`` for every interface (warned about).
+
+    Raises:
+        InvalidParameter: ``speed``, ``fps`` or ``host`` is out of range.
+        ViewerError: The server cannot listen on ``host``.
     """
     if not (speed > 0 and math.isfinite(speed)):
         raise InvalidParameter(f"speed must be > 0 (1 = real time), got {speed!r}")
+    check_fps(fps)
     robot = robot_of(result)
     own = viewer is None
-    viewer = viewer or _viewer()
+    viewer = viewer or _viewer(host)
     try:
         scene = _Scene(viewer, robot, result, geometry or default_geometry(robot), ghost)
         on_url(viewer.url())  # the scene is loaded: a browser that connects now sees it

@@ -194,25 +194,38 @@ def raise_exists(path: Path) -> None:
 
 
 def _play(args: argparse.Namespace) -> int:
-    from .. import playback
+    from .. import playback, viewer_server
     from ..result import Result
 
+    # every check before loading and drawing anything
+    playback.check_fps(args.fps, "--fps")
+    if args.html and args.host is not None:
+        raise InvalidParameter("--host applies to the live viewer; an --html replay needs no server")
     if args.html and Path(args.html).exists() and not args.force:
-        raise_exists(Path(args.html))  # before loading and drawing anything
+        raise_exists(Path(args.html))
+    host = viewer_server.check_host(args.host or viewer_server.LOCALHOST)
     result = Result.load(args.result)
     if args.html:
         path = playback.export_html(result, args.html, fps=args.fps, geometry=args.geometry,
                                     ghost=not args.no_ghost, overwrite=args.force)
         print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB); open it in a browser")
         return 0
-    # Ctrl-C must end playback through KeyboardInterrupt (so that the server is stopped in a
-    # `finally`), even when this process inherited SIGINT ignored or set to the default action.
+    # Ctrl-C must end playback through KeyboardInterrupt and SIGTERM through SystemExit, so that
+    # the server is stopped in a `finally` (it would die with us anyway), even when this process
+    # inherited SIGINT ignored or set to the default action.
     signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGTERM, _exit_on_sigterm)
     playback.play(result, speed=args.speed, fps=args.fps, geometry=args.geometry,
-                  ghost=not args.no_ghost, loops=args.loops,
-                  on_url=lambda url: print(f"meshcat viewer: {url}  (Ctrl-C to stop)"),
+                  ghost=not args.no_ghost, loops=args.loops, host=host,
+                  on_url=lambda url: print(f"meshcat viewer: {url}  (Ctrl-C to stop)", flush=True),
                   wait_for_browser=args.wait)
     return 0
+
+
+def _exit_on_sigterm(signum: int, frame) -> None:
+    """SIGTERM ends the command as `kill` asks (status 128 + 15), after the cleanups."""
+    print("fxtrbf: terminated", file=sys.stderr)
+    sys.exit(128 + signum)
 
 
 def _scenarios(args: argparse.Namespace) -> int:
@@ -313,12 +326,16 @@ def build_parser() -> argparse.ArgumentParser:
     play.add_argument("result", help="result file (.npz or .json)")
     play.add_argument("--html", help="write a self-contained HTML replay here instead")
     play.add_argument("--speed", type=float, default=1.0, help="playback speed (default 1)")
-    play.add_argument("--fps", type=float, default=30.0, help="frames per simulated second")
+    play.add_argument("--fps", type=float, default=30.0,
+                      help="frames per simulated second, 1 to 240 (default 30)")
     play.add_argument("--geometry", choices=("visual", "collision"), help="meshes to draw")
     play.add_argument("--no-ghost", action="store_true", help="no translucent reference arm")
     play.add_argument("--loops", type=int, default=1, help="times to play it (live)")
     play.add_argument("--wait", type=float, default=3.0,
                       help="seconds to wait for a browser before playing (live)")
+    play.add_argument("--host", metavar="ADDRESS",
+                      help="address the live viewer listens on (default 127.0.0.1: this machine "
+                           "only; 0.0.0.0: every interface)")
     play.add_argument("--force", action="store_true", help="overwrite an existing HTML file")
     play.set_defaults(func=_play)
 
