@@ -7,9 +7,6 @@ from fxtrbf.app.cli import main
 
 def test_reproduce_smoke_writes_its_files_and_refuses_to_overwrite(tmp_path, capsys):
     out = tmp_path / "rep"
-    out.mkdir()
-    mine = out / "my_notes.txt"
-    mine.write_text("keep me")
     assert main(["reproduce", "--out", str(out), "--duration", "0.3", "--quiet", "--no-html"]) == 0
     for name in ("summary.md", "table2.md", "table2.csv", "table3.md", "table3.csv",
                  "figures/fig05_end_effector_path.png", "figures/fig13_sliding_surface.png",
@@ -19,9 +16,14 @@ def test_reproduce_smoke_writes_its_files_and_refuses_to_overwrite(tmp_path, cap
     assert "of 10 cells" in summary and "Smoke run" in summary
     assert "0.53†" in (out / "table2.md").read_text()
     assert main(["reproduce", "--out", str(out), "--duration", "0.3", "--quiet", "--no-html"]) == 2
-    assert "already holds a reproduction" in capsys.readouterr().err
+    assert "holds an earlier, complete fxtrbf reproduce output" in capsys.readouterr().err
     assert main(["reproduce", "--out", str(out), "--duration", "0.3", "--quiet", "--no-html",
                  "--force", "--jobs", "1"]) == 0
+    mine = out / "my_notes.txt"
+    mine.write_text("keep me")
+    assert main(["reproduce", "--out", str(out), "--duration", "0.3", "--quiet", "--no-html",
+                 "--force"]) == 2
+    assert "fxtrbf did not write (my_notes.txt)" in capsys.readouterr().err
     assert mine.read_text() == "keep me"
 
 
@@ -35,7 +37,7 @@ def test_run_then_plot(tmp_path, capsys):
     assert main(["plot", str(result)]) == 2  # the PNG exists: not overwritten
     assert main(["run", "section5", "--controller", "fxtsmc", "--duration", "0.5",
                  "--out", str(tmp_path)]) == 2
-    assert "exists" in capsys.readouterr().err
+    assert "earlier, complete fxtrbf run output" in capsys.readouterr().err
 
 
 def test_info_and_errors(capsys):
@@ -79,11 +81,12 @@ def test_reproduce_takes_the_factors_the_file_gives(tmp_path):
     assert "/ 1.3 " in (out / "table2.md").read_text()  # the paper's printed (m1, m2) value
 
 
-def test_run_refuses_to_overwrite_before_any_work(tmp_path, capsys):
+def test_run_refuses_a_folder_of_foreign_files_before_any_work(tmp_path, capsys):
     (tmp_path / "section5_smc.json").write_text("{}")
-    assert main(["run", "section5", "--duration", "0.1", "--out", str(tmp_path)]) == 2
-    assert "--force" in capsys.readouterr().err
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["section5_smc.json"]  # nothing ran
+    for force in ([], ["--force"]):
+        assert main(["run", "section5", "--duration", "0.1", "--out", str(tmp_path), *force]) == 2
+        assert "fxtrbf did not write (section5_smc.json)" in capsys.readouterr().err
+        assert sorted(p.name for p in tmp_path.iterdir()) == ["section5_smc.json"]  # nothing ran
 
 
 def test_run_and_track_print_the_same_table(tmp_path, capsys):

@@ -8,10 +8,15 @@ import sys
 import warnings
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..errors import FxtrbfError, InvalidParameter, OutputExists
+
+if TYPE_CHECKING:
+    from ..result import Result
+    from .output import OutputFolder
 
 
 def _load_robot(args: argparse.Namespace):
@@ -65,7 +70,7 @@ def _reproduce(args: argparse.Namespace) -> int:
 
 def _run(args: argparse.Namespace) -> int:
     from ..errors import SimulationDiverged
-    from ..result import result_paths
+    from .output import OutputFolder
     from .scenario import load_scenario
     from .track import metrics_table
 
@@ -73,33 +78,45 @@ def _run(args: argparse.Namespace) -> int:
     names = args.controller or [c.name for c in scenario.controllers]
     for name in names:
         scenario.controller(name)  # an unknown name fails before any run
-    out = Path(args.out)
-    targets = {name: out / f"{scenario.name}_{name}" for name in names}
-    if not args.force:
-        for target in targets.values():
-            for path in result_paths(target):
-                if path.exists():
-                    raise_exists(path)
+    folder = OutputFolder(args.out, "run", force=args.force)  # checked before any run
     results = {}
-    diverged = []
     for name in names:
         try:
             result = scenario.run(name, duration=args.duration)
         except SimulationDiverged as error:
             result = error.result
-            diverged.append(name)
         results[name] = result
-        path = result.save(targets[name], overwrite=args.force)
-        print(f"saved {path} ({result.metadata['wall_time']:.2f} s)")
+        _save(folder, f"{scenario.name}_{name}", result)
     window = scenario.metric_window if args.duration is None else None
     print(metrics_table(results, window))
     where = f"t = {window[0]:g}..{window[1]:g} s" if window else "the whole run"
     print(f"(metrics over {where})")
-    if diverged:
-        print(f"fxtrbf: error: {', '.join(diverged)} diverged; the partial records are saved",
-              file=sys.stderr)
-        return 1
-    return 0
+    return _finish(folder, results)
+
+
+def _save(folder: OutputFolder, stem: str, result: Result) -> None:
+    """Save one result into the command's output folder, saying so (and if it diverged)."""
+    path = folder.save_result(result, stem)
+    note = "; diverged: partial record" if "diverged" in result.metadata else ""
+    print(f"saved {path} ({result.metadata['wall_time']:.2f} s{note})")
+
+
+def _finish(folder: OutputFolder | None, results: dict[str, Result]) -> int:
+    """End ``run`` or ``track``: the manifest (``"diverged"``: the runs that did); the exit status.
+
+    A diverged run is a finished command with a failed result: the folder gets its manifest (its
+    records are what they are), the names go to stderr and the status is 1. Without a folder
+    (``track`` with no ``--out``) nothing is written.
+    """
+    diverged = [name for name, result in results.items() if "diverged" in result.metadata]
+    if folder is not None:
+        folder.finish(diverged=diverged)
+    if not diverged:
+        return 0
+    saved = f"the partial records are saved in {folder.root}" if folder is not None else \
+        "nothing was saved (pass --out to keep the partial records)"
+    print(f"fxtrbf: error: {', '.join(diverged)} diverged; {saved}", file=sys.stderr)
+    return 1
 
 
 def _factor_map(items: Sequence[str] | None, option: str) -> dict[str, float]:
@@ -118,19 +135,12 @@ def _factor_map(items: Sequence[str] | None, option: str) -> dict[str, float]:
 def _track(args: argparse.Namespace) -> int:
     from .. import perturb
     from ..reference import CartesianCircle, QuinticMove, Reference, default_sinusoid, joint_centre
-    from ..result import result_paths
     from . import track
+    from .output import OutputFolder
 
     if not (args.duration > 0 and args.dt > 0):
         raise InvalidParameter(f"--duration and --dt must be > 0 s, got {args.duration}, {args.dt}")
     robot = _load_robot(args)
-    targets = {kind: Path(args.out) / f"{robot.name}_{kind}" for kind in args.controller} \
-        if args.out else {}
-    if not args.force:
-        for target in targets.values():
-            for path in result_paths(target):
-                if path.exists():
-                    raise_exists(path)
     plant = robot
     notes = []
     if args.payload is not None or args.payload_fraction is not None:
@@ -164,27 +174,32 @@ def _track(args: argparse.Namespace) -> int:
                           jitter=args.jitter, seed=args.seed)
     if not sensing.is_exact:
         print(f"sensing: {sensing}")
+    # checked before any run; no --out, nothing written
+    folder = OutputFolder(args.out, "track", force=args.force) if args.out else None
     results = track.compare(robot, plant, reference, controllers=args.controller,
                             duration=args.duration, period=args.dt, mode=args.mode,
                             sensing=sensing, substeps=args.substeps)
     window = (min(1.0, args.duration / 2), args.duration)
     print(track.metrics_table(results, window))
     print(f"(metrics over t = {window[0]:g}..{window[1]:g} s)")
-    for name, result in results.items():
-        if name in targets:
-            print(f"saved {result.save(targets[name], overwrite=args.force)}")
-    return 0
+    if folder is not None:
+        for name, result in results.items():
+            _save(folder, f"{robot.name}_{name}", result)
+    return _finish(folder, results)
 
 
 def _plot(args: argparse.Namespace) -> int:
     from .. import plots
+    from ..files import atomic_path
     from ..result import Result
 
     result = Result.load(args.result)
     target = Path(args.out) if args.out else Path(args.result).with_suffix(".png")
     if target.exists() and not args.force:
         raise_exists(target)
-    print(plots.save(plots.overview(result), target))
+    with atomic_path(target) as temporary:  # a kill leaves no truncated PNG
+        plots.save(plots.overview(result), temporary)
+    print(target)
     return 0
 
 
@@ -259,7 +274,8 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--scenario", default="section5", help="scenario name or file")
     rep.add_argument("--duration", type=float, help="shorten each run [s] (smoke test)")
     rep.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
-    rep.add_argument("--force", action="store_true", help="overwrite an earlier reproduction")
+    rep.add_argument("--force", action="store_true",
+                     help="replace an earlier output in --out as a whole")
     rep.add_argument("--no-html", action="store_true", help="skip the HTML replay")
     rep.add_argument("--quiet", action="store_true", help="no progress bar")
     rep.set_defaults(func=_reproduce)
@@ -269,7 +285,8 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--controller", action="append", help="controller name (repeatable)")
     run.add_argument("--out", default="results", help="output folder (default: ./results)")
     run.add_argument("--duration", type=float, help="override the duration [s]")
-    run.add_argument("--force", action="store_true", help="overwrite existing result files")
+    run.add_argument("--force", action="store_true",
+                     help="replace an earlier output in --out as a whole")
     run.set_defaults(func=_run)
 
     tr = commands.add_parser("track", help="compare controllers on any arm under uncertainty")
@@ -313,7 +330,8 @@ def build_parser() -> argparse.ArgumentParser:
     sensing.add_argument("--jitter", type=float, default=0.0, help="tick-time jitter [s]")
     sensing.add_argument("--seed", type=int, default=0, help="seed of noise and jitter")
     tr.add_argument("--out", help="folder to save the results in (for plot and play)")
-    tr.add_argument("--force", action="store_true", help="overwrite existing result files")
+    tr.add_argument("--force", action="store_true",
+                    help="replace an earlier output in --out as a whole")
     tr.set_defaults(func=_track)
 
     plot = commands.add_parser("plot", help="draw a saved result as PNG")

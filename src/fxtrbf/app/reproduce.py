@@ -5,6 +5,11 @@ and on the plants of Tables 2-3 (every row at every factor of the file), in para
 and writes into one folder: PNG figures, one table per factor as Markdown and CSV beside the
 paper's printed values (:mod:`.paper_tables`), ``summary.md``, and the Section 5.1 results
 (``.npz`` + ``.json``) for ``fxtrbf plot`` and ``fxtrbf play``.
+
+The folder is an :class:`~.output.OutputFolder`: checked (and an earlier reproduction replaced
+whole with ``force``) before the first run, every file written under a temporary name and
+renamed, and ``manifest.json`` written last, only when everything else is written. An
+interrupted reproduction (Ctrl-C, a crash) leaves no manifest and no truncated file.
 """
 
 from __future__ import annotations
@@ -24,9 +29,10 @@ from pathlib import Path
 import numpy as np
 
 from .. import metrics
-from ..errors import OutputExists, SimulationDiverged
+from ..errors import SimulationDiverged
 from ..result import Result
 from . import paper_tables
+from .output import OutputFolder
 from .scenario import PlantSpec, Scenario, load_scenario
 from .scenario.spec import TableRowSpec
 
@@ -131,30 +137,28 @@ def reproduce(
     """Run Section 5 and write figures, tables and a summary into ``out``.
 
     Args:
-        out: Output folder; created if missing.
+        out: Output folder; created if missing (:class:`~.output.OutputFolder`).
         scenario: Scenario name or file (must have a ``[tables]`` section).
-        duration: Shorten every run to this many seconds (smoke tests); default: the file's.
+        duration: Shorten every run to this many seconds [s] (smoke tests); default: the file's.
         jobs: Worker processes (1 runs in this process).
-        force: Overwrite fxtrbf's own files in a folder that already has them.
+        force: Replace an earlier fxtrbf output in ``out`` as a whole (its files are removed
+            before the first run; files fxtrbf did not write are never touched).
         progress: Show a progress bar on stderr.
         html: Also write the self-contained HTML replay of the FxTSMC-RBF run.
         log: Called with one line per written file (default: nothing).
 
+    Returns:
+        What was run and written; ``out/manifest.json`` lists every file with its SHA-256 and
+        the runs that diverged (``"diverged"``).
+
     Raises:
-        OutputExists: ``out`` already holds a reproduction and ``force`` is false.
+        OutputExists: ``out`` is a file, holds files fxtrbf did not write, or holds an earlier
+            output and ``force`` is false.
+        OutputNotWritable: ``out`` cannot be written (found before the first run).
     """
-    out = Path(out)
     sc = load_scenario(scenario)
-    ours = ["summary.md", "figures", "results", "replay.html"]
-    if sc.tables is not None:
-        ours += [f"{table_name(f)}{ext}" for f in sc.tables.factors for ext in (".md", ".csv")]
-    existing = [name for name in ours if (out / name).exists()]
-    if existing and not force:
-        raise OutputExists(
-            f"{out} already holds a reproduction ({', '.join(existing)}); choose another --out or "
-            "pass --force (force=True in Python) to overwrite fxtrbf's files there (nothing else "
-            "is touched)"
-        )
+    folder = OutputFolder(out, "reproduce", force=force)
+    out = folder.root
     requests = [RunRequest(c.name, sc.plant, keep_result=True) for c in sc.controllers]
     if sc.tables is not None:
         last_row = sc.tables.rows[-1].label if sc.tables.rows else None
@@ -164,7 +168,6 @@ def reproduce(
                                            keep_result=row.label == last_row))
     started = time.perf_counter()
     bar = _Progress(len(requests), progress)
-    out.mkdir(parents=True, exist_ok=True)
     files: list[Path] = []
     section51: dict[str, RunOutcome] = {}
 
@@ -172,10 +175,10 @@ def reproduce(
         # drawn while the workers run the table cases
         bar.show("drawing Figs. 4-13 and the replay ...")
         section51.update({o.request.controller: o for o in outcomes})
-        files.extend(_write_results(out, section51))
-        files.extend(_write_section51_figures(out, sc, section51))
+        files.extend(_write_results(folder, section51))
+        files.extend(_write_section51_figures(folder, sc, section51))
         if html:
-            files.extend(_write_replay(out, sc, section51))
+            files.extend(_write_replay(folder, sc, section51))
 
     outcomes = _run_all(str(sc.path), requests, duration, jobs, bar, len(sc.controllers),
                         section51_done)
@@ -184,17 +187,25 @@ def reproduce(
         for o in outcomes if o.request.row is not None}
     if progress:
         sys.stderr.write("writing the tables, Figs. 14-17 and the summary ...\n")
-    files += _write_table_figures(out, sc, tables)
+    files += _write_table_figures(folder, sc, tables)
     wins, rows = _claim(sc, tables)
     if sc.tables is not None:
-        files += _write_tables(out, sc, tables)
+        files += _write_tables(folder, sc, tables)
     wall = time.perf_counter() - started
     report = Report(out, section51, tables, wins, rows, wall, files)
-    files.append(_write_summary(out, sc, report, duration))
+    files.append(_write_summary(folder, sc, report, duration))
+    diverged = [_label(o.request) for o in outcomes if o.diverged]
+    folder.finish(scenario=str(sc.path), duration=duration, runs=len(outcomes), diverged=diverged)
     if log:
         for path in files:
             log(str(path))
     return report
+
+
+def _label(request: RunRequest) -> str:
+    """A run in a line: controller, then the table row and factor or Section 5.1."""
+    where = f"{request.row} x{request.factor:g}" if request.row is not None else "Section 5.1"
+    return f"{request.controller} {where}"
 
 
 def _run_all(path: str, requests: list[RunRequest], duration: float | None, jobs: int,
@@ -209,12 +220,11 @@ def _run_all(path: str, requests: list[RunRequest], duration: float | None, jobs
 
     warm_up()  # compile or load the kernels once, before the workers fork
     work = [(path, request, duration) for request in requests]
-    label = lambda r: f"{r.controller} {r.row or 'Section 5.1'} {r.factor or ''}"  # noqa: E731
     outcomes: list[RunOutcome] = []
 
     def collect(outcome: RunOutcome) -> None:
         outcomes.append(outcome)
-        bar.advance(label(outcome.request))
+        bar.advance(_label(outcome.request))
         if len(outcomes) == first:
             first_done(list(outcomes))
 
@@ -225,8 +235,12 @@ def _run_all(path: str, requests: list[RunRequest], duration: float | None, jobs
     context = multiprocessing.get_context("fork" if sys.platform.startswith("linux") else "spawn")
     with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
         futures = [pool.submit(_run, item) for item in work]
-        for future in futures:  # in submission order: the Section 5.1 runs come first
-            collect(future.result())
+        try:
+            for future in futures:  # in submission order: the Section 5.1 runs come first
+                collect(future.result())
+        except BaseException:  # Ctrl-C or a failure: drop the queued runs, do not wait for them
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
     return outcomes
 
 
@@ -235,21 +249,29 @@ def _labels(sc: Scenario) -> dict[str, str]:
     return {c.name: c.label for c in sc.controllers}
 
 
-def _write_results(out: Path, section51: dict[str, RunOutcome]) -> list[Path]:
+def _write_results(folder: OutputFolder, section51: dict[str, RunOutcome]) -> list[Path]:
     files = []
     for name, outcome in section51.items():
         if outcome.result is not None:
-            path = outcome.result.save(out / "results" / f"section5_1_{name}", overwrite=True)
+            path = folder.save_result(outcome.result, f"results/section5_1_{name}")
             files += [path, path.with_suffix(".json")]
     return files
 
 
-def _write_section51_figures(out: Path, sc: Scenario, section51) -> list[Path]:
+def _save_figure(folder: OutputFolder, figure, name: str) -> Path:
+    """Write ``figure`` as ``figures/NAME.png`` (atomically) and close it."""
+    from .. import plots
+
+    with folder.atomic(f"figures/{name}.png") as temporary:
+        plots.save(figure, temporary)
+    return folder.path(f"figures/{name}.png")
+
+
+def _write_section51_figures(folder: OutputFolder, sc: Scenario, section51) -> list[Path]:
     """Figs. 4-13 from the Section 5.1 runs."""
     from .. import plots
 
     labels = _labels(sc)
-    folder = out / "figures"
     files = []
     runs = {labels[n]: o.result for n, o in section51.items() if o.result is not None}
     rbf = [n for n in section51 if sc.controller(n).kind == "fxtsmc_rbf"]
@@ -257,9 +279,9 @@ def _write_section51_figures(out: Path, sc: Scenario, section51) -> list[Path]:
     learned = {labels[n]: section51[n].result for n in rbf} or runs
     ramp = sc.plant.mass_ramp
     if ramp:
-        files.append(plots.save(plots.mass_variation(main.t, ramp.factor(), ramp.link),
-                                folder / "fig04_mass_variation.png"))
-    files.append(plots.save(plots.end_effector_path(learned), folder / "fig05_end_effector_path.png"))
+        files.append(_save_figure(folder, plots.mass_variation(main.t, ramp.factor(), ramp.link),
+                                  "fig04_mass_variation"))
+    files.append(_save_figure(folder, plots.end_effector_path(learned), "fig05_end_effector_path"))
     panels = [("fig06_x_position", "ee", 0, "X-axis position of the end effector"),
               ("fig07_y_position", "ee", 1, "Y-axis position of the end effector"),
               ("fig08_q1", "q", 0, "First arm - angular position"),
@@ -267,13 +289,13 @@ def _write_section51_figures(out: Path, sc: Scenario, section51) -> list[Path]:
               ("fig10_v1", "v", 0, "First arm - angular velocity"),
               ("fig11_v2", "v", 1, "Second arm - angular velocity")]
     for name, quantity, index, title in panels:
-        files.append(plots.save(plots.time_series(learned, quantity, index, title=title),
-                                folder / f"{name}.png"))
+        files.append(_save_figure(folder, plots.time_series(learned, quantity, index, title=title),
+                                  name))
     main_label = main.metadata.get("controller_label", "")
-    files.append(plots.save(plots.torques(main, title=f"Control signal, {main_label}"),
-                            folder / "fig12_torque.png"))
-    files.append(plots.save(plots.sliding_surface(main, title=main_label),
-                            folder / "fig13_sliding_surface.png"))
+    files.append(_save_figure(folder, plots.torques(main, title=f"Control signal, {main_label}"),
+                              "fig12_torque"))
+    files.append(_save_figure(folder, plots.sliding_surface(main, title=main_label),
+                              "fig13_sliding_surface"))
     return files
 
 
@@ -288,7 +310,7 @@ def _describe_factor(factor: float) -> str:
     return f"{abs(factor - 1) * 100:.0f} % {word}"
 
 
-def _write_table_figures(out: Path, sc: Scenario, tables) -> list[Path]:
+def _write_table_figures(folder: OutputFolder, sc: Scenario, tables) -> list[Path]:
     """Figs. 14-17: q1 and q2 of the last table row (all of m1, m2, l1, l2), per factor.
 
     The paper's factors 0.9 and 1.1 give Figs. 14-15 and 16-17; other factors get figures named
@@ -299,7 +321,6 @@ def _write_table_figures(out: Path, sc: Scenario, tables) -> list[Path]:
     if sc.tables is None or not sc.tables.rows:
         return []
     labels = _labels(sc)
-    folder = out / "figures"
     files = []
     last = sc.tables.rows[-1].label
     for factor in sc.tables.factors:
@@ -311,8 +332,8 @@ def _write_table_figures(out: Path, sc: Scenario, tables) -> list[Path]:
             title = f"A {_describe_factor(factor)} in {last}: q{joint + 1}"
             name = (f"fig{number + joint}_q{joint + 1}_{word}" if number
                     else f"fig_q{joint + 1}_x{factor:g}")
-            files.append(plots.save(plots.time_series(compared, "q", joint, title=title),
-                                    folder / f"{name}.png"))
+            files.append(_save_figure(folder, plots.time_series(compared, "q", joint, title=title),
+                                      name))
     return files
 
 
@@ -385,7 +406,7 @@ def _agreement(sc: Scenario, tables) -> list[str]:
     return lines
 
 
-def _write_tables(out: Path, sc: Scenario, tables) -> list[Path]:
+def _write_tables(folder: OutputFolder, sc: Scenario, tables) -> list[Path]:
     spec = sc.tables
     if spec is None:
         return []
@@ -429,31 +450,26 @@ def _write_tables(out: Path, sc: Scenario, tables) -> list[Path]:
             lines.append("| " + " | ".join(cells) + " |")
         if notes:
             lines += [""] + notes
-        md = out / f"{name}.md"
-        md.write_text("\n".join(lines) + "\n")
+        md = folder.write_text(f"{name}.md", "\n".join(lines) + "\n")
         buffer = io.StringIO()
         writer = csv.writer(buffer)
         writer.writerow(["table", "parameters", "controller", "joint", "rmse_ours_1e-3_rad",
                          "rmse_paper_1e-3_rad", "paper_note"])
         writer.writerows(rows_csv)
-        path_csv = out / f"{name}.csv"
-        path_csv.write_text(buffer.getvalue())
-        files += [md, path_csv]
+        files += [md, folder.write_text(f"{name}.csv", buffer.getvalue())]
     return files
 
 
-def _write_replay(out: Path, sc: Scenario, section51) -> list[Path]:
+def _write_replay(folder: OutputFolder, sc: Scenario, section51) -> list[Path]:
     rbf = [n for n in section51
            if sc.controller(n).kind == "fxtsmc_rbf" and section51[n].result is not None]
     if not rbf:
         return []
     try:
-        from ..playback import export_html
+        from ..playback import replay_html
     except ImportError:  # pragma: no cover - meshcat is a dependency
         return []
-    path = out / "replay.html"
-    export_html(section51[rbf[0]].result, path, overwrite=True)
-    return [path]
+    return [folder.write_text("replay.html", replay_html(section51[rbf[0]].result))]
 
 
 def _fmt(value: float) -> str:
@@ -462,12 +478,13 @@ def _fmt(value: float) -> str:
     return f"{value:.3g}"
 
 
-def _write_summary(out: Path, sc: Scenario, report: Report, duration: float | None) -> Path:
+def _write_summary(folder: OutputFolder, sc: Scenario, report: Report,
+                   duration: float | None) -> Path:
     labels = _labels(sc)
     lines = [
         "# Section 5 reproduced",
         "",
-        f"Scenario `{sc.name}` ({sc.path}); command: `fxtrbf reproduce --out {out}`"
+        f"Scenario `{sc.name}` ({sc.path}); command: `fxtrbf reproduce --out {folder.root}`"
         + (f" --duration {duration:g}" if duration else "") + ".",
         f"Total wall time: {report.wall_time:.1f} s for {len(report.section51) + len(report.tables)} "
         "runs (parallel workers).",
@@ -533,10 +550,8 @@ def _write_summary(out: Path, sc: Scenario, report: Report, duration: float | No
     lines += ["## Choices the paper leaves open (from the scenario file)", ""]
     lines += _choices(sc)
     lines += ["", "## Figures", ""]
-    lines += [f"- [{p.name}](figures/{p.name})" for p in sorted((out / "figures").glob("*.png"))]
-    path = out / "summary.md"
-    path.write_text("\n".join(lines) + "\n")
-    return path
+    lines += [f"- [{p.name}](figures/{p.name})" for p in sorted(report.files) if p.suffix == ".png"]
+    return folder.write_text("summary.md", "\n".join(lines) + "\n")
 
 
 def _choices(sc: Scenario) -> list[str]:
