@@ -62,6 +62,7 @@ _EXPORTS = {
     "InvalidScenario": "errors",
     "ResultFileError": "errors",
     "OutputExists": "errors",
+    "CampaignDatabaseError": "errors",
     "OutputNotWritable": "errors",
     "IncompleteOutput": "errors",
     "SimulationDiverged": "errors",
@@ -102,13 +103,14 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs
     )
     from .disturbances import SinusoidalDisturbance, StepDisturbance
     from .errors import (
+        CampaignDatabaseError,
         FxtrbfError,
+        IncompleteOutput,
         InvalidParameter,
         InvalidScenario,
         InvalidState,
         LinkNotFound,
         ModelError,
-        IncompleteOutput,
         OutputExists,
         OutputNotWritable,
         ResultFileError,

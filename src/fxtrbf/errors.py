@@ -35,7 +35,7 @@ class InvalidParameter(FxtrbfError, ValueError):
 
 
 class InvalidScenario(FxtrbfError, ValueError):
-    """A scenario file with an unknown key, a wrong type or a value out of range."""
+    """A scenario or campaign file with an unknown key, a wrong type or a value out of range."""
 
 
 class ResultFileError(FxtrbfError, ValueError):
@@ -44,6 +44,10 @@ class ResultFileError(FxtrbfError, ValueError):
 
 class OutputExists(FxtrbfError, FileExistsError):
     """An output path that already holds files which would be overwritten."""
+
+
+class CampaignDatabaseError(FxtrbfError, ValueError):
+    """A campaign database that is missing, corrupt, foreign, or of another campaign."""
 
 
 class OutputNotWritable(FxtrbfError, PermissionError):

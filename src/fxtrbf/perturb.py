@@ -38,6 +38,53 @@ def scale_link_mass(robot: RobotModel, link: str, factor: float) -> RobotModel:
     return robot.modified(edit, name=f"{robot.name}[{link} mass x{factor:g}]")
 
 
+def scale_link_com(robot: RobotModel, link: str, factor: float) -> RobotModel:
+    """Move a link's centre of mass to ``factor`` times its distance from the joint.
+
+    Mass and rotational inertia about the centre of mass stay; the inertia about the joint
+    changes with the lever (parallel-axis theorem, which Pinocchio's spatial inertia applies).
+
+    Args:
+        robot: The model to copy.
+        link: Link, frame or joint name.
+        factor: Lever multiplier, > 0 (``1.1`` moves the COM 10 % further out).
+    """
+    _check_factor("COM factor", factor)
+    joint = robot.joint_id(link)
+
+    def edit(model: pin.Model) -> None:
+        body = model.inertias[joint]
+        model.inertias[joint] = pin.Inertia(body.mass, factor * body.lever, np.array(body.inertia))
+
+    return robot.modified(edit, name=f"{robot.name}[{link} COM x{factor:g}]")
+
+
+def scale_link_inertia(robot: RobotModel, link: str, factor: float) -> RobotModel:
+    """Scale a link's rotational inertia about its centre of mass by ``factor`` [-], > 0.
+
+    Mass and centre of mass stay, so the triangle inequality of the principal moments holds for
+    every factor.
+    """
+    _check_factor("inertia factor", factor)
+    joint = robot.joint_id(link)
+
+    def edit(model: pin.Model) -> None:
+        body = model.inertias[joint]
+        model.inertias[joint] = pin.Inertia(body.mass, body.lever.copy(),
+                                            factor * np.array(body.inertia))
+
+    return robot.modified(edit, name=f"{robot.name}[{link} inertia x{factor:g}]")
+
+
+def add_friction(robot: RobotModel, friction: Sequence[float]) -> RobotModel:
+    """The robot with extra viscous friction ``friction`` [N m s/rad] per joint (added, >= 0)."""
+    extra = np.asarray(friction, dtype=float)
+    if extra.shape != (robot.n,) or not np.all(np.isfinite(extra)) or np.any(extra < 0):
+        raise InvalidParameter(f"friction must be {robot.n} finite numbers >= 0 [N m s/rad], "
+                               f"got {friction!r}")
+    return robot.with_friction(robot.friction + extra)
+
+
 def scale_link_length(robot: RobotModel, link: str, factor: float) -> RobotModel:
     """Scale a link's length by ``factor``, at constant mass.
 

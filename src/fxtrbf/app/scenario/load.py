@@ -84,7 +84,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     except tomllib.TOMLDecodeError as error:
         raise InvalidScenario(f"{file} is not valid TOML: {error}") from error
     top = TableReader(data, "", file)
-    name = _file_name_part(top, "name", top.string("name", path.stem))
+    name = file_name_part(top, "name", top.string("name", path.stem))
     description = top.string("description", "")
 
     run = top.table("run")
@@ -128,7 +128,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
 _SAFE_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.+-]*")
 
 
-def _file_name_part(table: TableReader, key: str, value: str) -> str:
+def file_name_part(table: TableReader, key: str, value: str) -> str:
     """``value`` if it is safe as part of a file name (no folder, no ``..``), else an error."""
     if not _SAFE_NAME.fullmatch(value) or ".." in value:
         raise table.error(key, f"{value!r} becomes part of output file names: use letters, digits "
@@ -259,7 +259,7 @@ def _read_noise(table: TableReader) -> MeasurementNoise | None:
 def _read_controllers(table: TableReader, top: TableReader) -> tuple[ControllerSpec, ...]:
     specs = []
     for key in list(table.data):
-        _file_name_part(table, key, key)
+        file_name_part(table, key, key)
         sub = table.table(key)
         kind = CONTROLLERS[sub.string("type", choices=tuple(CONTROLLERS))]
         label = sub.string("label", key)

@@ -19,7 +19,16 @@ from ...controllers.base import OperatingPoints
 from ...disturbances import Disturbance
 from ...errors import FxtrbfError, InvalidParameter, InvalidScenario
 from ...model import RobotModel
-from ...perturb import LinearRamp, TimeVaryingMass, add_payload, scale_link_length, scale_link_mass
+from ...perturb import (
+    LinearRamp,
+    TimeVaryingMass,
+    add_friction,
+    add_payload,
+    scale_link_com,
+    scale_link_inertia,
+    scale_link_length,
+    scale_link_mass,
+)
 from ...rbf import RBFParameters
 from ...reference import JointSinusoid, QuinticMove, Reference, TwoLinkCircle
 from ...result import Result
@@ -152,12 +161,18 @@ class PlantSpec:
         length_scale: Link name -> length factor (offset, centre of mass, inertia by factor^2).
         payloads: Point masses the model ignores.
         mass_ramp: A time-varying mass factor (Section 5.1), or None.
+        com_scale: Link name -> factor on the distance of its centre of mass from the joint.
+        inertia_scale: Link name -> factor on its rotational inertia about the centre of mass.
+        friction: Extra viscous friction per joint [N m s/rad], or None.
     """
 
     mass_scale: Mapping[str, float] = field(default_factory=dict)
     length_scale: Mapping[str, float] = field(default_factory=dict)
     payloads: tuple[PayloadSpec, ...] = ()
     mass_ramp: MassRampSpec | None = None
+    com_scale: Mapping[str, float] = field(default_factory=dict)
+    inertia_scale: Mapping[str, float] = field(default_factory=dict)
+    friction: tuple[float, ...] | None = None
 
     def with_scales(self, mass: Mapping[str, float], length: Mapping[str, float],
                     ramp: bool) -> PlantSpec:
@@ -168,7 +183,8 @@ class PlantSpec:
         lengths = dict(self.length_scale)
         for link, factor in length.items():
             lengths[link] = lengths.get(link, 1.0) * factor
-        return PlantSpec(masses, lengths, self.payloads, self.mass_ramp if ramp else None)
+        return dataclasses.replace(self, mass_scale=masses, length_scale=lengths,
+                                   mass_ramp=self.mass_ramp if ramp else None)
 
     def build(self, nominal: RobotModel) -> RobotModel | TimeVaryingMass:
         """The plant: a perturbed (and possibly time-varying) copy of ``nominal``."""
@@ -177,6 +193,12 @@ class PlantSpec:
             robot = scale_link_mass(robot, link, factor)
         for link, factor in self.length_scale.items():
             robot = scale_link_length(robot, link, factor)
+        for link, factor in self.com_scale.items():
+            robot = scale_link_com(robot, link, factor)
+        for link, factor in self.inertia_scale.items():
+            robot = scale_link_inertia(robot, link, factor)
+        if self.friction is not None:
+            robot = add_friction(robot, self.friction)
         for payload in self.payloads:
             robot = add_payload(robot, payload.link, payload.mass, payload.com)
         if self.mass_ramp is not None:
@@ -187,6 +209,10 @@ class PlantSpec:
         """A short text for reports."""
         parts = [f"m({k}) x{v:g}" for k, v in self.mass_scale.items()]
         parts += [f"l({k}) x{v:g}" for k, v in self.length_scale.items()]
+        parts += [f"com({k}) x{v:g}" for k, v in self.com_scale.items()]
+        parts += [f"I({k}) x{v:g}" for k, v in self.inertia_scale.items()]
+        if self.friction is not None:
+            parts.append("+f_v [" + ", ".join(f"{f:.3g}" for f in self.friction) + "] N m s/rad")
         parts += [f"+{p.mass:g} kg on {p.link}" for p in self.payloads]
         if self.mass_ramp:
             r = self.mass_ramp
@@ -327,15 +353,31 @@ class Scenario:
         ``record_end_effector=False`` skips the end-effector paths (NaN in the result), for runs
         whose only use is a joint-error metric.
         """
-        spec = self.controller(controller)
         nominal = self.build_nominal()
-        reference = self.build_reference(nominal)
+        return self.run_on(nominal, self.build_reference(nominal), controller, plant=plant,
+                           duration=duration, progress=progress,
+                           record_end_effector=record_end_effector)
+
+    def run_on(
+        self,
+        nominal: RobotModel,
+        reference: Reference,
+        controller: str,
+        *,
+        plant: PlantSpec | None = None,
+        duration: float | None = None,
+        progress: Callable[[float], None] | None = None,
+        record_end_effector: bool = True,
+    ) -> Result:
+        """:meth:`run` with the nominal model and reference already built (campaigns reuse them)."""
+        spec = self.controller(controller)
         plant_spec = plant or self.plant
         try:
             true_plant = plant_spec.build(nominal)
         except FxtrbfError as error:
             raise self._error(f"plant: {error}") from error
-        samples = reference.tabulate(np.linspace(0.0, duration or self.duration, 101))
+        duration = duration or self.duration
+        samples = reference.tabulate(np.linspace(0.0, duration, 101))
         ctrl = spec.build(nominal, self.dt, operating_points=samples)
         metadata = {
             "scenario": self.name,
@@ -349,7 +391,7 @@ class Scenario:
         }
         return simulate(
             true_plant, ctrl, reference,  # type: ignore[arg-type]  # TimeVaryingMass is a Plant
-            duration=duration or self.duration,
+            duration=duration,
             q0=self.initial_state(reference, nominal.n),
             substeps=self.substeps,
             disturbances=self.disturbances,

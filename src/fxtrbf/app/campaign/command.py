@@ -1,0 +1,61 @@
+"""``fxtrbf campaign``: the command line of :func:`~fxtrbf.app.campaign.run.run_campaign`."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from .load import packaged_campaigns
+
+
+def add_parser(commands) -> None:
+    """Add the ``campaign`` subcommand to the ``fxtrbf`` parser's ``commands``."""
+    camp = commands.add_parser(
+        "campaign", help="Monte-Carlo robustness campaign: controllers on sampled plants",
+        description="Run a campaign file's controllers on sampled plants (paired), store the "
+                    "runs in DIR/campaign.sqlite as they finish, and write DIR/report.md. "
+                    f"Packaged campaigns: {', '.join(packaged_campaigns())}.")
+    camp.add_argument("campaign", nargs="?", help="campaign name or .toml file (omit to list)")
+    camp.add_argument("--out", help="output folder (required to run)")
+    camp.add_argument("--samples", type=int, help="override the file's number of samples")
+    camp.add_argument("--duration", type=float, help="override the scenario's run duration [s]")
+    camp.add_argument("--workers", type=int, default=1,
+                      help="local worker processes (default 1: this process)")
+    camp.add_argument("--scheduler", help="Dask scheduler address tcp://HOST:PORT (needs the "
+                                          "cluster extra: pip install 'fxtrbf[cluster]')")
+    camp.add_argument("--resume", action="store_true", help="go on with the campaign in --out")
+    camp.add_argument("--force", action="store_true", help="replace an earlier output in --out")
+    camp.add_argument("--quiet", action="store_true", help="no progress bar")
+    camp.add_argument("--print", dest="print_file", action="store_true",
+                      help="print the campaign file (to copy and edit) and exit")
+    camp.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run (or list, or print) a campaign; returns the exit status."""
+    from .load import campaign_path
+    from .run import run_campaign
+
+    if args.campaign is None:
+        for name in packaged_campaigns():
+            print(name)
+        print("\nprint one with `fxtrbf campaign NAME --print > my.toml`, edit it, run "
+              "`fxtrbf campaign my.toml --out DIR`")
+        return 0
+    if args.print_file:
+        sys.stdout.write(campaign_path(args.campaign).read_text())
+        return 0
+    if not args.out:
+        print("fxtrbf campaign: error: --out DIR is required (the folder for the database and "
+              "the report)", file=sys.stderr)
+        return 2
+    results = run_campaign(args.campaign, args.out, samples=args.samples, duration=args.duration,
+                           workers=args.workers, scheduler=args.scheduler, resume=args.resume,
+                           force=args.force, progress=not args.quiet)
+    print(f"{len(results.samples)} samples x {len(results.controllers)} controllers; "
+          f"report: {args.out}/report.md")
+    for controller in results.controllers:
+        rate, low, high = results.success_rate(controller)
+        print(f"  {results.label(controller):28s} tracked {100 * rate:5.1f} % "
+              f"(95 % CI {100 * low:.0f}-{100 * high:.0f} %)")
+    return 0
