@@ -335,3 +335,17 @@ def test_plot_and_play_html_write_one_file_atomically(tmp_path, monkeypatch, cap
     assert page.read_text() == "<html>new</html>\n"  # the earlier file, whole
     assert not [n for n in files_in(tmp_path) if is_partial(n)]
     capsys.readouterr()
+
+
+def test_a_plot_beside_a_result_is_replaced_with_its_folder(tmp_path, monkeypatch):
+    from fxtrbf import playback
+
+    out = tmp_path / "runs"
+    command = ["run", "section5", "--controller", "smc", "--duration", "0.2", "--out", str(out)]
+    assert main(command) == 0
+    assert main(["plot", str(out / "section5_smc.npz")]) == 0  # beside the result
+    monkeypatch.setattr(playback, "replay_html", lambda *a, **k: "<html></html>\n")
+    assert main(["play", str(out / "section5_smc.npz"), "--html", str(out / "r" / "replay.html")]) == 0
+    check_complete(out)  # the manifest still holds: it lists what run wrote
+    assert main([*command, "--force"]) == 0  # the plot and the replay are fxtrbf's: replaced too
+    assert files_in(out) == [LEDGER, MANIFEST, "section5_smc.json", "section5_smc.npz"]

@@ -192,11 +192,13 @@ def _plot(args: argparse.Namespace) -> int:
     from .. import plots
     from ..files import atomic_path
     from ..result import Result
+    from .output import claim
 
     result = Result.load(args.result)
     target = Path(args.out) if args.out else Path(args.result).with_suffix(".png")
     if target.exists() and not args.force:
         raise_exists(target)
+    claim(target)  # beside a result saved by run or track: the folder's --force removes it too
     with atomic_path(target) as temporary:  # a kill leaves no truncated PNG
         plots.save(plots.overview(result), temporary)
     print(target)
@@ -211,6 +213,7 @@ def raise_exists(path: Path) -> None:
 def _play(args: argparse.Namespace) -> int:
     from .. import playback, viewer_server
     from ..result import Result
+    from .output import claim
 
     # every check before loading and drawing anything
     playback.check_fps(args.fps, "--fps")
@@ -221,6 +224,7 @@ def _play(args: argparse.Namespace) -> int:
     host = viewer_server.check_host(args.host or viewer_server.LOCALHOST)
     result = Result.load(args.result)
     if args.html:
+        claim(args.html)  # in an output folder of fxtrbf's: its --force removes it too
         path = playback.export_html(result, args.html, fps=args.fps, geometry=args.geometry,
                                     ghost=not args.no_ghost, overwrite=args.force)
         print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB); open it in a browser")
@@ -360,10 +364,6 @@ def build_parser() -> argparse.ArgumentParser:
     scen = commands.add_parser("scenarios", help="list packaged scenario files, or print one")
     scen.add_argument("name", nargs="?", help="print this scenario file")
     scen.set_defaults(func=_scenarios)
-
-    from .campaign.command import add_parser as add_campaign_parser
-
-    add_campaign_parser(commands)
     return parser
 
 

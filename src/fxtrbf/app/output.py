@@ -150,10 +150,7 @@ class OutputFolder:
 
     def adopt(self, name: str) -> None:
         """Record in the ledger a file written in place (a database that commits as it goes)."""
-        written = _read_ledger(self.root)
-        if written is None or name not in written[1]:
-            with open(self.root / LEDGER, "a") as ledger:
-                ledger.write(name + "\n")
+        _enter(self.root, name)
 
     def finish(self, **summary) -> Path:
         """Write ``manifest.json`` (every file with its size and SHA-256): the folder is complete."""
@@ -171,6 +168,21 @@ class OutputFolder:
             **summary, "files": files,
         }
         return self.write_text(MANIFEST, json.dumps(document, indent=2) + "\n")
+
+
+def claim(path: str | Path) -> None:
+    """Enter ``path`` in the ledger of the fxtrbf output folder it lies in, if it lies in one.
+
+    ``fxtrbf plot`` and ``fxtrbf play --html`` write beside a result, often into the folder of
+    the command that saved it: the file is then fxtrbf's there, and a later ``--force`` removes
+    it with the rest (it was drawn from the results it replaces) instead of refusing the folder
+    as holding foreign files. The manifest, already written, does not list it.
+    """
+    target = Path(path).absolute()
+    for root in target.parents:
+        if _read_ledger(root) is not None:
+            _enter(root, target.relative_to(root).as_posix())
+            return
 
 
 def check_complete(path: str | Path) -> dict:
@@ -207,6 +219,14 @@ def _entries(root: Path) -> list[str]:
     if not root.is_dir():
         return []
     return sorted(p.relative_to(root).as_posix() for p in root.rglob("*") if not p.is_dir())
+
+
+def _enter(root: Path, name: str) -> None:
+    """Append ``name`` to the ledger of ``root`` unless it is there."""
+    ledger = _read_ledger(root)
+    if ledger is None or name not in ledger[1]:
+        with open(root / LEDGER, "a") as file:
+            file.write(name + "\n")
 
 
 def _read_ledger(root: Path) -> tuple[str, set[str]] | None:
