@@ -364,6 +364,10 @@ def build_parser() -> argparse.ArgumentParser:
     scen = commands.add_parser("scenarios", help="list packaged scenario files, or print one")
     scen.add_argument("name", nargs="?", help="print this scenario file")
     scen.set_defaults(func=_scenarios)
+
+    from .campaign.command import add_parser as add_campaign_parser
+
+    add_campaign_parser(commands)
     return parser
 
 
