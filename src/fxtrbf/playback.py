@@ -222,20 +222,23 @@ def _reload_stl_with_normals(visualizer, colour) -> None:
 
 def _viewer(host: str = viewer_server.LOCALHOST):
     """A meshcat viewer on a server of our own, listening on ``host`` (:mod:`fxtrbf.viewer_server`)."""
-    import contextlib
-    import io
-
     import meshcat
+    from meshcat.visualizer import ViewerWindow
+
+    class Window(ViewerWindow):
+        """meshcat's window on a server it did not start: one connection, nothing printed."""
+
+        def __init__(self, server: viewer_server.ViewerServer) -> None:
+            self.server_proc = server.process  # what _close stops
+            self.zmq_url, self.web_url = server.zmq_url, server.web_url
+            self.connect_zmq()
 
     server = viewer_server.start(host)
     try:
-        with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its URL; we report it
-            viewer = meshcat.Visualizer(zmq_url=server.zmq_url)
+        return meshcat.Visualizer(window=Window(server))
     except BaseException:
         viewer_server.stop(server.process)
         raise
-    viewer.window.server_proc = server.process  # what _close stops
-    return viewer
 
 
 def _close(viewer) -> None:
