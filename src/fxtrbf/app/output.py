@@ -87,12 +87,15 @@ class OutputFolder:
             return
         if not force:
             state = "complete" if (self.root / MANIFEST).exists() else "unfinished"
-            hint = " or --resume to go on with it" if command == self.command == "campaign" else ""
+            hint = (" or --resume to go on with it"
+                    if command == self.command and command in ("campaign", "tune") else "")
             raise OutputExists(
                 f"{self.root} holds an earlier, {state} fxtrbf {command} output; choose another "
                 f"--out, or pass --force to replace it whole{hint}")
+        nested = {PurePosixPath(n).parent for n in written if PurePosixPath(n).name == LEDGER}
         foreign = [name for name in entries if name not in written and name != LEDGER
-                   and not is_partial(name)]
+                   and not is_partial(name)
+                   and not any(folder in PurePosixPath(name).parents for folder in nested)]
         if foreign:
             raise OutputExists(
                 f"{self.root} holds files fxtrbf did not write ({_some(foreign)}); --force replaces "

@@ -38,7 +38,8 @@ class Chunk:
 _BUILT: dict[str, tuple[RobotModel, Reference]] = {}
 
 
-def _nominal_and_reference(spec: CampaignSpec) -> tuple[RobotModel, Reference]:
+def nominal_and_reference(spec: CampaignSpec) -> tuple[RobotModel, Reference]:
+    """The campaign's nominal model and reference, built once per process."""
     key = fingerprint(spec.source_text)
     if key not in _BUILT:
         if len(_BUILT) > 4:
@@ -66,7 +67,7 @@ def evaluate(spec: CampaignSpec, sample: int, values: Mapping[str, float], contr
     A run that diverges is a row with status ``"diverged"``; any other fxtrbf error during the
     run (a sampled plant the integrator refuses, say) is a ``"failed"`` row with its message.
     """
-    nominal, reference = _nominal_and_reference(spec)
+    nominal, reference = nominal_and_reference(spec)
     scenario = spec.scenario_for(values, sample)
     row: dict[str, Any] = {"sample": sample, "controller": controller}
     started = time.perf_counter()

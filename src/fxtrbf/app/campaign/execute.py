@@ -119,8 +119,8 @@ def _drain(pool: Executor, pending: dict[int, Chunk], on_rows: Callable[[list[di
 class Progress:
     """A one-line progress bar with rate and ETA on stderr (redrawn on a terminal, else every 10 %)."""
 
-    def __init__(self, total: int, enabled: bool, what: str = "runs") -> None:
-        self.total, self.enabled, self.what = total, enabled and total > 0, what
+    def __init__(self, total: int, enabled: bool, what: str = "runs", title: str = "campaign") -> None:
+        self.total, self.enabled, self.what, self.title = total, enabled and total > 0, what, title
         self.done = 0
         self.started = time.perf_counter()
         self._last_decile = -1
@@ -134,7 +134,7 @@ class Progress:
         elapsed = time.perf_counter() - self.started
         rate = self.done / elapsed if elapsed > 0 else 0.0
         eta = (self.total - self.done) / rate if rate > 0 else float("inf")
-        line = (f"campaign: {self.done}/{self.total} {self.what} ({100 * self.done / self.total:.0f} %),"
+        line = (f"{self.title}: {self.done}/{self.total} {self.what} ({100 * self.done / self.total:.0f} %),"
                 f" {rate * 60:.0f}/min, ETA {eta:.0f} s")
         decile = 10 * self.done // self.total
         if self._tty:

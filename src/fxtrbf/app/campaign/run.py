@@ -24,7 +24,7 @@ import numpy as np
 from ... import __version__
 from ...errors import CampaignDatabaseError, FxtrbfError, InvalidParameter, InvalidScenario
 from ..output import OutputFolder
-from .evaluate import Chunk
+from .evaluate import Chunk, nominal_and_reference
 from .execute import Progress, cluster_executor, run_chunks
 from .load import load_campaign
 from .report import write_report
@@ -117,8 +117,7 @@ def preflight(spec: CampaignSpec) -> None:
             the reference leaves the model's limits; the message names the controller.
     """
     sc = spec.scenario
-    nominal = sc.build_nominal()
-    reference = sc.build_reference(nominal)
+    nominal, reference = nominal_and_reference(spec)
     times = np.linspace(0.0, sc.duration, 101)
     table = reference.tabulate(times)
     for name in spec.controllers:
