@@ -368,6 +368,9 @@ def build_parser() -> argparse.ArgumentParser:
     from .campaign.command import add_parser as add_campaign_parser
 
     add_campaign_parser(commands)
+    from .tune.command import add_parser as add_tune_parser
+
+    add_tune_parser(commands)
     return parser
 
 

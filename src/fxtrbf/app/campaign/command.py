@@ -19,6 +19,7 @@ def add_parser(commands) -> None:
     camp.add_argument("--out", help="output folder (required to run)")
     camp.add_argument("--samples", type=int, help="override the file's number of samples")
     camp.add_argument("--duration", type=float, help="override the scenario's run duration [s]")
+    camp.add_argument("--dt", type=float, help="override the control period [s]")
     camp.add_argument("--workers", type=int, default=1,
                       help="local worker processes (default 1: this process)")
     camp.add_argument("--scheduler", help="Dask scheduler address tcp://HOST:PORT (needs the "
@@ -49,7 +50,10 @@ def run(args: argparse.Namespace) -> int:
         print("fxtrbf campaign: error: --out DIR is required (the folder for the database and "
               "the report)", file=sys.stderr)
         return 2
-    results = run_campaign(args.campaign, args.out, samples=args.samples, duration=args.duration,
+    from .load import load_campaign
+
+    spec = load_campaign(args.campaign, samples=args.samples, duration=args.duration, dt=args.dt)
+    results = run_campaign(spec, args.out,
                            workers=args.workers, scheduler=args.scheduler, resume=args.resume,
                            force=args.force, progress=not args.quiet)
     print(f"{len(results.samples)} samples x {len(results.controllers)} controllers; "

@@ -22,6 +22,7 @@ else:  # pragma: no cover
 
 from ...errors import FxtrbfError, InvalidScenario
 from ...model import RobotModel
+from ...sensing import SensorModel
 from ..scenario import load_scenario, scenario_path
 from ..scenario.load import file_name_part
 from ..scenario.reader import TableReader
@@ -51,13 +52,14 @@ def campaign_path(name_or_path: str | Path) -> Path:
 
 
 def load_campaign(name_or_path: str | Path, *, samples: int | None = None,
-                  duration: float | None = None) -> CampaignSpec:
+                  duration: float | None = None, dt: float | None = None) -> CampaignSpec:
     """Read and check a campaign file.
 
     Args:
         name_or_path: A packaged campaign name or a ``.toml`` file.
         samples: Override the file's number of samples.
         duration: Override the scenario's run duration [s] (short test campaigns).
+        dt: Override the control period [s] (the file's ``dt``, else the scenario's).
 
     Raises:
         InvalidScenario: The file or its scenario is missing or invalid; the message names the
@@ -104,6 +106,16 @@ def load_campaign(name_or_path: str | Path, *, samples: int | None = None,
     worst = top.integer("worst", 2, low=0, high=100)
     if duration is not None:
         scenario = _with_duration(top, scenario, duration)
+    period = top.number("dt", None, low=0.0, strict_low=True, high=0.1)
+    if dt is not None:
+        if isinstance(dt, bool) or not (isinstance(dt, (int, float)) and 0 < dt <= 0.1):
+            raise top.error("dt", f"--dt must be a control period in (0, 0.1] s, got {dt!r}")
+        period = float(dt)
+    if period is not None:
+        scenario = dataclasses.replace(scenario, dt=period)
+    if top.has("sensing"):  # the base sensor model of every sample (the scenario's is replaced)
+        scenario = dataclasses.replace(scenario, noise=None,
+                                       sensing=top.dataclass("sensing", SensorModel))
 
     nominal = scenario.build_nominal()
     payload = top.table("payload")
@@ -134,7 +146,7 @@ def load_campaign(name_or_path: str | Path, *, samples: int | None = None,
         except FxtrbfError as error:
             raise payload.error("link", str(error)) from error
     top.done()
-    overrides = {"samples": count, "duration": duration}
+    overrides = {"samples": count, "duration": duration, "dt": dt}
     return CampaignSpec(
         name=name, description=description, path=file, scenario=scenario,
         controllers=tuple(controllers), uncertainties=tuple(uncertainties), samples=count,
@@ -142,6 +154,9 @@ def load_campaign(name_or_path: str | Path, *, samples: int | None = None,
         payload_com=(com[0], com[1], com[2]), disturbance_frequency=frequency,
         success_rmse=success_rmse, settling_band=band, chunk=chunk, worst=worst,
         joint_names=tuple(nominal.joint_names),
+        options=tuple(option for key, value in {"samples": samples, "duration": duration,
+                                                 "dt": dt}.items() if value is not None
+                      for option in (f"--{key}", f"{value:g}")),
         source_text=f"{text}\n--- scenario ---\n{scenario_text}\n--- overrides ---\n"
                     f"{json.dumps(overrides, sort_keys=True)}",
     )

@@ -103,7 +103,7 @@ def run_campaign(
         run_chunks(chunks, commit, workers=workers, executor=executor)
         results = results_from_store(store, spec.name)
     if report:
-        write_report(results, folder, spec, _command(spec, out, samples, duration))
+        write_report(results, folder, spec, _command(spec, out))
     runs = sum(int(np.sum(results.complete(c))) for c in results.controllers)
     folder.finish(campaign=spec.name, samples=len(results.samples), runs=runs)
     return results
@@ -179,11 +179,6 @@ def _open_store(folder: OutputFolder, spec: CampaignSpec) -> CampaignStore:
                                 __version__, settings)
 
 
-def _command(spec: CampaignSpec, out: str | Path, samples: int | None,
-             duration: float | None) -> str:
-    parts = ["fxtrbf", "campaign", spec.path or spec.name, "--out", str(out)]
-    if samples is not None:
-        parts += ["--samples", str(samples)]
-    if duration is not None:
-        parts += ["--duration", f"{duration:g}"]
-    return shlex.join(parts)
+def _command(spec: CampaignSpec, out: str | Path) -> str:
+    return shlex.join(["fxtrbf", "campaign", spec.path or spec.name, "--out", str(out),
+                       *spec.options])

@@ -116,6 +116,8 @@ class CampaignSpec:
         chunk: Samples per unit of work sent to a worker.
         worst: Worst samples per controller re-run and saved as full results.
         joint_names: The nominal robot's joints, in the order of q (per-joint columns).
+        options: The command-line overrides this spec was loaded with (``--samples 8``, ...),
+            for the report's reproduce command.
         source_text: The file's text and its scenario's (what a resumed run must match).
     """
 
@@ -137,6 +139,7 @@ class CampaignSpec:
     chunk: int = 2
     worst: int = 2
     joint_names: tuple[str, ...] = ()
+    options: tuple[str, ...] = ()
     source_text: str = ""
 
     @property

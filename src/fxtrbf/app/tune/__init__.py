@@ -1,0 +1,14 @@
+"""Gain tuning with optuna on robust objectives over sampled plants (``fxtrbf tune``).
+
+A study (:func:`load_study`) tunes one controller of a campaign's scenario on training plants
+drawn as in the campaign, scores each trial by a quantile of its cost over the plants, prunes
+infeasible trials with their reason, and validates the best gains on held-out plants
+(:func:`run_tuning`). See ``docs/tuning.md``.
+"""
+
+from .run import run_tuning
+from .space import DEFAULT_RANGES, GainRange, SearchSpace
+from .spec import TuneSpec, load_study, packaged_studies
+
+__all__ = ["DEFAULT_RANGES", "GainRange", "SearchSpace", "TuneSpec", "load_study",
+           "packaged_studies", "run_tuning"]

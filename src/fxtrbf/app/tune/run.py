@@ -1,0 +1,97 @@
+"""Running a tuning study end to end: check, search, write the gains, validate on held-out plants.
+
+:func:`run_tuning` is ``fxtrbf tune`` in Python. The study is checked (file, space, every bound
+of the space builds a controller) before any run; ``out`` is prepared like a campaign's (new,
+``resume`` of the same study, or ``force``); the trials run (:mod:`fxtrbf.app.tune.study`);
+then the best gains are written as TOML, the held-out campaign runs in ``out/validation``, the
+report is written, and ``manifest.json`` last.
+"""
+
+from __future__ import annotations
+
+import shlex
+import time
+from concurrent.futures import Executor
+from pathlib import Path
+
+from ...errors import InvalidParameter
+from ..campaign.run import MAX_WORKERS, preflight
+from ..output import OutputFolder
+from .output import (
+    render,
+    run_validation,
+    tuned_controller,
+    write_figures,
+    write_gain_files,
+    write_trials,
+)
+from .spec import TuneSpec, load_study
+from .study import STUDY_FILE, best_values, optuna_study, run_study
+
+
+def run_tuning(
+    study_file: str | Path | TuneSpec,
+    out: str | Path,
+    *,
+    trials: int | None = None,
+    duration: float | None = None,
+    workers: int = 1,
+    scheduler: str | None = None,
+    executor: Executor | None = None,
+    resume: bool = False,
+    force: bool = False,
+    progress: bool = False,
+    validate: bool = True,
+):
+    """Run a tuning study into ``out``; returns ``(study, tuned_controller_spec, validation)``.
+
+    Args:
+        study_file: A packaged study name, a tuning file, or a :class:`TuneSpec`.
+        out: Output folder.
+        trials: Override the file's number of trials.
+        duration: Override the scenario's run duration [s].
+        workers: Local worker processes (1: this process).
+        scheduler: Dask scheduler address (``tcp://HOST:PORT``).
+        executor: Any ``concurrent.futures`` executor.
+        resume: Go on with the study in ``out``.
+        force: Replace an earlier output in ``out`` whole.
+        progress: Progress bar with ETA on stderr.
+        validate: Run the held-out validation campaign (False: skip it).
+
+    Raises:
+        InvalidScenario: A bad tuning, campaign or scenario file.
+        InvalidParameter: Bad options, or no trial finished on every training plant.
+        CampaignDatabaseError: ``resume`` on another study's database.
+    """
+    if isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= MAX_WORKERS:
+        raise InvalidParameter(f"workers must be an integer in [1, {MAX_WORKERS}], got {workers!r}")
+    if resume and force:
+        raise InvalidParameter("give --resume (go on) or --force (start again), not both")
+    if not isinstance(study_file, TuneSpec):
+        spec = load_study(study_file, trials=trials, duration=duration)
+    elif trials is not None or duration is not None:
+        raise InvalidParameter("trials= and duration= apply to a tuning file; change a TuneSpec "
+                               "with dataclasses.replace")
+    else:
+        spec = study_file
+    preflight(spec.training)
+    started = time.perf_counter()
+    if resume and (Path(out) / STUDY_FILE).exists():
+        optuna_study(spec, Path(out) / STUDY_FILE)  # refuses another study's file before any change
+    folder = OutputFolder(out, "tune", force=force, resume=resume)
+    folder.adopt(STUDY_FILE)
+    study = run_study(spec, folder.path(STUDY_FILE), workers=workers, scheduler=scheduler,
+                      executor=executor, progress=progress)
+    tuned = tuned_controller(spec, best_values(study, spec))
+    write_gain_files(folder, spec, tuned)
+    write_trials(folder, study, spec)
+    write_figures(folder, study, spec)
+    validation = None
+    if validate:
+        validation = run_validation(folder, spec, tuned, workers=workers, executor=executor,
+                                    resume=resume, progress=progress)
+    command = shlex.join(["fxtrbf", "tune", spec.path, "--out", str(out), *spec.options])
+    folder.write_text("report.md", render(spec, study, tuned, validation, command,
+                                          time.perf_counter() - started))
+    folder.finish(study=spec.name, trials=len(study.trials))
+    return study, tuned, validation

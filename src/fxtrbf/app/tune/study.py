@@ -1,0 +1,310 @@
+"""Running a gain-tuning study with optuna: trials on training plants, robust cost, pruning.
+
+The driver asks optuna for a trial, builds its controller (the controller's own period check
+may refuse it: pruned at once, with the reason), and sends one task per training sample to the
+same executors as campaigns (this process, a local pool, a Dask cluster). As a trial's samples
+come back it is
+
+- **pruned** when a run diverged or failed, when its saturated fraction passes
+  ``max_saturation``, or when optuna's median pruner finds its running cost worse than the
+  median of earlier trials at the same step (each reason kept in the trial's ``prune_reason``);
+- **told** its robust statistic (the ``quantile`` of the per-sample cost) when all are done.
+
+Trial 0 runs the scenario's own gains: its per-sample medians normalise the cost's metrics.
+The study lives in ``DIR/study.sqlite`` (optuna's RDB storage): a killed driver loses only the
+trials in flight, which a resumed study runs again with the same gains.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import math
+from collections import deque
+from collections.abc import Callable
+from concurrent.futures import FIRST_COMPLETED, Executor, Future, wait
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ...errors import CampaignDatabaseError, FxtrbfError, InvalidParameter
+from ..campaign.evaluate import Chunk, nominal_and_reference, run_chunk
+from ..campaign.execute import CampaignInterrupted, Progress, cluster_executor, local_pool
+from ..campaign.sampling import draw_samples
+from ..campaign.store import fingerprint
+from .spec import TuneSpec
+
+STUDY_FILE = "study.sqlite"
+
+
+class _Deferred(Executor):
+    """This process as an executor (``workers = 1``), running a task when the driver asks.
+
+    Tasks run one by one in :meth:`run_next`, so the runs left of a pruned trial never run.
+    """
+
+    def __init__(self) -> None:
+        self._queue: deque[tuple[Future, Callable, tuple]] = deque()
+
+    def submit(self, fn, /, *args, **kwargs):  # type: ignore[override]
+        future: Future = Future()
+        self._queue.append((future, fn, args))
+        return future
+
+    def run_next(self) -> None:
+        """Run the oldest task not cancelled."""
+        while self._queue:
+            future, fn, args = self._queue.popleft()
+            if future.set_running_or_notify_cancel():
+                try:
+                    future.set_result(fn(*args))
+                except Exception as error:  # noqa: BLE001 - handed over through the future
+                    future.set_exception(error)
+                return
+
+
+@dataclasses.dataclass
+class _Active:
+    """A trial in flight: its optuna trial, its futures and the rows back so far."""
+
+    trial: Any
+    futures: dict[Future, int]
+    rows: dict[int, dict] = dataclasses.field(default_factory=dict)
+
+
+def optuna_study(spec: TuneSpec, storage_path: Path):
+    """Create or load the optuna study in ``storage_path`` (refusing another study's file)."""
+    import optuna
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    if spec.sampler == "cmaes":
+        sampler: Any = optuna.samplers.CmaEsSampler(seed=spec.seed, warn_independent_sampling=False)
+    elif spec.sampler == "random":
+        sampler = optuna.samplers.RandomSampler(seed=spec.seed)
+    else:
+        sampler = optuna.samplers.TPESampler(seed=spec.seed, multivariate=True)
+    pruner = optuna.pruners.MedianPruner(n_startup_trials=5, n_warmup_steps=2)
+    directions = ["minimize"] if spec.mode == "single" else ["minimize", "minimize"]
+    existed = storage_path.exists()
+    try:
+        study = optuna.create_study(
+            storage=f"sqlite:///{storage_path}", study_name=spec.name, load_if_exists=True,
+            sampler=sampler, pruner=pruner if spec.mode == "single" else optuna.pruners.NopPruner(),
+            directions=directions)
+    except Exception as error:  # sqlalchemy/optuna raise their own types for a foreign file
+        raise CampaignDatabaseError(f"{storage_path} is not an optuna study of fxtrbf ({error}); "
+                                    "start again with --force or choose another --out") from error
+    stamp = fingerprint(spec.source_text)
+    if existed and study.user_attrs.get("fingerprint") not in (None, stamp):
+        raise CampaignDatabaseError(
+            f"{storage_path} holds a study of another tuning file (or another --duration); "
+            "resume with the same file and options, --force to start again, or another --out")
+    if not existed:
+        study.set_user_attr("fingerprint", stamp)
+        study.set_user_attr("space", [r.name for r in spec.space.searched])
+    return study
+
+
+def run_study(spec: TuneSpec, storage_path: Path, *, workers: int = 1,
+              scheduler: str | None = None, executor: Executor | None = None,
+              progress: bool = False, log: Callable[[str], None] | None = None):
+    """Run the study's missing trials; returns the optuna study.
+
+    Raises:
+        CampaignInterrupted: Ctrl-C or workers that kept dying (the finished trials are kept).
+    """
+    import optuna
+
+    study = optuna_study(spec, storage_path)
+    _requeue_interrupted(study)
+    samples = draw_samples(spec.training)
+    work = [(i, dict(zip(spec.training.columns, map(float, row)))) for i, row in enumerate(samples)]
+    finished = [t for t in study.trials if t.state in (optuna.trial.TrialState.COMPLETE,
+                                                          optuna.trial.TrialState.PRUNED)]
+    if not finished:
+        study.enqueue_trial(spec.space.defaults(), user_attrs={"defaults": True})
+    left = spec.trials - len(finished)
+    bar = Progress(max(left, 0), progress, what="trials", title=f"tune {spec.name}")
+    with contextlib.ExitStack() as stack:
+        if executor is None:
+            if scheduler is not None:
+                executor = stack.enter_context(cluster_executor(scheduler))
+            elif workers > 1:
+                executor = stack.enter_context(local_pool(workers))
+            else:
+                executor = _Deferred()
+        in_flight = workers if scheduler is None else max(workers, 2)
+        active: list[_Active] = []
+        asked = 0
+        try:
+            while asked < left or active:
+                while asked < left and len(active) < in_flight:
+                    asked += 1
+                    started = _start(study, spec, executor, work)
+                    if started is None:
+                        bar.advance(1)
+                    else:
+                        active.append(started)
+                if not active:
+                    continue
+                if isinstance(executor, _Deferred):
+                    executor.run_next()
+                futures = [f for a in active for f in a.futures]
+                done, _ = wait(futures, return_when=FIRST_COMPLETED)
+                for a in list(active):
+                    if _collect(study, spec, a, done):
+                        active.remove(a)
+                        bar.advance(1)
+        except KeyboardInterrupt:
+            raise CampaignInterrupted("interrupted: the finished trials are kept in the study; run "
+                                      "the same command with --resume to go on") from None
+        finally:
+            for a in active:
+                for future in a.futures:
+                    future.cancel()
+    if log:
+        log(f"{len(study.trials)} trials")
+    del optuna
+    return study
+
+
+def _requeue_interrupted(study) -> None:
+    """Trials left RUNNING by a killed driver: failed, and their gains queued to run again."""
+    import optuna
+
+    for trial in study.trials:
+        if trial.state == optuna.trial.TrialState.RUNNING:
+            study.tell(trial.number, state=optuna.trial.TrialState.FAIL)
+            study.enqueue_trial(trial.params, user_attrs=dict(trial.user_attrs))
+
+
+def _start(study, spec: TuneSpec, executor: Executor, work) -> _Active | None:
+    """Ask for a trial and submit its runs; None when it was pruned before any run."""
+    import optuna
+
+    trial = study.ask()
+    values = {}
+    for r in spec.space.searched:
+        values[r.name] = trial.suggest_float(r.name, r.low, r.high, log=r.log)
+    try:
+        controller = spec.space.controller(values)
+        _check_builds(spec, controller)
+    except FxtrbfError as error:
+        trial.set_user_attr("prune_reason", f"refused before running: {error}")
+        study.tell(trial, state=optuna.trial.TrialState.PRUNED)
+        return None
+    scenario = dataclasses.replace(
+        spec.training.scenario,
+        controllers=tuple(controller if c.name == spec.controller else c
+                          for c in spec.training.scenario.controllers))
+    campaign = dataclasses.replace(spec.training, scenario=scenario)
+    futures = {executor.submit(run_chunk, Chunk(campaign, ((i, v, (spec.controller,)),))): i
+               for i, v in work}
+    return _Active(trial, futures)
+
+
+def _check_builds(spec: TuneSpec, controller) -> None:
+    """Build the trial's controller on the nominal model (its own period check runs here)."""
+    sc = spec.training.scenario
+    nominal, reference = nominal_and_reference(spec.training)
+    table = reference.tabulate(np.linspace(0.0, sc.duration, 101))
+    controller.build(nominal, sc.dt, operating_points=table)
+
+
+def _collect(study, spec: TuneSpec, active: _Active, done) -> bool:
+    """Take the finished runs of one trial; True when the trial is over (told or pruned)."""
+    import optuna
+
+    for future in [f for f in active.futures if f in done and active.futures[f] not in active.rows]:
+        try:
+            row = future.result()[0]
+        except Exception as error:  # noqa: BLE001 - a lost worker's task: the trial fails
+            _prune(study, active, f"a run raised {type(error).__name__}: {error}",
+                   optuna.trial.TrialState.FAIL)
+            return True
+        active.rows[active.futures[future]] = row
+        if row["status"] != "finished":
+            _prune(study, active, f"{row['status']} on training sample {row['sample']}: "
+                                  f"{row.get('message') or ''}".strip())
+            return True
+        if row["saturated_fraction"] > spec.max_saturation:
+            _prune(study, active, f"saturated {100 * row['saturated_fraction']:.1f} % of the time on "
+                                  f"sample {row['sample']} (max_saturation = {spec.max_saturation:g})")
+            return True
+        if spec.mode == "single" and active.trial.number > 0 and len(active.rows) < len(active.futures):
+            step = len(active.rows)
+            active.trial.report(_statistic(study, spec, list(active.rows.values()))[0], step)
+            if active.trial.should_prune():
+                _prune(study, active, f"pruned by the median rule after {step} of "
+                                      f"{len(active.futures)} samples")
+                return True
+    if len(active.rows) < len(active.futures):
+        return False
+    rows = list(active.rows.values())
+    if active.trial.number == 0 or active.trial.user_attrs.get("defaults"):
+        _store_references(study, rows)
+    values = _statistic(study, spec, rows)
+    for name in ("rmse", "tv_rate", "rms_torque", "max_error"):
+        active.trial.set_user_attr(f"p{round(100 * spec.quantile)}_{name}",
+                                   float(np.quantile([r[name] for r in rows], spec.quantile)))
+    study.tell(active.trial, values if spec.mode == "pareto" else values[0])
+    return True
+
+
+def _prune(study, active: _Active, reason: str, state=None) -> None:
+    import optuna
+
+    for future in active.futures:
+        future.cancel()
+    active.trial.set_user_attr("prune_reason", reason)
+    study.tell(active.trial, state=state or optuna.trial.TrialState.PRUNED)
+
+
+def _store_references(study, rows: list[dict]) -> None:
+    references = {m: float(np.median([r[m] for r in rows])) for m in ("rmse", "max_error",
+                                                                     "rms_torque", "tv_rate")}
+    study.set_user_attr("references", references)
+
+
+def _statistic(study, spec: TuneSpec, rows: list[dict]) -> list[float]:
+    """The trial's objective(s): the ``quantile`` of the normalised per-sample cost."""
+    references = study.user_attrs.get("references") or {}
+
+    def scale(metric: str) -> float:
+        value = references.get(metric, 0.0)
+        if metric == "rmse" and not value > 0:
+            return spec.training.success_rmse
+        return value if value > 0 else 1.0
+
+    if spec.mode == "pareto":
+        return [float(np.quantile([r["rmse"] / scale("rmse") for r in rows], spec.quantile)),
+                float(np.quantile([r["tv_rate"] / scale("tv_rate") for r in rows], spec.quantile))]
+    costs = [sum(w * r[m] / scale(m) for m, w in spec.weights) for r in rows]
+    return [float(np.quantile(costs, spec.quantile))]
+
+
+def best_values(study, spec: TuneSpec) -> dict[str, float]:
+    """The best trial's searched values (Pareto mode: the front's most accurate trial).
+
+    Raises:
+        InvalidParameter: No trial finished (every one was pruned); the message lists reasons.
+    """
+    import optuna
+
+    complete = [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
+    if not complete:
+        reasons = sorted({str(t.user_attrs.get("prune_reason", t.state.name)) for t in study.trials})
+        raise InvalidParameter("no trial finished on every training sample; reasons: "
+                               + "; ".join(reasons[:5]) + ". Widen the space or shorten dt")
+    if spec.mode == "pareto":
+        best = min(study.best_trials, key=lambda t: t.values[0])
+    else:
+        best = study.best_trial
+    return {name: float(value) for name, value in best.params.items()}
+
+
+def trial_value(trial) -> float:
+    """A trial's (first) objective, or NaN."""
+    values = trial.values
+    return float(values[0]) if values else math.nan

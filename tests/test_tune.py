@@ -1,0 +1,173 @@
+"""Gain tuning: a tiny study that resumes, prunes for its reasons, and writes gains that run."""
+
+import sqlite3
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("optuna")
+
+from fxtrbf.app.campaign import load_campaign, run_campaign  # noqa: E402
+from fxtrbf.app.output import check_complete  # noqa: E402
+from fxtrbf.app.scenario import load_scenario  # noqa: E402
+from fxtrbf.app.tune import SearchSpace, load_study, run_tuning  # noqa: E402
+from fxtrbf.errors import CampaignDatabaseError, InvalidParameter, InvalidScenario  # noqa: E402
+
+CAMPAIGN = """
+name = "tiny"
+scenario = "section5"
+controllers = ["fxtsmc_rbf_residual", "fxtsmc"]
+samples = 2
+seed = 3
+worst = 0
+
+[[uncertainty]]
+parameter = "mass_scale"
+link = "link2"
+distribution = "uniform"
+low = 0.8
+high = 1.2
+"""
+
+STUDY = """
+name = "tiny_tune"
+campaign = "campaign.toml"
+controller = "fxtsmc_rbf_residual"
+compare = ["fxtsmc"]
+trials = {trials}
+training_samples = 2
+validation_samples = 2
+sampler = "random"
+seed = 4
+{extra}
+[cost]
+rmse = 1.0
+tv_rate = 0.1
+"""
+
+
+def write_study(folder: Path, trials=4, extra="") -> Path:
+    (folder / "campaign.toml").write_text(CAMPAIGN)
+    path = folder / "study.toml"
+    path.write_text(STUDY.format(trials=trials, extra=extra))
+    return path
+
+
+def test_a_tiny_study_tunes_writes_gains_that_load_and_run_and_validates(tmp_path):
+    path = write_study(tmp_path)
+    out = tmp_path / "out"
+    study, tuned, validation = run_tuning(path, out, duration=1.0)
+    assert len(study.trials) == 4
+    assert study.trials[0].params == load_study(path).space.defaults()  # trial 0: the defaults
+    complete = [t for t in study.trials if t.state.name == "COMPLETE"]
+    assert study.best_trial.value == min(t.value for t in complete)
+    check_complete(out)
+    # the written scenario holds the tuned controller, and `run` / `campaign` accept it unchanged
+    scenario = load_scenario(out / "tuned_scenario.toml")
+    written = scenario.controller("fxtsmc_rbf_residual_tuned")
+    assert written.gains == tuned.gains and written.rbf == tuned.rbf
+    result = scenario.run("fxtsmc_rbf_residual_tuned", duration=0.5)
+    assert np.all(np.isfinite(result.tau))
+    campaign = load_campaign(out / "tuned_campaign.toml", duration=0.5)
+    assert campaign.controllers == ("fxtsmc_rbf_residual_tuned", "fxtsmc_rbf_residual", "fxtsmc")
+    assert campaign.seed != load_study(path).training.seed
+    assert validation.controllers == list(campaign.controllers)
+    assert set(validation.status["fxtsmc_rbf_residual_tuned"]) == {"finished"}
+    report = (out / "report.md").read_text()
+    assert "## Best gains" in report and "Held-out validation" in report
+
+
+def test_pruned_trials_say_why(tmp_path):
+    # adaptation gains far above what a 1 ms loop allows: refused by the controller's own check
+    extra = "[space.'rbf.adaptation_gain']\nlow = 50.0\nhigh = 100.0\n"
+    path = write_study(tmp_path, trials=3, extra=extra)
+    with pytest.raises(InvalidParameter, match="no trial finished.*too large for a 1 ms period"):
+        run_tuning(path, tmp_path / "out", duration=0.5)
+    # on plants with a huge disturbance every trial diverges: pruned, naming the sample
+    path = write_study(tmp_path, trials=2)
+    (tmp_path / "campaign.toml").write_text(
+        CAMPAIGN + '\n[[uncertainty]]\nparameter = "disturbance_amplitude"\njoint = "joint1"\n'
+                   'distribution = "uniform"\nlow = 4000.0\nhigh = 5000.0\n')
+    with pytest.raises(InvalidParameter, match="diverged on training sample [01]"):
+        run_tuning(path, tmp_path / "out2", duration=0.5, validate=False)
+
+
+def test_a_study_resumes_and_refuses_another_study(tmp_path):
+    path = write_study(tmp_path, trials=2)
+    out = tmp_path / "out"
+    run_tuning(path, out, duration=0.5, validate=False)
+    # a driver killed mid-trial leaves a RUNNING trial: the resumed study runs its gains again
+    import optuna
+
+    study = optuna.load_study(study_name="tiny_tune", storage=f"sqlite:///{out / 'study.sqlite'}")
+    left = study.ask()
+    params = {r.name: left.suggest_float(r.name, r.low, r.high, log=r.log)
+              for r in load_study(path).space.searched}
+    (out / "manifest.json").unlink()
+    path.write_text(STUDY.format(trials=2, extra=""))  # same file
+    with pytest.raises(CampaignDatabaseError, match="another tuning file"):
+        run_tuning(path, out, duration=0.4, resume=True, validate=False)
+    study, _, _ = run_tuning(path, out, trials=3, duration=0.5, resume=True, validate=False)
+    states = [t.state.name for t in study.trials]
+    assert states.count("FAIL") == 1 and "RUNNING" not in states
+    assert study.trials[-1].params == pytest.approx(params)
+    with sqlite3.connect(out / "study.sqlite") as db:
+        assert db.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
+    check_complete(out)
+
+
+@pytest.mark.parametrize("space, match", [
+    ("[space.k1]\nlow = 2.0\nhigh = 1.0\n", "low < high"),
+    ("[space.k1]\nlow = -1.0\nhigh = 1.0\n", "log scale"),
+    ("[space.gamma]\nlow = 1.0\nhigh = 2.0\n", "no tunable gain 'gamma'"),
+    ("[space.v2]\nlow = 0.5\nhigh = 1.5\nlog = false\n", "v2"),
+    ("[space.k1]\nstep = 1.0\n", "step: unknown key; valid keys here: fixed, high, log, low"),
+    ("[space.'rbf.sigma']\nlow = 0.1\nhigh = 1.0\n", "leakage"),
+])
+def test_bad_spaces_are_refused_naming_the_gain(tmp_path, space, match):
+    path = write_study(tmp_path, extra=space)
+    with pytest.raises(InvalidScenario, match=match):
+        load_study(path)
+
+
+@pytest.mark.parametrize("line, match", [
+    ('controller = "ctc"', "not a controller"),
+    ('compare = ["fxtsmc_rbf_residual"]', "another controller"),
+    ("quantile = 1.5", "quantile"),
+    ('sampler = "grid"', "sampler"),
+    ("validation_seed = 5\ntraining_seed = 5", "must differ"),
+])
+def test_bad_study_files_name_the_key(tmp_path, line, match):
+    path = write_study(tmp_path)
+    text = path.read_text()
+    key = line.split(" = ")[0]
+    text = "\n".join(ln for ln in text.splitlines() if not ln.startswith(key + " "))
+    path.write_text(line + "\n" + text)
+    with pytest.raises(InvalidScenario, match=match):
+        load_study(path)
+
+
+def test_every_gain_fixed_is_refused(tmp_path):
+    spec = load_scenario("section5").controller("fxtsmc")
+    changes = {name: {"fixed": 1.0} for name in ("c1", "c2", "k1", "k2", "k3", "v1", "v2",
+                                                 "delta", "mu", "boundary_layer")}
+    changes.update(v1={"fixed": 1.5}, v2={"fixed": 0.5}, delta={"fixed": 1.5}, mu={"fixed": 0.1})
+    assert SearchSpace.default(spec, changes).searched == ()
+
+
+def test_the_defaults_reproduce_the_scenarios_gains():
+    spec = load_scenario("section5").controller("fxtsmc_rbf_residual")
+    space = SearchSpace.default(spec)
+    again = space.controller(space.defaults())
+    assert again.gains == spec.gains and again.rbf == spec.rbf
+
+
+def test_a_campaign_spec_validation_runs_the_tuned_gains(tmp_path):
+    # run_campaign accepts the written campaign file as it is
+    path = write_study(tmp_path, trials=1)
+    out = tmp_path / "out"
+    run_tuning(path, out, duration=0.5, validate=False)
+    results = run_campaign(out / "tuned_campaign.toml", tmp_path / "camp", duration=0.5,
+                           samples=1, report=False)
+    assert results.status["fxtsmc_rbf_residual_tuned"][0] == "finished"
