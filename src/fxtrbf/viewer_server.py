@@ -21,7 +21,8 @@ or SIGKILL to the parent leaves it running. :func:`start` runs the same server
   the interpreter exits is stopped too (:mod:`atexit`). A SIGTERM handler is the application's
   choice (``fxtrbf play`` installs one); a library does not take signals over.
 
-Run as ``python -m fxtrbf.viewer_server --host HOST --parent PID``, it prints
+Run as ``python -m fxtrbf.viewer_server --host HOST --parent PID`` (:func:`start` runs the same
+``main`` through ``python -c``), it prints
 ``zmq_url=...`` and ``web_url=...`` (or ``error=...``) on stdout and serves until its parent goes.
 """
 
@@ -104,13 +105,13 @@ def start(host: str = LOCALHOST, *, timeout: float = START_TIMEOUT) -> ViewerSer
         warnings.warn(f"the viewer listens on {host}: anyone who can reach this machine there can "
                       "watch the scene (the default, 127.0.0.1, serves this machine only)",
                       stacklevel=2)
+    # this fxtrbf, found last (it shadows nothing), even if it is not installed
     package_root = str(Path(__file__).resolve().parents[1])
-    env = dict(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join(p for p in (package_root, env.get("PYTHONPATH")) if p)
+    launch = (f"import sys; sys.path.append({package_root!r}); "
+              "from fxtrbf.viewer_server import main; main()")
     process = subprocess.Popen(
-        [sys.executable, "-u", "-m", "fxtrbf.viewer_server", "--host", host,
-         "--parent", str(os.getpid())],
-        stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
+        [sys.executable, "-u", "-c", launch, "--host", host, "--parent", str(os.getpid())],
+        stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     _RUNNING.add(process)
     try:
         lines = _report(process, timeout)
