@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import html
 import math
+import numbers
 import re
 import time
 from collections.abc import Callable
@@ -77,7 +78,7 @@ def check_fps(fps: float, option: str = "fps") -> float:
     Raises:
         InvalidParameter: ``fps`` is not a number in that range.
     """
-    if isinstance(fps, bool) or not isinstance(fps, (int, float)) or not MIN_FPS <= fps <= MAX_FPS:
+    if isinstance(fps, bool) or not isinstance(fps, numbers.Real) or not MIN_FPS <= fps <= MAX_FPS:
         raise InvalidParameter(f"{option} must lie in [{MIN_FPS:g}, {MAX_FPS:g}] frames per simulated "
                                f"second, got {fps!r}")
     return float(fps)
