@@ -171,3 +171,14 @@ def test_a_campaign_spec_validation_runs_the_tuned_gains(tmp_path):
     results = run_campaign(out / "tuned_campaign.toml", tmp_path / "camp", duration=0.5,
                            samples=1, report=False)
     assert results.status["fxtsmc_rbf_residual_tuned"][0] == "finished"
+
+
+def test_the_packaged_studies_load():
+    from fxtrbf.app.tune import packaged_studies
+
+    assert set(packaged_studies()) >= {"section5_tune", "ur5_sensing_tune", "panda_sensing_tune"}
+    for name in packaged_studies():
+        spec = load_study(name, trials=3, dt=0.004)
+        assert spec.trials == 3 and spec.training.scenario.dt == 0.004
+        assert spec.training.seed != spec.validation.seed
+        assert spec.space.searched
