@@ -196,7 +196,8 @@ def result_paths(path: str | Path) -> tuple[Path, Path]:
     """The ``.npz`` and ``.json`` files of a result saved under ``path`` (with or without suffix)."""
     path = Path(path)
     stem = path.with_suffix("") if path.suffix in (".npz", ".json") else path
-    return stem.with_suffix(".npz"), stem.with_suffix(".json")
+    # appended, not with_suffix: a name with a dot of its own (gain_1.5) keeps it
+    return stem.with_name(stem.name + ".npz"), stem.with_name(stem.name + ".json")
 
 
 def _json_default(value: Any) -> Any:

@@ -87,7 +87,7 @@ def _run_pooled(chunks: Sequence[Chunk], on_rows: Callable[[list[dict]], None], 
     restarts = 0
     while pending:
         own = executor is None
-        pool = local_pool(workers) if own else executor
+        pool: Executor = local_pool(workers) if executor is None else executor
         try:
             _drain(pool, pending, on_rows)
         except BrokenProcessPool as error:

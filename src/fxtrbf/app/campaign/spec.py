@@ -12,6 +12,7 @@ import dataclasses
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -163,7 +164,7 @@ class CampaignSpec:
 
     def _plant(self, values: Mapping[str, float]) -> PlantSpec:
         base = self.scenario.plant if self.base_plant == "scenario" else PlantSpec()
-        scales: dict[str, dict[str, float]] = {field: dict(getattr(base, field))
+        scales: dict[str, Any] = {field: dict(getattr(base, field))
                                                for field in _PLANT_SCALES.values()}
         friction = np.array(base.friction or np.zeros(self._joints()), dtype=float)
         payloads = list(base.payloads)
@@ -191,7 +192,7 @@ class CampaignSpec:
     def _sensing(self, values: Mapping[str, float], sample: int) -> SensorModel | None:
         sc = self.scenario
         base = sc.sensing or (sc.noise.sensor_model() if sc.noise else SensorModel())
-        changes: dict[str, float | int] = {}
+        changes: dict[str, Any] = {}
         for name in _SENSING:
             if name in values:
                 changes[name] = int(round(values[name])) if name == "delay" else float(values[name])

@@ -85,7 +85,7 @@ def optuna_study(spec: TuneSpec, storage_path: Path):
     else:
         sampler = optuna.samplers.TPESampler(seed=spec.seed, multivariate=True)
     pruner = optuna.pruners.MedianPruner(n_startup_trials=5, n_warmup_steps=2)
-    directions = ["minimize"] if spec.mode == "single" else ["minimize", "minimize"]
+    directions: list[Any] = ["minimize"] if spec.mode == "single" else ["minimize", "minimize"]
     existed = storage_path.exists()
     try:
         study = optuna.create_study(
