@@ -20,3 +20,33 @@ def test_your_loop_page_runs_as_written(tmp_path, monkeypatch):
     assert namespace["controller"].saturated_ticks == 0
     assert (tmp_path / "weights.npz").is_file()
     assert np.linalg.norm(namespace["restarted"].weights) > 0  # something was learned and kept
+
+
+def _python_blocks(page: str) -> list[str]:
+    return re.findall(r"```python\n(.*?)```", (ROOT / "docs" / page).read_text(), re.S)
+
+
+def test_the_campaign_page_runs_with_its_api(tmp_path, monkeypatch):
+    """The Python block of docs/campaigns.md, shrunk to 2 short samples in this process."""
+    (block,) = _python_blocks("campaigns.md")
+    small = block.replace("samples=16)", "samples=2, duration=0.5)").replace("workers=2", "workers=1")
+    assert small != block
+    monkeypatch.chdir(tmp_path)
+    namespace: dict = {}
+    exec(compile(small, "docs/campaigns.md", "exec"), namespace)
+    assert len(namespace["results"].samples) == 2
+    assert (tmp_path / "runs" / "ur5" / "manifest.json").is_file()
+
+
+def test_the_tuning_page_runs_with_its_api(tmp_path, monkeypatch):
+    """The Python block of docs/tuning.md, shrunk to 2 short trials without validation."""
+    (block,) = _python_blocks("tuning.md")
+    small = (block.replace('trials=30)', 'trials=2, duration=0.3)')
+             .replace('workers=2)', 'workers=1, validate=False)')
+             .replace("print(validation.success_rate(tuned.name))", "assert validation is None"))
+    assert small.count("duration=0.3") == 1 and "validate=False" in small
+    monkeypatch.chdir(tmp_path)
+    namespace: dict = {}
+    exec(compile(small, "docs/tuning.md", "exec"), namespace)
+    assert len(namespace["study"].trials) == 2
+    assert (tmp_path / "tune_s5" / "best_gains.toml").is_file()
