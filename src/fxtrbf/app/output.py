@@ -136,6 +136,15 @@ class OutputFolder:
             temporary.write_text(text)
         return self.path(name)
 
+    def save_figure(self, figure, name: str, dpi: int = 110) -> Path:
+        """Save a matplotlib figure as the PNG ``name`` atomically and close it; returns its path."""
+        import matplotlib.pyplot as plt
+
+        with self.atomic(name) as temporary:
+            figure.savefig(temporary, dpi=dpi, format="png")
+        plt.close(figure)
+        return self.path(name)
+
     def save_result(self, result, stem: str) -> Path:
         """Save a :class:`~fxtrbf.result.Result` as ``stem.npz`` + ``stem.json``; returns the ``.npz``."""
         with self.atomic(f"{stem}.json") as meta, self.atomic(f"{stem}.npz") as npz:

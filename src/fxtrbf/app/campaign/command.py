@@ -16,20 +16,25 @@ def add_parser(commands) -> None:
                     "runs in DIR/campaign.sqlite as they finish, and write DIR/report.md. "
                     f"Packaged campaigns: {', '.join(packaged_campaigns())}.")
     camp.add_argument("campaign", nargs="?", help="campaign name or .toml file (omit to list)")
-    camp.add_argument("--out", help="output folder (required to run)")
     camp.add_argument("--samples", type=int, help="override the file's number of samples")
-    camp.add_argument("--duration", type=float, help="override the scenario's run duration [s]")
-    camp.add_argument("--dt", type=float, help="override the control period [s]")
-    camp.add_argument("--workers", type=int, default=1,
-                      help="local worker processes (default 1: this process)")
-    camp.add_argument("--scheduler", help="Dask scheduler address tcp://HOST:PORT (needs the "
-                                          "cluster extra: pip install 'fxtrbf[cluster]')")
-    camp.add_argument("--resume", action="store_true", help="go on with the campaign in --out")
-    camp.add_argument("--force", action="store_true", help="replace an earlier output in --out")
-    camp.add_argument("--quiet", action="store_true", help="no progress bar")
-    camp.add_argument("--print", dest="print_file", action="store_true",
-                      help="print the campaign file (to copy and edit) and exit")
+    add_run_options(camp, "campaign")
     camp.set_defaults(func=run)
+
+
+def add_run_options(parser: argparse.ArgumentParser, what: str) -> None:
+    """The options ``campaign`` and ``tune`` share: output, overrides, where to run, resume."""
+    parser.add_argument("--out", help="output folder (required to run)")
+    parser.add_argument("--duration", type=float, help="override the scenario's run duration [s]")
+    parser.add_argument("--dt", type=float, help="override the control period [s]")
+    parser.add_argument("--workers", type=int, default=1,
+                        help="local worker processes (default 1: this process)")
+    parser.add_argument("--scheduler", help="Dask scheduler address tcp://HOST:PORT (needs the "
+                                            "cluster extra: pip install 'fxtrbf[cluster]')")
+    parser.add_argument("--resume", action="store_true", help=f"go on with the {what} in --out")
+    parser.add_argument("--force", action="store_true", help="replace an earlier output in --out")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.add_argument("--print", dest="print_file", action="store_true",
+                        help=f"print the {what} file (to copy and edit) and exit")
 
 
 def run(args: argparse.Namespace) -> int:

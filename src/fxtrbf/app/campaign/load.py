@@ -9,23 +9,16 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-import sys
-from importlib import resources
 from pathlib import Path
 
 import pinocchio as pin
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
 
 from ...errors import FxtrbfError, InvalidScenario
 from ...model import RobotModel
 from ...sensing import SensorModel
 from ..scenario import load_scenario, scenario_path
 from ..scenario.load import file_name_part
-from ..scenario.reader import TableReader
+from ..scenario.reader import TableReader, find_file, packaged_files, read_toml
 from .distributions import DISTRIBUTIONS, Distribution
 from .spec import PARAMETERS, SAMPLERS, CampaignSpec, Uncertainty
 
@@ -35,20 +28,12 @@ DEFAULT_MAX_SAMPLES = 100_000
 
 def packaged_campaigns() -> list[str]:
     """Names of the campaign files shipped with fxtrbf."""
-    folder = resources.files("fxtrbf") / "app" / "campaigns"
-    return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
+    return packaged_files("campaigns")
 
 
 def campaign_path(name_or_path: str | Path) -> Path:
     """The file of a packaged campaign name, or the path itself."""
-    path = Path(name_or_path)
-    if path.is_file():
-        return path
-    packaged = resources.files("fxtrbf") / "app" / "campaigns" / f"{name_or_path}.toml"
-    if packaged.is_file():
-        return Path(str(packaged))
-    raise InvalidScenario(f"campaign file {name_or_path} not found; give a path to a .toml file "
-                          f"or one of the packaged campaigns: {', '.join(packaged_campaigns())}")
+    return find_file(name_or_path, "campaigns", "campaign")
 
 
 def load_campaign(name_or_path: str | Path, *, samples: int | None = None,
@@ -67,13 +52,7 @@ def load_campaign(name_or_path: str | Path, *, samples: int | None = None,
     """
     path = campaign_path(name_or_path)
     file = str(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-        data = tomllib.loads(text)
-    except UnicodeDecodeError as error:
-        raise InvalidScenario(f"{file} is not UTF-8 text ({error}); save it as UTF-8") from error
-    except tomllib.TOMLDecodeError as error:
-        raise InvalidScenario(f"{file} is not valid TOML: {error}") from error
+    text, data = read_toml(path)
     top = TableReader(data, "", file)
     name = file_name_part(top, "name", top.string("name", path.stem))
     description = top.string("description", "")

@@ -101,10 +101,7 @@ def _write_figures(results: CampaignResults, folder: OutputFolder) -> list[Path]
     axes[0].set_title("finished runs only; unfinished are counted in report.md", fontsize=8)
     fig.suptitle(f"{results.name}: {len(results.samples)} sampled plants")
     fig.tight_layout()
-    with folder.atomic("figures/metrics_box.png") as temporary:
-        fig.savefig(temporary, dpi=110, format="png")
-    plt.close(fig)
-    files.append(folder.path("figures/metrics_box.png"))
+    files.append(folder.save_figure(fig, "figures/metrics_box.png"))
 
     fig, ax = plt.subplots(figsize=(6.5, 4.2))
     for c, label in zip(controllers, labels):
@@ -124,10 +121,7 @@ def _write_figures(results: CampaignResults, folder: OutputFolder) -> list[Path]
     ax.legend(fontsize=8)
     ax.set_title("ECDF of RMSE (unfinished runs never reach the curve)", fontsize=9)
     fig.tight_layout()
-    with folder.atomic("figures/rmse_ecdf.png") as temporary:
-        fig.savefig(temporary, dpi=110, format="png")
-    plt.close(fig)
-    files.append(folder.path("figures/rmse_ecdf.png"))
+    files.append(folder.save_figure(fig, "figures/rmse_ecdf.png"))
     return files
 
 

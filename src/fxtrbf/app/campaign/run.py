@@ -73,10 +73,7 @@ def run_campaign(
         CampaignDatabaseError: ``resume`` on a database of another campaign, corrupt or foreign.
         CampaignInterrupted: Ctrl-C or workers that kept dying; what was stored is kept.
     """
-    if isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= MAX_WORKERS:
-        raise InvalidParameter(f"workers must be an integer in [1, {MAX_WORKERS}], got {workers!r}")
-    if resume and force:
-        raise InvalidParameter("give --resume (go on) or --force (start again), not both")
+    check_run_options(workers, resume, force)
     if isinstance(campaign, CampaignSpec):
         if samples is not None or duration is not None:
             raise InvalidParameter("samples= and duration= apply to a campaign file; change a "
@@ -107,6 +104,18 @@ def run_campaign(
     runs = sum(int(np.sum(results.complete(c))) for c in results.controllers)
     folder.finish(campaign=spec.name, samples=len(results.samples), runs=runs)
     return results
+
+
+def check_run_options(workers: int, resume: bool, force: bool) -> None:
+    """Refuse a bad worker count, or ``resume`` with ``force`` (campaigns and tuning).
+
+    Raises:
+        InvalidParameter: The option and its valid values.
+    """
+    if isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= MAX_WORKERS:
+        raise InvalidParameter(f"workers must be an integer in [1, {MAX_WORKERS}], got {workers!r}")
+    if resume and force:
+        raise InvalidParameter("give --resume (go on) or --force (start again), not both")
 
 
 def preflight(spec: CampaignSpec) -> None:

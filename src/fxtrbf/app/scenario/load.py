@@ -11,17 +11,14 @@ from __future__ import annotations
 
 import math
 import re
-import sys
-from importlib import resources
 from pathlib import Path
 
 from ...controllers import CONTROLLERS
 from ...controllers.registry import MODES
 from ...disturbances import Disturbance, SinusoidalDisturbance, StepDisturbance
-from ...errors import InvalidScenario
 from ...rbf import RBFParameters
 from ...sensing import MeasurementNoise, SensorModel
-from .reader import TableReader
+from .reader import TableReader, find_file, packaged_files, read_toml
 from .spec import (
     REFERENCE_SPECS,
     CircleSpec,
@@ -38,11 +35,6 @@ from .spec import (
     TablesSpec,
 )
 
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
-
 #: Largest number of control ticks a scenario may ask for (duration / dt): 1e8 ticks is a
 #: day of simulated time at 1 kHz and ~10 GB of records.
 MAX_TICKS = 100_000_000
@@ -50,22 +42,12 @@ MAX_TICKS = 100_000_000
 
 def packaged_scenarios() -> list[str]:
     """Names of the scenario files shipped with fxtrbf."""
-    folder = resources.files("fxtrbf") / "app" / "scenarios"
-    return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
+    return packaged_files("scenarios")
 
 
 def scenario_path(name_or_path: str | Path) -> Path:
     """A packaged scenario name (``section5``) or a path, as an existing file path."""
-    path = Path(name_or_path)
-    if path.is_file():
-        return path
-    packaged = resources.files("fxtrbf") / "app" / "scenarios" / f"{name_or_path}.toml"
-    if packaged.is_file():
-        return Path(str(packaged))
-    raise InvalidScenario(
-        f"scenario file {name_or_path} not found; give a path to a .toml file or one of the "
-        f"packaged scenarios: {', '.join(packaged_scenarios())}"
-    )
+    return find_file(name_or_path, "scenarios", "scenario")
 
 
 def load_scenario(name_or_path: str | Path) -> Scenario:
@@ -77,12 +59,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     """
     path = scenario_path(name_or_path)
     file = str(path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except UnicodeDecodeError as error:
-        raise InvalidScenario(f"{file} is not UTF-8 text ({error}); save it as UTF-8") from error
-    except tomllib.TOMLDecodeError as error:
-        raise InvalidScenario(f"{file} is not valid TOML: {error}") from error
+    _, data = read_toml(path)
     top = TableReader(data, "", file)
     name = file_name_part(top, "name", top.string("name", path.stem))
     description = top.string("description", "")

@@ -11,12 +11,57 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import math
+import sys
+from importlib import resources
+from pathlib import Path
 from typing import Any
 
 from ...errors import FxtrbfError, InvalidScenario
 
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
 #: Marks a required key (no default).
 REQUIRED: Any = ...
+
+
+def packaged_files(folder: str) -> list[str]:
+    """Names (without ``.toml``) of the files fxtrbf ships in ``fxtrbf/app/FOLDER``."""
+    root = resources.files("fxtrbf") / "app" / folder
+    return sorted(p.name[:-5] for p in root.iterdir() if p.name.endswith(".toml"))
+
+
+def find_file(name_or_path: str | Path, folder: str, what: str) -> Path:
+    """An existing file: the path itself, or the packaged ``fxtrbf/app/FOLDER/NAME.toml``.
+
+    Raises:
+        InvalidScenario: Neither exists; the message lists the packaged names.
+    """
+    path = Path(name_or_path)
+    if path.is_file():
+        return path
+    packaged = resources.files("fxtrbf") / "app" / folder / f"{name_or_path}.toml"
+    if packaged.is_file():
+        return Path(str(packaged))
+    raise InvalidScenario(f"{what} file {name_or_path} not found; give a path to a .toml file or "
+                          f"one of the packaged {folder}: {', '.join(packaged_files(folder))}")
+
+
+def read_toml(path: Path) -> tuple[str, dict]:
+    """``(text, data)`` of a TOML file.
+
+    Raises:
+        InvalidScenario: Not UTF-8, or not valid TOML; the message names the file.
+    """
+    try:
+        text = path.read_text(encoding="utf-8")
+        return text, tomllib.loads(text)
+    except UnicodeDecodeError as error:
+        raise InvalidScenario(f"{path} is not UTF-8 text ({error}); save it as UTF-8") from error
+    except tomllib.TOMLDecodeError as error:
+        raise InvalidScenario(f"{path} is not valid TOML: {error}") from error
 
 
 class TableReader:

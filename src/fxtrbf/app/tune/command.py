@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from ..campaign.command import add_run_options
 from .spec import packaged_studies
 
 
@@ -18,19 +19,10 @@ def add_parser(commands) -> None:
                     "(pip install 'fxtrbf[tune]'). Packaged studies: "
                     f"{', '.join(packaged_studies())}.")
     tune.add_argument("study", nargs="?", help="study name or .toml file (omit to list)")
-    tune.add_argument("--out", help="output folder (required to run)")
-    tune.add_argument("--trials", type=int, help="override the file's number of trials")
-    tune.add_argument("--duration", type=float, help="override the scenario's run duration [s]")
-    tune.add_argument("--dt", type=float, help="override the scenario's control period [s]")
-    tune.add_argument("--workers", type=int, default=1, help="local worker processes (default 1)")
-    tune.add_argument("--scheduler", help="Dask scheduler address tcp://HOST:PORT")
-    tune.add_argument("--resume", action="store_true", help="go on with the study in --out "
-                                                            "(with --trials N: up to N trials)")
-    tune.add_argument("--force", action="store_true", help="replace an earlier output in --out")
+    tune.add_argument("--trials", type=int, help="override the file's number of trials "
+                                                 "(with --resume: go on up to N)")
+    add_run_options(tune, "study")
     tune.add_argument("--no-validation", action="store_true", help="skip the held-out campaign")
-    tune.add_argument("--quiet", action="store_true", help="no progress bar")
-    tune.add_argument("--print", dest="print_file", action="store_true",
-                      help="print the study file (to copy and edit) and exit")
     tune.set_defaults(func=run)
 
 

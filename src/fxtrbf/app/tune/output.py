@@ -163,10 +163,7 @@ def write_figures(folder: OutputFolder, study, spec: TuneSpec) -> list[Path]:
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     fig.tight_layout()
-    with folder.atomic("figures/history.png") as temporary:
-        fig.savefig(temporary, dpi=110, format="png")
-    plt.close(fig)
-    files.append(folder.path("figures/history.png"))
+    files.append(folder.save_figure(fig, "figures/history.png"))
 
     importances = parameter_importances(study)
     if importances:
@@ -175,10 +172,7 @@ def write_figures(folder: OutputFolder, study, spec: TuneSpec) -> list[Path]:
         ax.barh(names, [importances[n] for n in names])
         ax.set_xlabel("importance (PED-ANOVA, sums to 1)")
         fig.tight_layout()
-        with folder.atomic("figures/importances.png") as temporary:
-            fig.savefig(temporary, dpi=110, format="png")
-        plt.close(fig)
-        files.append(folder.path("figures/importances.png"))
+        files.append(folder.save_figure(fig, "figures/importances.png"))
 
     if spec.mode == "pareto" and complete:
         fig, ax = plt.subplots(figsize=(6, 4.5))
@@ -194,10 +188,7 @@ def write_figures(folder: OutputFolder, study, spec: TuneSpec) -> list[Path]:
         ax.legend(fontsize=8)
         ax.grid(alpha=0.3)
         fig.tight_layout()
-        with folder.atomic("figures/pareto.png") as temporary:
-            fig.savefig(temporary, dpi=110, format="png")
-        plt.close(fig)
-        files.append(folder.path("figures/pareto.png"))
+        files.append(folder.save_figure(fig, "figures/pareto.png"))
     return files
 
 

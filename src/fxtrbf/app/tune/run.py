@@ -15,7 +15,7 @@ from concurrent.futures import Executor
 from pathlib import Path
 
 from ...errors import InvalidParameter
-from ..campaign.run import MAX_WORKERS, preflight
+from ..campaign.run import check_run_options, preflight
 from ..output import OutputFolder
 from .output import (
     render,
@@ -63,10 +63,7 @@ def run_tuning(
         InvalidParameter: Bad options, or no trial finished on every training plant.
         CampaignDatabaseError: ``resume`` on another study's database.
     """
-    if isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= MAX_WORKERS:
-        raise InvalidParameter(f"workers must be an integer in [1, {MAX_WORKERS}], got {workers!r}")
-    if resume and force:
-        raise InvalidParameter("give --resume (go on) or --force (start again), not both")
+    check_run_options(workers, resume, force)
     if not isinstance(study_file, TuneSpec):
         spec = load_study(study_file, trials=trials, duration=duration)
     elif trials is not None or duration is not None:

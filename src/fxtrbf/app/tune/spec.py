@@ -12,22 +12,15 @@ import dataclasses
 import json
 import math
 import re
-import sys
 from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
 
 from ...errors import FxtrbfError, InvalidScenario
 from ..campaign import CampaignSpec, load_campaign
 from ..campaign.load import campaign_path
 from ..scenario.load import file_name_part
-from ..scenario.reader import TableReader
+from ..scenario.reader import TableReader, find_file, packaged_files, read_toml
 from .space import SearchSpace
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
 
 #: optuna samplers a tuning file can name.
 SAMPLERS = ("tpe", "cmaes", "random")
@@ -87,20 +80,12 @@ class TuneSpec:
 
 def packaged_studies() -> list[str]:
     """Names of the tuning files shipped with fxtrbf."""
-    folder = resources.files("fxtrbf") / "app" / "studies"
-    return sorted(p.name[:-5] for p in folder.iterdir() if p.name.endswith(".toml"))
+    return packaged_files("studies")
 
 
 def study_path(name_or_path: str | Path) -> Path:
     """The file of a packaged study name, or the path itself."""
-    path = Path(name_or_path)
-    if path.is_file():
-        return path
-    packaged = resources.files("fxtrbf") / "app" / "studies" / f"{name_or_path}.toml"
-    if packaged.is_file():
-        return Path(str(packaged))
-    raise InvalidScenario(f"tuning file {name_or_path} not found; give a path to a .toml file or "
-                          f"one of the packaged studies: {', '.join(packaged_studies())}")
+    return find_file(name_or_path, "studies", "study")
 
 
 def load_study(name_or_path: str | Path, *, trials: int | None = None,
@@ -119,13 +104,7 @@ def load_study(name_or_path: str | Path, *, trials: int | None = None,
     """
     path = study_path(name_or_path)
     file = str(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-        data = tomllib.loads(text)
-    except UnicodeDecodeError as error:
-        raise InvalidScenario(f"{file} is not UTF-8 text ({error}); save it as UTF-8") from error
-    except tomllib.TOMLDecodeError as error:
-        raise InvalidScenario(f"{file} is not valid TOML: {error}") from error
+    text, data = read_toml(path)
     top = TableReader(data, "", file)
     name = file_name_part(top, "name", top.string("name", path.stem))
     campaign_name = top.string("campaign")
