@@ -8,9 +8,12 @@ Gravity is set on the model (URDF carries none). Robots by name are :mod:`fxtrbf
 
 from __future__ import annotations
 
+import contextlib
 import math
+import os
+import tempfile
 import xml.etree.ElementTree as ET
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -18,8 +21,9 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
-from .errors import LinkNotFound, ModelError
+from .errors import InvalidState, LinkNotFound, ModelError
 from .model import ModelSource, RobotModel, check_physics, frame_index, gravity_of
+from .validation import check_vector
 
 
 def from_urdf(
@@ -51,6 +55,8 @@ def from_urdf(
             a named chain; a mimic joint that is not locked. Continuous joints become revolute
             joints with unwrapped angles (:func:`revolute_twin`).
     """
+    if not isinstance(path, (str, os.PathLike)):
+        raise ModelError(f"path must be the path of a URDF file (a str or Path), got {path!r}")
     path = Path(path)
     if not path.is_file():
         raise ModelError(f"URDF file not found: {path} (give the path to an existing .urdf)")
@@ -59,10 +65,11 @@ def from_urdf(
     except UnicodeDecodeError as error:
         raise ModelError(f"{path} is not UTF-8 text ({error}); is it a URDF file?") from error
     gravity_vector = check_gravity(gravity)
-    requested = list(locked_joints)
+    requested = check_names("locked_joints", locked_joints)
+    folders = check_names("package_dirs", package_dirs, kinds=(str, os.PathLike))
     chain = base is not None or tip is not None
     model = build_from_xml(text, str(path), locked=requested, chain=chain)
-    dirs: tuple[str, ...] = tuple(str(p) for p in package_dirs) or (str(path.parent),)
+    dirs: tuple[str, ...] = tuple(str(p) for p in folders) or (str(path.parent),)
     to_lock = select_joints(model, str(path), base=base, tip=tip, locked_joints=requested)
 
     def geometry() -> tuple[Any, Any]:
@@ -94,7 +101,13 @@ def from_urdf_string(
     if not isinstance(urdf, str):
         raise ModelError(f"urdf must be the URDF document as a string, got {type(urdf).__name__}")
     gravity_vector = check_gravity(gravity)
-    model, _ = finish(build_from_xml(urdf, name), [], name)
+    model = build_from_xml(urdf, name)
+    try:
+        select_joints(model, name)
+    except ModelError as error:  # a tree or a floating base: no chain can be named here
+        raise ModelError(f"{error}; from_urdf_string takes no chain: save the document to a "
+                         "file and load it with from_urdf(path, base=..., tip=...)") from error
+    model, _ = finish(model, [], name)
     model.gravity.linear = gravity_vector
 
     def geometry() -> tuple[Any, Any]:
@@ -139,6 +152,7 @@ def build_from_xml(text: str, where: str, *, locked: Iterable[str] = (),
                 f"{where}: joint {name!r} mimics another joint; the controllers need every joint "
                 "independently actuated: lock it (locked_joints=[...]) or remove the <mimic> tag"
             )
+        _vet_joint(joint, where)
     for link in root.iter("link"):
         for element, attributes in (("inertial/mass", ("value",)),
                                     ("inertial/inertia", ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"))):
@@ -161,10 +175,77 @@ def build_from_xml(text: str, where: str, *, locked: Iterable[str] = (),
     if clash:
         raise ModelError(f"{where}: {', '.join(map(repr, clash))} names both a joint and a link; "
                          "Pinocchio needs distinct names: rename one of them in the URDF")
+    with _captured_stderr() as reasons:
+        try:
+            return pin.buildModelFromXML(text)
+        except (RuntimeError, ValueError) as error:
+            failure = error
+    said = "; ".join(reasons())
+    raise ModelError(f"Pinocchio cannot read {where}: {failure}"
+                     + (f" (urdfdom: {said})" if said else "")) from failure
+
+
+#: Attributes of a URDF joint checked before Pinocchio reads it: element, attribute, count, rule.
+_JOINT_ATTRIBUTES = (
+    ("limit", "lower", 1, "finite"),
+    ("limit", "upper", 1, "finite"),
+    ("limit", "effort", 1, ">= 0"),
+    ("limit", "velocity", 1, ">= 0"),
+    ("axis", "xyz", 3, "axis"),
+    ("origin", "xyz", 3, "finite"),
+    ("origin", "rpy", 3, "finite"),
+    ("dynamics", "damping", 1, ">= 0"),
+    ("dynamics", "friction", 1, ">= 0"),
+)
+
+
+def _vet_joint(joint: ET.Element, where: str) -> None:
+    """Refuse a joint whose limits, axis, origin or dynamics are not finite numbers in range."""
+    for element, attribute, count, rule in _JOINT_ATTRIBUTES:
+        node = joint.find(element)
+        text = None if node is None else node.get(attribute)
+        if text is None:
+            continue
+        try:
+            values = [float(x) for x in text.split()]
+        except ValueError:
+            values = []
+        ok = len(values) == count and all(math.isfinite(v) for v in values)
+        if ok and rule == ">= 0":
+            ok = values[0] >= 0
+        if ok and rule == "axis":
+            ok = math.hypot(*values) > 1e-12
+        if not ok:
+            need = {"finite": f"{count} finite number{'s' if count > 1 else ''}",
+                    ">= 0": "a finite number >= 0 (0: no limit given)",
+                    "axis": "3 finite numbers, not all zero (the joint's axis)"}[rule]
+            raise ModelError(f"{where}: joint {joint.get('name')!r} has {element} "
+                             f"{attribute}={text!r}: give {need}")
+
+
+@contextlib.contextmanager
+def _captured_stderr() -> Iterator:
+    """Collect what C++ code writes to file descriptor 2 (urdfdom's reasons) while inside.
+
+    Yields a function returning the ``Error:`` lines written, without the source locations.
+    """
+    collected: list[str] = []
     try:
-        return pin.buildModelFromXML(text)
-    except (RuntimeError, ValueError) as error:
-        raise ModelError(f"Pinocchio cannot read {where}: {error}") from error
+        saved = os.dup(2)
+    except OSError:  # no stderr to redirect
+        yield lambda: collected
+        return
+    with tempfile.TemporaryFile(mode="w+b") as sink:
+        os.dup2(sink.fileno(), 2)
+        try:
+            yield lambda: collected
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            sink.seek(0)
+            text = sink.read().decode("utf-8", "replace")
+            collected += [line.strip()[len("Error:"):].strip() for line in text.splitlines()
+                          if line.strip().startswith("Error:")]
 
 
 def select_joints(model: pin.Model, where: str, *, base: str | None = None,
@@ -232,6 +313,9 @@ def finish(model: pin.Model, to_lock: list[str], where: str,
     revolute twins, and the physics checked.
     """
     geometries = list(geometries or [])
+    if model.nv == 0:
+        raise ModelError(f"{where} has no movable joint (only fixed joints): fxtrbf controls "
+                         "arms of revolute and prismatic joints")
     if to_lock:
         if len(set(to_lock)) >= model.njoints - 1:
             raise ModelError(f"{where}: locking {', '.join(to_lock)} leaves no movable joint; "
@@ -281,15 +365,41 @@ def lock_joints(model: pin.Model, geometries: list[Any], joint_names: list[str])
         raise ModelError(f"{model.name}: cannot lock {', '.join(joint_names)}: {reason}") from error
 
 
+#: Largest gravity a model accepts [m/s^2] (about 100 g).
+MAX_GRAVITY = 1000.0
+
+
 def check_gravity(gravity: Sequence[float]) -> np.ndarray:
-    """Gravity as 3 finite numbers [m/s^2], or :class:`ModelError`."""
+    """Gravity as 3 finite real numbers of norm at most :data:`MAX_GRAVITY` [m/s^2].
+
+    Raises:
+        ModelError: Anything else (strings, booleans and complex numbers included).
+    """
     try:
-        g = np.asarray(gravity, dtype=float)
-    except (TypeError, ValueError) as error:
-        raise ModelError(f"gravity must be 3 finite numbers [m/s^2], got {gravity!r}") from error
-    if g.shape != (3,) or not np.all(np.isfinite(g)):
-        raise ModelError(f"gravity must be 3 finite numbers [m/s^2], got {gravity!r}")
-    return g
+        g = check_vector("gravity", gravity, 3, owner="gravity [m/s^2]")
+    except InvalidState as error:
+        raise ModelError(f"gravity must be 3 finite numbers [m/s^2] (e.g. 0 0 -9.81), got "
+                         f"{gravity!r}") from error
+    if float(np.linalg.norm(g)) > MAX_GRAVITY:
+        raise ModelError(f"gravity {g.tolist()} is above {MAX_GRAVITY:g} m/s^2 (about 100 g): "
+                         "give it in m/s^2, e.g. 0 0 -9.81")
+    return np.array(g, dtype=float)
+
+
+def check_names(name: str, values: Iterable[Any] | None, *,
+                kinds: tuple[type, ...] = (str,)) -> list[Any]:
+    """``values`` as a list (None: empty), refusing a bare string and non-iterables.
+
+    A bare string would be read one character at a time (``"joint1"`` -> ``j``, ``o``, ...).
+    """
+    if values is None:
+        return []
+    if isinstance(values, (str, os.PathLike)) or not isinstance(values, Iterable):
+        raise ModelError(f"{name} must be a list, got {values!r}: write [{values!r}] for one")
+    items = list(values)
+    if kinds != (str,) and not all(isinstance(v, kinds) for v in items):
+        raise ModelError(f"{name} must be a list of folder paths, got {values!r}")
+    return items
 
 
 #: Pinocchio's unbounded (continuous) revolute joints and their bounded twins.

@@ -28,7 +28,8 @@ import pinocchio as pin
 from numpy.typing import ArrayLike
 
 from .errors import LinkNotFound, ModelError
-from .validation import check_vector
+from .validation import check_finite_result as _finite
+from .validation import check_matrix, check_vector
 
 #: Pinocchio joint kinds the controllers handle: one position and one velocity coordinate.
 SUPPORTED_JOINTS = frozenset({
@@ -394,40 +395,45 @@ class RobotModel:
     # ------------------------------------------------------------------ dynamics
     def mass(self, q: ArrayLike) -> np.ndarray:
         """Joint-space inertia matrix ``M(q)`` (CRBA), symmetric, [kg m^2]."""
-        return pin.crba(self._model, self._data, self._q(q)).copy()
+        return _finite("M(q)", pin.crba(self._model, self._data, self._q(q)).copy())
 
     def coriolis(self, q: ArrayLike, v: ArrayLike) -> np.ndarray:
         """Coriolis matrix ``C(q, v)`` in Christoffel form, so that ``Mdot - 2C`` is skew."""
-        return pin.computeCoriolisMatrix(self._model, self._data, self._q(q), self._v(v)).copy()
+        return _finite("C(q, v)", pin.computeCoriolisMatrix(self._model, self._data, self._q(q),
+                                                            self._v(v)).copy())
 
     def gravity(self, q: ArrayLike) -> np.ndarray:
         """Generalized gravity torque ``G(q)`` [N m]."""
-        return pin.computeGeneralizedGravity(self._model, self._data, self._q(q)).copy()
+        return _finite("G(q)", pin.computeGeneralizedGravity(self._model, self._data,
+                                                             self._q(q)).copy())
 
     def bias(self, q: ArrayLike, v: ArrayLike) -> np.ndarray:
         """``C(q, v) v + G(q)`` [N m] (friction excluded)."""
-        return pin.nonLinearEffects(self._model, self._data, self._q(q), self._v(v)).copy()
+        return _finite("the bias C(q, v) v + G(q)",
+                       pin.nonLinearEffects(self._model, self._data, self._q(q), self._v(v)).copy())
 
     def friction_torque(self, v: ArrayLike) -> np.ndarray:
         """Viscous friction torque ``F_v v`` [N m]."""
-        return self._friction * self._v(v)
+        return _finite("the friction torque", self._friction * self._v(v))
 
     def forward_dynamics(self, q: ArrayLike, v: ArrayLike, tau: ArrayLike) -> np.ndarray:
         """Joint accelerations [rad/s^2] under torque ``tau``: ABA with friction."""
-        return self.unchecked.forward_dynamics(self._q(q), self._v(v),
-                                               self._vector("tau", tau, self.n))
+        return _finite("the acceleration (ABA)", self.unchecked.forward_dynamics(
+            self._q(q), self._v(v), self._vector("tau", tau, self.n)))
 
     def inverse_dynamics(self, q: ArrayLike, v: ArrayLike, a: ArrayLike) -> np.ndarray:
         """Torque [N m] that produces accelerations ``a``: RNEA with friction.
 
         Equals ``M(q) a + C(q, v) v + G(q) + F_v v``.
         """
-        return self.unchecked.inverse_dynamics(self._q(q), self._v(v), self._vector("a", a, self.n))
+        return _finite("the torque (RNEA)", self.unchecked.inverse_dynamics(
+            self._q(q), self._v(v), self._vector("a", a, self.n)))
 
     def frame_position(self, q: ArrayLike, frame: str | None = None) -> np.ndarray:
         """Position of a frame (default: the end effector) in the base frame [m]."""
         frame_id = self._ee_frame_id if frame is None else self.frame_id(frame)
-        return self.unchecked.frame_positions(self._q(q)[None, :], frame_id)[0]
+        return _finite("the frame position",
+                       self.unchecked.frame_positions(self._q(q)[None, :], frame_id)[0])
 
     def frame_path(self, qs: ArrayLike, frame: str | None = None) -> np.ndarray:
         """Positions [m] of a frame (default: the end effector) along configurations ``qs``.
@@ -438,13 +444,13 @@ class RobotModel:
 
         Returns:
             Array of shape ``(N, 3)``.
+
+        Raises:
+            InvalidState: ``qs`` is not a finite real array of shape ``(N, n)``.
         """
         frame_id = self._ee_frame_id if frame is None else self.frame_id(frame)
-        array = np.asarray(qs, dtype=float)
-        if array.ndim != 2 or array.shape[1] != self.n or not np.isfinite(array).all():
-            raise ModelError(
-                f"qs must be a finite array of shape (N, {self.n}), got shape {array.shape}")
-        return self.unchecked.frame_positions(array, frame_id)
+        array = check_matrix("qs", qs, self.n, owner=self.name)
+        return _finite("the frame path", self.unchecked.frame_positions(array, frame_id))
 
     def frame_jacobian(self, q: ArrayLike, frame: str | None = None) -> np.ndarray:
         """Linear-velocity Jacobian (3 x n) of a frame's origin, in base-frame axes [m/rad]."""
@@ -452,7 +458,7 @@ class RobotModel:
         jacobian = pin.computeFrameJacobian(
             self._model, self._data, self._q(q), frame_id, pin.LOCAL_WORLD_ALIGNED
         )
-        return jacobian[:3].copy()
+        return _finite("the frame Jacobian", jacobian[:3].copy())
 
     # ------------------------------------------------------------------ checks
     def _q(self, q: Any) -> np.ndarray:

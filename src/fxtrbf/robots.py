@@ -7,7 +7,7 @@ from collections.abc import Iterable
 import pinocchio as pin
 
 from .errors import ModelError, RobotNotFound
-from .loading import chain_joints, finish, select_joints
+from .loading import chain_joints, check_names, finish, select_joints
 from .model import ModelSource, RobotModel, _Loaded, gravity_of
 from .paper_arm import paper_arm
 
@@ -39,7 +39,11 @@ def load(name: str, *, locked_joints: Iterable[str] | None = None, base: str | N
             candidate tips); example-robot-data loads another robot than the name says and the
             right one cannot be found.
     """
-    if name in OWN_ROBOTS:
+    if (base is None) != (tip is None):
+        raise ModelError(f"{name}: give both base and tip (the two ends of the chain), or neither")
+    if locked_joints is not None:
+        locked_joints = check_names("locked_joints", locked_joints)
+    if isinstance(name, str) and name in OWN_ROBOTS:
         if base is not None or tip is not None or locked_joints:
             raise ModelError(f"{name} is already a 2-joint arm: base, tip and locked_joints do "
                              "not apply")

@@ -1,4 +1,4 @@
-"""Checks of user input shared by the layers: state vectors as finite float arrays."""
+"""Checks of user input shared by the layers: state vectors (and lists of them) as finite floats."""
 
 from __future__ import annotations
 
@@ -42,3 +42,39 @@ def check_vector(name: str, x: Any, n: int, *, owner: str = "robot") -> np.ndarr
     if not np.isfinite(array).all():
         raise InvalidState(f"{name} has NaN or inf entries: {array}")
     return array
+
+
+def check_matrix(name: str, x: Any, n: int, *, owner: str = "robot") -> np.ndarray:
+    """Return ``x`` as a float array of shape ``(N, n)``, or raise :class:`InvalidState`.
+
+    The rows are checked like :func:`check_vector`'s vectors: real numbers only, finite.
+    """
+    if isinstance(x, np.ndarray):
+        if x.dtype.kind not in "fiu":
+            raise InvalidState(f"{name} must hold real numbers, got an array of dtype {x.dtype}")
+        array = x.astype(float, copy=False)
+    else:
+        rows = list(x) if isinstance(x, (list, tuple)) else None
+        if rows is None or not all(isinstance(row, (list, tuple, np.ndarray)) for row in rows):
+            raise InvalidState(f"{name} must be a list of vectors of {n} real numbers (shape "
+                               f"(N, {n})), got {x!r}")
+        array = np.array([check_vector(f"{name}[{k}]", row, n, owner=owner)
+                          for k, row in enumerate(rows)]).reshape(len(rows), n)
+    if array.ndim != 2 or array.shape[1] != n:
+        raise InvalidState(f"{name} must have shape (N, {n}) for {owner} ({n} joints), got shape "
+                           f"{array.shape}")
+    if not np.isfinite(array).all():
+        raise InvalidState(f"{name} has NaN or inf entries")
+    return array
+
+
+def check_finite_result(what: str, result: np.ndarray) -> np.ndarray:
+    """Return ``result``, or raise :class:`InvalidState` if it has a NaN or inf entry.
+
+    Finite inputs can overflow (a velocity of 1e300 rad/s squares to inf): the caller gets an
+    error, never a silent NaN.
+    """
+    if not np.isfinite(result).all():
+        raise InvalidState(f"{what} is not finite for these (finite) inputs: they are too large "
+                           "(an overflow); give values of a physical size")
+    return result
