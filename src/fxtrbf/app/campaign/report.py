@@ -17,7 +17,6 @@ from .evaluate import evaluate
 from .results import CampaignResults
 from .spec import CampaignSpec
 from .statistics import quantiles, win_rate
-from .store import METRICS
 
 
 def write_report(results: CampaignResults, folder: OutputFolder, spec: CampaignSpec,
@@ -75,6 +74,10 @@ def _write_worst(results: CampaignResults, folder: OutputFolder,
     return saved
 
 
+_AXIS_LABELS = {"rmse": "RMSE over all joints [rad]", "rms_torque": "RMS torque [N m]",
+                "tv_rate": "torque total variation per second [N m/s]"}
+
+
 def _write_figures(results: CampaignResults, folder: OutputFolder) -> list[Path]:
     import matplotlib
 
@@ -93,8 +96,7 @@ def _write_figures(results: CampaignResults, folder: OutputFolder) -> list[Path]
             data.append(results.metrics[c][name][finished])
         ax.boxplot([d if d.size else [np.nan] for d in data], showfliers=True)
         ax.set_xticks(range(1, len(labels) + 1), labels, rotation=20, ha="right", fontsize=8)
-        metric = next(m for m in METRICS if m.name == name)
-        ax.set_ylabel(f"{metric.meaning.split(' in ')[0]} [{metric.unit}]", fontsize=8)
+        ax.set_ylabel(_AXIS_LABELS[name], fontsize=8)
         if all(d.size and np.all(d > 0) for d in data):
             ax.set_yscale("log")
         ax.grid(alpha=0.3)
