@@ -40,6 +40,11 @@ from .jit import jit
 Leakage = Literal["none", "sigma", "e"]
 #: ``F_W`` when ``RBFParameters.adaptation_gain`` is None and the sampled loop allows twice it.
 DEFAULT_ADAPTATION_GAIN = 400.0
+#: Largest number of hidden nodes (a size cap): 10 000 nodes on a 7-joint arm are 350 000 centre
+#: entries to evaluate every tick.
+MAX_NODES = 10_000
+#: Largest number of hidden nodes (each tick costs ``nodes x 5n`` operations).
+MAX_NODES = 10_000
 #: Codes of the leakage kinds in the compiled update.
 LEAKAGES: dict[str, int] = {"none": 0, "sigma": 1, "e": 2}
 
@@ -89,8 +94,11 @@ class RBFParameters:
         if not isinstance(self.normalise_inputs, bool):
             raise InvalidParameter(
                 f"RBF normalise_inputs must be true or false, got {self.normalise_inputs!r}")
-        if isinstance(self.nodes, bool) or not (isinstance(self.nodes, int) and self.nodes >= 1):
-            raise InvalidParameter(f"RBF nodes must be an integer >= 1, got {self.nodes!r}")
+        if isinstance(self.nodes, bool) or not (isinstance(self.nodes, int)
+                                                and 1 <= self.nodes <= MAX_NODES):
+            raise InvalidParameter(
+                f"RBF nodes must be an integer in [1, {MAX_NODES}], got {self.nodes!r} (each tick "
+                "evaluates every node: at 1 kHz a few hundred is the practical limit)")
         _positive("RBF width", self.width)
         if self.adaptation_gain is not None:
             _positive("RBF adaptation_gain (F_W)", self.adaptation_gain)
@@ -100,14 +108,20 @@ class RBFParameters:
             _positive("RBF velocity_scale", self.velocity_scale)
         if self.leakage not in ("none", "sigma", "e"):
             raise InvalidParameter(f"RBF leakage must be 'none', 'sigma' or 'e', got {self.leakage!r}")
-        if not (math.isfinite(self.sigma) and self.sigma >= 0):
-            raise InvalidParameter(f"RBF sigma must be >= 0, got {self.sigma!r}")
+        if isinstance(self.sigma, bool) or not (isinstance(self.sigma, (int, float))
+                                                and math.isfinite(self.sigma) and self.sigma >= 0):
+            raise InvalidParameter(f"RBF sigma must be a finite number >= 0, got {self.sigma!r}")
         if self.sign not in ("lyapunov", "printed"):
             raise InvalidParameter(f"RBF sign must be 'lyapunov' or 'printed', got {self.sign!r}")
         if self.widths is not None:
-            widths = np.asarray(self.widths, dtype=float)
+            widths = _real_array("widths", self.widths)
             if widths.ndim != 1 or np.any(~np.isfinite(widths)) or np.any(widths <= 0):
                 raise InvalidParameter(f"RBF widths must be positive numbers, got {self.widths!r}")
+        if self.centres is not None:
+            centres = _real_array("centres", self.centres)
+            if centres.ndim != 2 or not np.all(np.isfinite(centres)) or len(centres) > MAX_NODES:
+                raise InvalidParameter(f"RBF centres must be a finite (nodes x 5n) table of at "
+                                       f"most {MAX_NODES} rows, got {self.centres!r}")
 
 
 class RBFNetwork:
@@ -284,6 +298,17 @@ def advance_weights(weights, phi, s, d_scale, rate, leak, dt):  # pragma: no cov
             weights[j, i] += dt * (rate * phi[j] * s[i] * d_scale[i] - leak * weights[j, i])
             norm2 += weights[j, i] * weights[j, i]
     return math.sqrt(norm2)
+
+
+def _real_array(name: str, value) -> np.ndarray:
+    """``value`` as a float array, or :class:`InvalidParameter` (strings and ragged lists)."""
+    if isinstance(value, (str, bytes)):
+        raise InvalidParameter(f"RBF {name} must be numbers, got {value!r}")
+    try:
+        return np.asarray(value, dtype=float)
+    except (TypeError, ValueError, OverflowError) as error:
+        raise InvalidParameter(f"RBF {name} must be numbers in a regular table, got {value!r} "
+                               f"({error})") from error
 
 
 def _positive(name: str, value: float) -> None:
