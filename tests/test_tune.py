@@ -182,3 +182,24 @@ def test_the_packaged_studies_load():
         assert spec.trials == 3 and spec.training.scenario.dt == 0.004
         assert spec.training.seed != spec.validation.seed
         assert spec.space.searched
+
+
+def test_pareto_mode_returns_a_front_and_writes_its_figure(tmp_path):
+    path = write_study(tmp_path, trials=4, extra='mode = "pareto"\n')
+    study, tuned, _ = run_tuning(path, tmp_path / "out", duration=0.5, validate=False)
+    assert len(study.directions) == 2
+    front = study.best_trials
+    assert front and all(len(t.values) == 2 for t in front)
+    most_accurate = min(front, key=lambda t: t.values[0])
+    assert tuned.gains == load_study(path).space.controller(most_accurate.params).gains
+    assert (tmp_path / "out" / "figures" / "pareto.png").is_file()
+
+
+@pytest.mark.parametrize("sampler, workers", [("cmaes", 1), ("tpe", 2)])
+def test_other_samplers_and_parallel_trials(tmp_path, sampler, workers):
+    pytest.importorskip("cmaes")
+    path = write_study(tmp_path, trials=4)
+    path.write_text(path.read_text().replace('sampler = "random"', f'sampler = "{sampler}"'))
+    study, _, _ = run_tuning(path, tmp_path / "out", duration=0.5, workers=workers, validate=False)
+    assert len([t for t in study.trials if t.state.is_finished()]) == 4
+    assert study.trials[0].user_attrs.get("defaults") is True
