@@ -16,6 +16,7 @@ from .case import OUTCOMES, Case, Outcome, outcome
 ENTRY_POINTS = (
     ("urdf", "URDF loading: from_urdf, from_urdf_string, RobotModel.load"),
     ("model", "model queries: mass, bias, gravity, forward/inverse dynamics, frames"),
+    ("controllers", "controller constructors, gains, update / preview / step, saved state"),
 )
 
 

@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import math
 import warnings
+import zipfile
 from abc import ABC, abstractmethod
 from pathlib import Path
 from typing import Any, Literal, NamedTuple
@@ -45,7 +46,7 @@ import numpy as np
 
 from ..errors import InvalidParameter, InvalidState
 from ..model import RobotModel
-from ..validation import check_vector
+from ..validation import check_matrix, check_vector
 from .saturation import clip_in_place
 
 Scaling = Literal["none", "inertia", "mass_matrix"]
@@ -104,6 +105,8 @@ class Controller(ABC):
         if isinstance(period, bool) or not (isinstance(period, (int, float))
                                             and math.isfinite(period) and period > 0):
             raise InvalidParameter(f"period must be a positive number of seconds, got {period!r}")
+        if not isinstance(saturate, bool):
+            raise InvalidParameter(f"saturate must be True or False, got {saturate!r}")
         self.model = model
         self.period = float(period)
         self.saturate = saturate
@@ -216,10 +219,14 @@ class Controller(ABC):
         return applied, saturated
 
     def _check_time(self, t: Any) -> float:
-        if isinstance(t, bool) or not (isinstance(t, (int, float, np.floating, np.integer))
-                                       and math.isfinite(t)):
-            raise InvalidState(f"t must be a finite time in seconds, got {t!r}")
-        return float(t)
+        if not isinstance(t, bool) and isinstance(t, (int, float, np.floating, np.integer)):
+            try:
+                value = float(t)
+            except OverflowError:
+                value = math.inf
+            if math.isfinite(value):
+                return value
+        raise InvalidState(f"t must be a finite time in seconds, got {t!r}")
 
     def _check_vectors(self, *vectors: Any) -> list[np.ndarray]:
         n = self.model.n
@@ -278,12 +285,16 @@ class Controller(ABC):
         if points is None:
             q = self.model.neutral()[None, :]
             return q, np.zeros((1, n)), np.zeros((1, n))
-        arrays = tuple(np.asarray(p, dtype=float) for p in points)
-        if len(arrays) != 3 or any(a.ndim != 2 or a.shape[1] != n or len(a) == 0
-                                   or not np.all(np.isfinite(a)) for a in arrays):
+        try:
+            if not isinstance(points, (tuple, list)) or len(points) != 3:
+                raise InvalidState("not three arrays")
+            arrays = tuple(check_matrix("operating_points", p, n) for p in points)
+        except InvalidState as error:
             raise InvalidParameter(
                 f"operating_points must be (q_d, qd_d, qdd_d): three finite arrays of shape "
-                f"(N, {n}), e.g. reference.tabulate(times)")
+                f"(N, {n}) of real numbers, e.g. reference.tabulate(times) ({error})") from None
+        if any(len(a) == 0 for a in arrays):
+            raise InvalidParameter("operating_points must hold at least one sample")
         return arrays  # type: ignore[return-value]
 
     def _mode_rates(self, slope: np.ndarray, configurations: np.ndarray) -> np.ndarray:
@@ -321,9 +332,19 @@ class Controller(ABC):
         return path
 
     def load_state(self, path: str | Path) -> None:
-        """Restore the state saved by :meth:`save_state`."""
-        with np.load(Path(path), allow_pickle=False) as archive:
-            self.set_state({key: archive[key] for key in archive.files})
+        """Restore the state saved by :meth:`save_state`.
+
+        Raises:
+            InvalidParameter: The file is missing, not a ``.npz`` archive of arrays (pickled
+                objects are refused), truncated, or holds another controller's state.
+        """
+        try:
+            with np.load(Path(path), allow_pickle=False) as archive:
+                state = {key: archive[key] for key in archive.files}
+        except (OSError, ValueError, EOFError, zipfile.BadZipFile) as error:
+            raise InvalidParameter(f"cannot read the adaptive state file {path} ({error}): give a "
+                                   ".npz written by save_state") from error
+        self.set_state(state)
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}({self.model.name!r}, period={self.period:g} s)"
@@ -344,16 +365,39 @@ def per_joint(name: str, value, n: int, *, allow_zero: bool = False) -> np.ndarr
     return array
 
 
+#: Largest gain accepted: beyond it the torque overflows for errors of a physical size.
+MAX_GAIN = 1e12
+
+
 def check_positive_gain(name: str, value, *, allow_zero: bool = False) -> None:
-    """Raise unless ``value`` is a number or a flat list of numbers, all > 0 (or >= 0)."""
+    """Raise unless ``value`` is a number or a flat list of numbers, all > 0 (or >= 0).
+
+    Each must be at most :data:`MAX_GAIN`.
+    """
     items = value if isinstance(value, (tuple, list)) else (value,)
     if any(isinstance(x, bool) or not isinstance(x, (int, float)) for x in items):
         raise InvalidParameter(f"{name} must be a number or a list of numbers, got {value!r}")
-    array = np.asarray(items, dtype=float)
+    try:
+        array = np.asarray(items, dtype=float)
+    except OverflowError:
+        array = np.full(len(items), np.inf)
     ok = array >= 0 if allow_zero else array > 0
     if array.size == 0 or not np.all(np.isfinite(array)) or not np.all(ok):
         bound = ">= 0" if allow_zero else "> 0 (a positive definite diagonal gain)"
         raise InvalidParameter(f"{name} must be {bound}, got {value!r}")
+    if np.any(array > MAX_GAIN):
+        raise InvalidParameter(f"{name} must be at most {MAX_GAIN:g} (a larger gain overflows the "
+                               f"torque), got {value!r}")
+
+
+def check_gains_type(owner: str, gains: Any, cls: type) -> Any:
+    """``gains``, or a default ``cls()`` for None; :class:`InvalidParameter` for another type."""
+    if gains is None:
+        return cls()
+    if not isinstance(gains, cls):
+        raise InvalidParameter(f"{owner} takes gains of type {cls.__name__} (None: the defaults), "
+                               f"got {type(gains).__name__}: {gains!r}")
+    return gains
 
 
 def check_scaling(scaling: str) -> None:

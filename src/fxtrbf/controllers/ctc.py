@@ -15,7 +15,14 @@ import numpy as np
 
 from ..errors import InvalidParameter
 from ..model import RobotModel
-from .base import Controller, Gain, OperatingPoints, check_positive_gain, per_joint
+from .base import (
+    Controller,
+    Gain,
+    OperatingPoints,
+    check_gains_type,
+    check_positive_gain,
+    per_joint,
+)
 
 
 @dataclass(frozen=True)
@@ -50,7 +57,7 @@ class ComputedTorque(Controller):
         operating_points: OperatingPoints | None = None,
     ) -> None:
         super().__init__(model, period, saturate=saturate)
-        self.gains = g = gains or CTCGains()
+        self.gains = g = check_gains_type(type(self).__name__, gains, CTCGains)
         self._kp = per_joint("kp", g.kp, model.n)
         self._kd = per_joint("kd", g.kd, model.n)
         self.check_period(operating_points)

@@ -32,6 +32,7 @@ from .base import (
     Gain,
     OperatingPoints,
     Scaling,
+    check_gains_type,
     check_positive_gain,
     check_scaling,
     gain_scale,
@@ -209,7 +210,7 @@ class FixedTimeSMC(Controller):
         operating_points: OperatingPoints | None = None,
     ) -> None:
         super().__init__(model, period, saturate=saturate)
-        self.gains = gains or FixedTimeGains()
+        self.gains = check_gains_type(type(self).__name__, gains, FixedTimeGains)
         g, n = self.gains, model.n
         self.surface = FixedTimeSurface(
             per_joint("c1", g.c1, n), per_joint("c2", g.c2, n), g.mu, g.delta

@@ -26,7 +26,7 @@ import numpy as np
 from ..errors import InvalidParameter
 from ..model import RobotModel
 from ..rbf import DEFAULT_ADAPTATION_GAIN, RBFNetwork, RBFParameters
-from .base import OperatingPoints
+from .base import OperatingPoints, check_gains_type
 from .fxtsmc import INVERSE_SCALE, N_MAP, OFFSET, FixedTimeGains, FixedTimeSMC
 
 Mode = Literal["residual", "paper"]
@@ -60,6 +60,11 @@ class FixedTimeSMCRBF(FixedTimeSMC):
     ) -> None:
         if mode not in ("residual", "paper"):
             raise InvalidParameter(f"mode must be 'residual' or 'paper', got {mode!r}")
+        gains = check_gains_type(type(self).__name__, gains, FixedTimeGains) if gains is not None \
+            else None
+        if rbf is not None and not isinstance(rbf, RBFParameters):
+            raise InvalidParameter(f"rbf must be RBFParameters (None: the defaults), got "
+                                   f"{type(rbf).__name__}: {rbf!r}")
         if mode == "paper":
             # model-free: the robust term cannot go through the model's M(q)
             gains = gains or FixedTimeGains(scaling="inertia")
@@ -194,8 +199,17 @@ class FixedTimeSMCRBF(FixedTimeSMC):
             InvalidParameter: The state belongs to another law, mode, robot or network layout
                 (named in the message), or its weights have the wrong shape or are not finite.
         """
+        if not isinstance(state, dict):
+            raise InvalidParameter(f"state must be the dict get_state() returns, got "
+                                   f"{type(state).__name__}")
         if "fingerprint" in state:
-            theirs = json.loads(str(np.asarray(state["fingerprint"])))
+            try:
+                theirs = json.loads(str(np.asarray(state["fingerprint"])))
+                if not isinstance(theirs, dict):
+                    raise ValueError("not a JSON object")
+            except ValueError as error:
+                raise InvalidParameter(f"the state's fingerprint is not what get_state() writes "
+                                       f"({error}): is the state from fxtrbf?") from error
             ours = self.fingerprint()
             differ = [f"{key}: saved {theirs.get(key)!r}, here {ours[key]!r}" for key in ours
                       if key != "robot" and theirs.get(key) != ours[key]]
@@ -203,8 +217,12 @@ class FixedTimeSMCRBF(FixedTimeSMC):
                 raise InvalidParameter(
                     "this adaptive state belongs to another controller (" + "; ".join(differ)
                     + "): load it into a controller of the same mode, joints and RBF layout")
-        weights = np.asarray(state.get("weights"), dtype=float)
         expected = self.network.weights.shape
+        try:
+            weights = np.asarray(state.get("weights"), dtype=float)
+        except (TypeError, ValueError, OverflowError) as error:
+            raise InvalidParameter(f"weights must be a finite array of shape {expected} (nodes x "
+                                   f"joints): {error}") from error
         if weights.shape != expected or not np.all(np.isfinite(weights)):
             raise InvalidParameter(
                 f"weights must be a finite array of shape {expected} (nodes x joints), "

@@ -24,6 +24,7 @@ from .base import (
     Gain,
     OperatingPoints,
     Scaling,
+    check_gains_type,
     check_positive_gain,
     check_scaling,
     gain_scale,
@@ -109,7 +110,7 @@ class SlidingModeControl(Controller):
         operating_points: OperatingPoints | None = None,
     ) -> None:
         super().__init__(model, period, saturate=saturate)
-        self.gains = g = gains or SMCGains()
+        self.gains = g = check_gains_type(type(self).__name__, gains, SMCGains)
         n = model.n
         lam = per_joint("lam", g.lam, n)
         self._through_mass = g.scaling == "mass_matrix"
