@@ -193,7 +193,7 @@ def _file_cases() -> list[Case]:
         ("origin_inf_rpy", 'rpy="0 0 0"', 'rpy="inf 0 0"', "joint2.*origin"),
         ("damping_negative", 'damping="0.14285714285714285"', 'damping="-1"', "joint2.*damping"),
         ("damping_nan", 'damping="0.14285714285714285"', 'damping="nan"', "joint2.*damping"),
-        ("friction_negative", 'friction="0"', 'friction="-1"', "joint2.*friction"),
+        ("coulomb_friction_negative", 'friction="0"', 'friction="-1"', "joint2.*friction"),
     ):
         cases.append(bad(ENTRY, name, _from_file(_joint2(old, new)), ModelError, match))
     return cases
