@@ -203,3 +203,15 @@ def test_other_samplers_and_parallel_trials(tmp_path, sampler, workers):
     study, _, _ = run_tuning(path, tmp_path / "out", duration=0.5, workers=workers, validate=False)
     assert len([t for t in study.trials if t.state.is_finished()]) == 4
     assert study.trials[0].user_attrs.get("defaults") is True
+
+
+def test_track_runs_the_written_gains_beside_the_defaults(tmp_path, capsys):
+    from fxtrbf.app.cli import main
+
+    path = write_study(tmp_path, trials=1)
+    run_tuning(path, tmp_path / "out", duration=0.3, validate=False)
+    code = main(["track", "paper_arm", "--gains", str(tmp_path / "out" / "best_gains.toml"),
+                 "--duration", "0.5", "--controller", "fxtsmc", "--out", str(tmp_path / "runs")])
+    assert code == 0
+    assert "FxTSMC-RBF (residual) (tuned)" in capsys.readouterr().out
+    assert (tmp_path / "runs" / "paper_arm_fxtsmc_rbf_residual_tuned.npz").is_file()

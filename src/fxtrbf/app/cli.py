@@ -176,9 +176,12 @@ def _track(args: argparse.Namespace) -> int:
         print(f"sensing: {sensing}")
     # checked before any run; no --out, nothing written
     folder = OutputFolder(args.out, "track", force=args.force) if args.out else None
+    from .scenario import load_controllers
+
+    tuned = load_controllers(args.gains) if args.gains else ()
     results = track.compare(robot, plant, reference, controllers=args.controller,
                             duration=args.duration, period=args.dt, mode=args.mode,
-                            sensing=sensing, substeps=args.substeps)
+                            sensing=sensing, substeps=args.substeps, tuned=tuned)
     window = (min(1.0, args.duration / 2), args.duration)
     print(track.metrics_table(results, window))
     print(f"(metrics over t = {window[0]:g}..{window[1]:g} s)")
@@ -299,6 +302,9 @@ def build_parser() -> argparse.ArgumentParser:
                     choices=list(CONTROLLERS), help="controllers to compare")
     tr.add_argument("--mode", default="residual", choices=list(MODES),
                     help="FxTSMC-RBF mode (default residual)")
+    tr.add_argument("--gains", metavar="FILE",
+                    help="also run the [controllers.NAME] tables of FILE under their names (a "
+                         "tuning study's best_gains.toml, or a scenario file)")
     tr.add_argument("--reference", default="sinusoid", choices=["sinusoid", "quintic", "circle"])
     tr.add_argument("--amplitude", type=float, default=0.3, help="joint amplitude [rad]")
     tr.add_argument("--frequency", type=float, default=0.2, help="sinusoid frequency [Hz]")

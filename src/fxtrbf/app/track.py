@@ -25,6 +25,7 @@ from ..model import RobotModel
 from ..reference import Reference
 from ..result import Result
 from ..sensing import SensorModel
+from .scenario import ControllerSpec
 from ..simulator import simulate
 
 
@@ -40,20 +41,28 @@ def compare(
     q0: Sequence[float] | None = None,
     sensing: SensorModel | None = None,
     substeps: int = 1,
+    tuned: Sequence[ControllerSpec] = (),
 ) -> dict[str, Result]:
     """Run each controller (built on the nominal ``robot``) on ``plant`` and return the results.
 
-    A run that diverges is kept (its partial record, with ``metadata["diverged"]``) rather
-    than stopping the comparison.
+    ``tuned`` adds controllers with gains of their own (a tuning study's ``best_gains.toml``,
+    read by :func:`fxtrbf.app.scenario.load_controllers`), run under their names. A run that
+    diverges is kept (its partial record, with ``metadata["diverged"]``) rather than stopping
+    the comparison.
     """
     samples = reference.tabulate(np.linspace(0.0, duration, 101))
     built = [build_controller(kind, robot, period=period, mode=mode, operating_points=samples)
              for kind in controllers]
+    built += [spec.build(robot, period, operating_points=samples) for spec in tuned]
+    names = [*controllers, *(spec.name for spec in tuned)]
+    labels = {spec.name: {"controller_name": spec.name, "controller_label": spec.label}
+              for spec in tuned}
     results: dict[str, Result] = {}
-    for kind, controller in zip(controllers, built):
+    for kind, controller in zip(names, built):
         try:
             results[kind] = simulate(plant, controller, reference, duration=duration, q0=q0,
-                                     sensing=sensing, substeps=substeps)
+                                     sensing=sensing, substeps=substeps,
+                                     metadata=labels.get(kind))
         except SimulationDiverged as error:
             results[kind] = error.result
     return results

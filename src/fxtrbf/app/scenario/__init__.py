@@ -5,7 +5,7 @@ values and builds library objects from them, :mod:`.load` turns a file into a
 :class:`~.spec.Scenario`.
 """
 
-from .load import load_scenario, packaged_scenarios, scenario_path
+from .load import load_controllers, load_scenario, packaged_scenarios, scenario_path
 from .spec import (
     CircleSpec,
     ControllerSpec,
@@ -21,6 +21,7 @@ from .spec import (
 )
 
 __all__ = [
+    "load_controllers",
     "load_scenario",
     "packaged_scenarios",
     "scenario_path",

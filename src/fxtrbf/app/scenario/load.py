@@ -14,6 +14,7 @@ import re
 from pathlib import Path
 
 from ...controllers import CONTROLLERS
+from ...errors import InvalidScenario
 from ...controllers.registry import MODES
 from ...disturbances import Disturbance, SinusoidalDisturbance, StepDisturbance
 from ...rbf import RBFParameters
@@ -231,6 +232,23 @@ def _read_noise(table: TableReader) -> MeasurementNoise | None:
     )
     table.done()
     return noise
+
+
+def load_controllers(path: str | Path) -> tuple[ControllerSpec, ...]:
+    """The ``[controllers.NAME]`` tables of a TOML file (a scenario, or ``best_gains.toml``).
+
+    Other tables of the file are not read, so a whole scenario file works too.
+
+    Raises:
+        InvalidScenario: The file is missing or invalid, or has no controller table.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise InvalidScenario(f"gains file {path} not found (a TOML file with [controllers.NAME] "
+                              "tables, such as a tuning study's best_gains.toml)")
+    _, data = read_toml(path)
+    top = TableReader(data, "", str(path))
+    return _read_controllers(top.table("controllers"), top)
 
 
 def _read_controllers(table: TableReader, top: TableReader) -> tuple[ControllerSpec, ...]:
