@@ -25,8 +25,8 @@ from ..model import RobotModel
 from ..reference import Reference
 from ..result import Result
 from ..sensing import SensorModel
-from .scenario import ControllerSpec
 from ..simulator import simulate
+from .scenario import ControllerSpec
 
 
 def compare(

@@ -14,9 +14,9 @@ import re
 from pathlib import Path
 
 from ...controllers import CONTROLLERS
-from ...errors import InvalidScenario
 from ...controllers.registry import MODES
 from ...disturbances import Disturbance, SinusoidalDisturbance, StepDisturbance
+from ...errors import InvalidScenario
 from ...rbf import RBFParameters
 from ...sensing import MeasurementNoise, SensorModel
 from .reader import TableReader, find_file, packaged_files, read_toml
