@@ -215,3 +215,13 @@ def test_track_runs_the_written_gains_beside_the_defaults(tmp_path, capsys):
     assert code == 0
     assert "FxTSMC-RBF (residual) (tuned)" in capsys.readouterr().out
     assert (tmp_path / "runs" / "paper_arm_fxtsmc_rbf_residual_tuned.npz").is_file()
+
+
+def test_a_trial_chattering_more_than_the_defaults_is_pruned(tmp_path):
+    path = write_study(tmp_path, trials=3, extra="max_chattering = 1e-6\n")
+    study, tuned, _ = run_tuning(path, tmp_path / "out", duration=0.5, validate=False)
+    assert study.trials[0].state.name == "COMPLETE"  # the defaults set the limit
+    later = [t for t in study.trials[1:] if t.state.name != "PRUNED"
+             or not t.user_attrs.get("prune_reason", "").startswith("refused")]
+    assert later and all(t.user_attrs["prune_reason"].startswith("chatters") for t in later)
+    assert tuned.gains == load_study(path).space.controller(study.trials[0].params).gains

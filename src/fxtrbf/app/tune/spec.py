@@ -50,6 +50,9 @@ class TuneSpec:
         weights: Metric -> weight of the single cost (each metric divided by the default
             gains' median over the training samples).
         max_saturation: A trial with a larger saturated fraction on any sample is pruned.
+        max_chattering: A trial whose chattering (TV rate) exceeds this multiple of the
+            scenario's gains' on the same plant, at ``quantile`` over the plants, is pruned
+            (1.0: no more chattering than the defaults); None: no such limit.
         options: The command-line overrides it was loaded with, for the report.
         source_text: What a resumed study must match (files and the duration override; not
             the number of trials, so a study can be resumed with more).
@@ -69,6 +72,7 @@ class TuneSpec:
     quantile: float = 0.9
     weights: tuple[tuple[str, float], ...] = (("rmse", 1.0), ("tv_rate", 0.1))
     max_saturation: float = 0.05
+    max_chattering: float | None = None
     options: tuple[str, ...] = ()
     source_text: str = ""
 
@@ -143,6 +147,7 @@ def load_study(name_or_path: str | Path, *, trials: int | None = None,
     mode = top.string("mode", "single", choices=MODES)
     quantile = top.number("quantile", 0.9, low=0.0, strict_low=True, high=1.0)
     max_saturation = top.number("max_saturation", 0.05, low=0.0, high=1.0)
+    max_chattering = top.number("max_chattering", None, low=0.0, strict_low=True)
 
     cost = top.table("cost")
     weights = tuple((m, cost.number(m, 0.0, low=0.0)) for m in COST_METRICS if cost.has(m))
@@ -184,6 +189,7 @@ def load_study(name_or_path: str | Path, *, trials: int | None = None,
         name=name, path=file, training=training, validation=validation, controller=controller,
         compare=tuple(compare), space=space, trials=count, sampler=sampler, seed=seed, mode=mode,
         quantile=quantile, weights=weights, max_saturation=max_saturation,
+        max_chattering=max_chattering,
         options=tuple(option for key, value in {"trials": trials, "duration": duration,
                                                  "dt": dt}.items() if value is not None
                       for option in (f"--{key}", f"{value:g}")),

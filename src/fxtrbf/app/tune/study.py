@@ -6,7 +6,8 @@ same executors as campaigns (this process, a local pool, a Dask cluster). As a t
 come back it is
 
 - **pruned** when a run diverged or failed, when its saturated fraction passes
-  ``max_saturation``, or when optuna's median pruner finds its running cost worse than the
+  ``max_saturation``, when it chatters more than ``max_chattering`` times the defaults on the
+  same plants, or when optuna's median pruner finds its running cost worse than the
   median of earlier trials at the same step (each reason kept in the trial's ``prune_reason``);
 - **told** its robust statistic (the ``quantile`` of the per-sample cost) when all are done.
 
@@ -244,6 +245,13 @@ def _collect(study, spec: TuneSpec, active: _Active, done) -> bool:
     rows = list(active.rows.values())
     if active.trial.number == 0 or active.trial.user_attrs.get("defaults"):
         _store_references(study, rows)
+    elif spec.max_chattering is not None:
+        ratio = _chattering_ratio(study, spec, rows)
+        if ratio > spec.max_chattering:
+            _prune(study, active, f"chatters {ratio:.2f}x the scenario's gains (quantile "
+                                  f"{spec.quantile:g} over plants; max_chattering = "
+                                  f"{spec.max_chattering:g})")
+            return True
     values = _statistic(study, spec, rows)
     for name in ("rmse", "tv_rate", "rms_torque", "max_error"):
         active.trial.set_user_attr(f"p{round(100 * spec.quantile)}_{name}",
@@ -262,9 +270,19 @@ def _prune(study, active: _Active, reason: str, state=None) -> None:
 
 
 def _store_references(study, rows: list[dict]) -> None:
+    """The defaults' medians (the cost's scales) and their TV per plant (the chattering limit)."""
     references = {m: float(np.median([r[m] for r in rows])) for m in ("rmse", "max_error",
                                                                      "rms_torque", "tv_rate")}
     study.set_user_attr("references", references)
+    study.set_user_attr("reference_tv", {str(r["sample"]): float(r["tv_rate"]) for r in rows})
+
+
+def _chattering_ratio(study, spec: TuneSpec, rows: list[dict]) -> float:
+    """The ``quantile`` over plants of TV / the defaults' TV on the same plant."""
+    reference = study.user_attrs.get("reference_tv") or {}
+    ratios = [r["tv_rate"] / reference[str(r["sample"])] for r in rows
+              if reference.get(str(r["sample"]), 0.0) > 0]
+    return float(np.quantile(ratios, spec.quantile)) if ratios else 0.0
 
 
 def _statistic(study, spec: TuneSpec, rows: list[dict]) -> list[float]:
