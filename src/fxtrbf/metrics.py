@@ -212,6 +212,91 @@ def high_frequency_power_fraction(
     return np.clip(fraction, 0.0, 1.0)
 
 
+def _interval(result: Result, mask: np.ndarray) -> np.ndarray:
+    """The time each windowed sample stands for [s] (its tick's length; the run's dt at the end)."""
+    t = result.t
+    widths = np.diff(t, append=t[-1] + (result.dt if len(t) > 1 else 0.0))
+    return widths[mask]
+
+
+def mae(result: Result, window: Window = None) -> np.ndarray:
+    """Mean absolute position error per joint [rad]."""
+    return np.mean(np.abs(result.e[_mask(result, window)]), axis=0)
+
+
+def ise(result: Result, window: Window = None) -> np.ndarray:
+    """Integral of the squared error per joint, ``sum_k e_k^2 h_k`` [rad^2 s]."""
+    mask = _mask(result, window)
+    return np.sum(result.e[mask] ** 2 * _interval(result, mask)[:, None], axis=0)
+
+
+def iae(result: Result, window: Window = None) -> np.ndarray:
+    """Integral of the absolute error per joint, ``sum_k |e_k| h_k`` [rad s]."""
+    mask = _mask(result, window)
+    return np.sum(np.abs(result.e[mask]) * _interval(result, mask)[:, None], axis=0)
+
+
+def itae(result: Result, window: Window = None) -> np.ndarray:
+    """Integral of time times absolute error per joint [rad s^2].
+
+    Time is counted from the start of the window (of the run when ``window`` is None), so a
+    late window is not weighted by the time before it.
+    """
+    mask = _mask(result, window)
+    elapsed = result.t[mask] - result.t[mask][0]
+    return np.sum((elapsed * _interval(result, mask))[:, None] * np.abs(result.e[mask]), axis=0)
+
+
+def control_effort(result: Result, window: Window = None) -> np.ndarray:
+    """Control effort per joint, ``integral tau^2 dt`` [N^2 m^2 s]."""
+    mask = _mask(result, window)
+    return np.sum(result.tau[mask] ** 2 * _interval(result, mask)[:, None], axis=0)
+
+
+def steady_state_error(result: Result, window: Window = None, fraction: float = 0.1) -> np.ndarray:
+    """Mean absolute error per joint over the last ``fraction`` of the window [rad]."""
+    if not 0 < fraction <= 1:
+        raise InvalidParameter(f"fraction must be in (0, 1], got {fraction!r}")
+    index = np.flatnonzero(_mask(result, window))
+    tail = index[int(np.floor((1 - fraction) * len(index))):]
+    return np.mean(np.abs(result.e[tail]), axis=0)
+
+
+def overshoot(result: Result, window: Window = None) -> np.ndarray:
+    """Overshoot per joint of a set-point move, as a fraction of the move [-].
+
+    The move is ``Delta = q_d(end) - q_d(start)`` over the window; the overshoot is
+    ``max(0, max_t sign(Delta) (q(t) - q_d(end))) / |Delta|``. NaN for a joint whose reference
+    does not move by more than 1e-9 rad over the window (a tracking task, not a move).
+    """
+    mask = _mask(result, window)
+    q, q_d = result.q[mask], result.q_d[mask]
+    move = q_d[-1] - q_d[0]
+    beyond = np.max(np.sign(move) * (q - q_d[-1]), axis=0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        value = np.maximum(beyond, 0.0) / np.abs(move)
+    return np.where(np.abs(move) > 1e-9, value, np.nan)
+
+
+def reaching_time(result: Result, band: float, t_start: float = 0.0) -> np.ndarray:
+    """Per joint, the first time [s] after which the sliding variable stays within ``band``.
+
+    ``|s_i| <= band`` [rad/s] from then to the end of the run; ``inf`` if it ends outside.
+    """
+    if not band > 0:
+        raise InvalidParameter(f"band must be > 0 rad/s, got {band!r}")
+    after = result.t >= t_start
+    times = np.empty(result.n)
+    for joint in range(result.n):
+        outside = (np.abs(result.s[:, joint]) > band) & after
+        if not np.any(outside):
+            times[joint] = float(t_start)
+            continue
+        last = int(np.flatnonzero(outside)[-1])
+        times[joint] = float(result.t[last + 1]) if last + 1 < len(result.t) else np.inf
+    return times
+
+
 def time_saturated(result: Result, window: Window = None) -> float:
     """Time during which the torque was clipped at an effort limit [s]."""
     return float(np.sum(result.saturated[_mask(result, window)]) * result.dt)
@@ -228,7 +313,8 @@ def summary(result: Result, window: Window = None, tolerance: float = 1e-2) -> d
     Args:
         result: The run.
         window: ``(t_start, t_end)`` [s] for every windowed metric; ``None`` = whole run.
-        tolerance: Error band of :func:`settling_time` [rad].
+        tolerance: Error band of :func:`settling_time` [rad]; the band of
+            :func:`reaching_time` is ``10 * tolerance`` [rad/s].
 
     Returns:
         Metric name to value (lists per joint, floats for scalars).
@@ -238,9 +324,17 @@ def summary(result: Result, window: Window = None, tolerance: float = 1e-2) -> d
     hf_fraction = high_frequency_power_fraction(result, window).tolist() if resolvable else None
     return {
         "rmse": rmse(result, window).tolist(),
+        "mae": mae(result, window).tolist(),
         "max_error": max_error(result, window).tolist(),
+        "ise": ise(result, window).tolist(),
+        "iae": iae(result, window).tolist(),
+        "itae": itae(result, window).tolist(),
+        "overshoot": overshoot(result, window).tolist(),
+        "steady_state_error": steady_state_error(result, window).tolist(),
         "settling_time": settling_time(result, tolerance),
+        "reaching_time": reaching_time(result, 10 * tolerance).tolist(),
         "rms_torque": rms_torque(result, window).tolist(),
+        "control_effort": control_effort(result, window).tolist(),
         "chattering": change,
         "torque_change_per_tick": list(change),
         "total_variation_rate": total_variation_rate(result, window).tolist(),

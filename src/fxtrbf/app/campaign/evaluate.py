@@ -106,7 +106,11 @@ def run_metrics(result: Result, window: tuple[float, float] | None, band: float)
     return {
         "rmse_joints": per_joint.tolist(),
         "rmse": float(np.sqrt(np.mean(e**2))),
+        "mae": float(np.mean(np.abs(e))),
         "max_error": float(np.max(np.abs(e))),
+        "iae": float(np.mean(metrics.iae(result, window))),
+        "steady_state_error": float(np.mean(metrics.steady_state_error(result, window))),
+        "control_effort": float(np.sum(metrics.control_effort(result, window))),
         "settling_time": metrics.settling_time(result, band),
         "rms_torque": float(np.sqrt(np.mean(tau**2))),
         "tv_rate": float(np.mean(metrics.total_variation_rate(result, window))) if changes else 0.0,

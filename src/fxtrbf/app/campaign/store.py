@@ -41,9 +41,13 @@ class Metric:
 #: The metrics of every (sample, controller) run, in table order.
 METRICS: tuple[Metric, ...] = (
     Metric("rmse", "rad", "RMSE over all joints in the metric window"),
+    Metric("mae", "rad", "mean |e| over all joints in the window"),
     Metric("max_error", "rad", "largest |e| of any joint in the window"),
+    Metric("iae", "rad s", "integral of |e| over the window, mean over joints"),
+    Metric("steady_state_error", "rad", "mean |e| over the last 10 % of the window"),
     Metric("settling_time", "s", "first time after which every |e_i| stays in the band"),
     Metric("rms_torque", "N m", "RMS torque over all joints in the window"),
+    Metric("control_effort", "N^2 m^2 s", "integral of tau^2 over the window, sum over joints"),
     Metric("tv_rate", "N m/s", "total variation of the torque per second, mean over joints"),
     Metric("torque_change", "N m/tick", "mean |tau[k] - tau[k-1]|, mean over joints"),
     Metric("saturated_fraction", "-", "fraction of the window with a torque at its limit"),
