@@ -15,11 +15,65 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .errors import InvalidParameter
+from .errors import InvalidParameter, InvalidState
 from .model import RobotModel
+from .validation import check_matrix, check_vector
 
 #: Share of each effort limit a reference may not use: left for what the model does not know.
 TORQUE_HEADROOM = 0.1
+#: Shortest move or revolution a reference takes [s] (its accelerations scale as 1/duration^2).
+MIN_DURATION = 1e-6
+#: Most grid points an inverse-kinematics reference (:class:`CartesianCircle`) solves for.
+MAX_IK_POINTS = 1_000_000
+
+_REAL = (int, float, np.integer, np.floating)
+
+
+def real_number(name: str, value, *, low: float | None = None, strict: bool = False) -> float:
+    """``value`` as a finite float, ``>= low`` (``> low`` with ``strict``).
+
+    Raises:
+        InvalidParameter: A bool, string, complex number, None, NaN, inf or out of range.
+    """
+    if isinstance(value, bool) or not isinstance(value, _REAL):
+        raise InvalidParameter(f"{name} must be a finite number, got {value!r}")
+    try:
+        number = float(value)
+    except OverflowError:
+        number = math.inf
+    if not math.isfinite(number):
+        raise InvalidParameter(f"{name} must be a finite number, got {value!r}")
+    if low is not None and (number <= low if strict else number < low):
+        raise InvalidParameter(f"{name} must be {'>' if strict else '>='} {low:g}, got {value!r}")
+    return number
+
+
+def real_vector(name: str, value, n: int | None = None) -> np.ndarray:
+    """``value`` as a new 1-D float array of finite real numbers.
+
+    With ``n``: of length ``n``; a single number (or a list of one) stands for all ``n``.
+
+    Raises:
+        InvalidParameter: Anything else (strings, booleans, complex, None, NaN, a matrix).
+    """
+    if n is not None and isinstance(value, _REAL) and not isinstance(value, bool):
+        return np.full(n, real_number(name, value))
+    if isinstance(value, np.ndarray) and value.ndim == 0 and n is not None:
+        return real_vector(name, value.item(), n)
+    if isinstance(value, (list, tuple)) or (isinstance(value, np.ndarray) and value.ndim == 1):
+        size = len(value)
+    else:
+        size = -1
+    if n is not None and size == 1:
+        return np.full(n, real_vector(name, value, None)[0])
+    if size <= 0 or (n is not None and size != n):
+        count = f"one number or {n} numbers (one per joint)" if n is not None else \
+            "a non-empty list of numbers (one per joint)"
+        raise InvalidParameter(f"{name} must be {count}, got {value!r}")
+    try:
+        return check_vector(name, value, size, owner="the reference").copy()
+    except InvalidState as error:
+        raise InvalidParameter(str(error)) from None
 
 
 class Reference(ABC):
@@ -32,8 +86,8 @@ class Reference(ABC):
         """Positions [rad], velocities [rad/s], accelerations [rad/s^2], each ``(len(times), n)``."""
 
     def sample(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The reference at one time ``t`` [s]."""
-        q, qd, qdd = self.tabulate(np.array([float(t)]))
+        """The reference at one time ``t`` [s] (a finite number)."""
+        q, qd, qdd = self.tabulate(np.array([real_number("t", t)]))
         return q[0], qd[0], qdd[0]
 
     def check_limits(
@@ -48,6 +102,14 @@ class Reference(ABC):
         unknown (payload, friction, the robust term). ``None`` skips it.
         ``table`` is ``tabulate(times)`` when the caller has it already.
         """
+        if not isinstance(robot, RobotModel):
+            raise InvalidParameter(f"robot must be a RobotModel, got {type(robot).__name__}")
+        if robot.n != self.n:
+            raise InvalidParameter(f"the reference has {self.n} joints, {robot.name} has {robot.n}")
+        times = real_vector("times", times)
+        margin = real_number("margin", margin, low=0.0)
+        if torque_headroom is not None:
+            check_headroom(torque_headroom)
         q, qd, qdd = table if table is not None else self.tabulate(times)
         for name, values in (("position", q), ("velocity", qd), ("acceleration", qdd)):
             if not np.all(np.isfinite(values)):
@@ -83,8 +145,7 @@ def check_torque(robot: RobotModel, times: np.ndarray, table, headroom: float = 
     The torque is the nominal inverse dynamics along the reference; allowed is
     ``(1 - headroom)`` of each effort limit (beyond it no controller could track).
     """
-    if not 0.0 <= headroom < 1.0:
-        raise InvalidParameter(f"torque_headroom must lie in [0, 1), got {headroom!r}")
+    check_headroom(headroom)
     limit = (1.0 - headroom) * robot.effort_limit
     if not np.any(np.isfinite(limit)):
         return
@@ -102,6 +163,13 @@ def check_torque(robot: RobotModel, times: np.ndarray, table, headroom: float = 
                 "not know): no controller can track it. Move it where gravity is lower, slow it "
                 "down, or pass torque_headroom=None to check_limits to run anyway"
             )
+
+
+def check_headroom(headroom: float) -> None:
+    """Raise unless ``headroom`` is a number in [0, 1)."""
+    value = real_number("torque_headroom", headroom, low=0.0)
+    if not value < 1.0:
+        raise InvalidParameter(f"torque_headroom must lie in [0, 1), got {headroom!r}")
 
 
 def quintic_blend(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -128,17 +196,16 @@ class QuinticMove(Reference):
     """
 
     def __init__(self, start: Sequence[float], goal: Sequence[float], t0: float, duration: float):
-        self.start = np.asarray(start, dtype=float)
-        self.goal = np.asarray(goal, dtype=float)
-        if self.start.shape != self.goal.shape or self.start.ndim != 1:
+        self.start = real_vector("start", start)
+        self.goal = real_vector("goal", goal)
+        if self.start.shape != self.goal.shape:
             raise InvalidParameter(
                 f"start and goal must be vectors of one length, got {self.start.shape} and "
                 f"{self.goal.shape}"
             )
-        if not duration > 0:
-            raise InvalidParameter(f"duration must be > 0 s, got {duration!r}")
         self.n = len(self.start)
-        self.t0, self.duration = float(t0), float(duration)
+        self.t0 = real_number("t0", t0)
+        self.duration = real_number("duration [s]", duration, low=MIN_DURATION)
 
     def tabulate(self, times):
         """Positions, velocities, accelerations at ``times``."""
@@ -167,22 +234,14 @@ class JointSinusoid(Reference):
     """
 
     def __init__(self, centre, amplitude, frequency, phase=0.0, fade_in: float = 1.0):
-        self.centre = np.asarray(centre, dtype=float)
+        self.centre = real_vector("centre", centre)
         self.n = len(self.centre)
-        shape = (self.n,)
-        try:
-            self.amplitude = np.broadcast_to(np.asarray(amplitude, float), shape).copy()
-            self.frequency = np.broadcast_to(np.asarray(frequency, float), shape).copy()
-            self.phase = np.broadcast_to(np.asarray(phase, float), shape).copy()
-        except ValueError as error:
-            raise InvalidParameter(
-                f"amplitude, frequency and phase must be scalars or {self.n} values"
-            ) from error
+        self.amplitude = real_vector("amplitude", amplitude, self.n)
+        self.frequency = real_vector("frequency", frequency, self.n)
+        self.phase = real_vector("phase", phase, self.n)
         if np.any(self.frequency < 0):
             raise InvalidParameter(f"frequency must be >= 0 Hz, got {self.frequency}")
-        if not fade_in >= 0:
-            raise InvalidParameter(f"fade_in must be >= 0 s, got {fade_in!r}")
-        self.fade_in = float(fade_in)
+        self.fade_in = real_number("fade_in [s]", fade_in, low=0.0)
 
     def tabulate(self, times):
         """Positions, velocities, accelerations at ``times``."""
@@ -233,16 +292,16 @@ class TwoLinkCircle(Reference):
         start_angle: float = 0.0,
         elbow: int = 1,
     ) -> None:
-        self.l1, self.l2 = float(l1), float(l2)
-        self.centre = np.asarray(centre, dtype=float)
-        self.radius = float(radius)
-        self.hold, self.duration = float(hold), float(duration)
-        self.start_angle = float(start_angle)
-        if elbow not in (1, -1):
+        self.l1 = real_number("l1 [m]", l1, low=0.0, strict=True)
+        self.l2 = real_number("l2 [m]", l2, low=0.0, strict=True)
+        self.centre = real_vector("centre", centre, 2)
+        self.radius = real_number("radius [m]", radius, low=0.0, strict=True)
+        self.hold = real_number("hold [s]", hold, low=0.0)
+        self.duration = real_number("duration [s]", duration, low=MIN_DURATION)
+        self.start_angle = real_number("start_angle [rad]", start_angle)
+        if isinstance(elbow, bool) or elbow not in (1, -1):
             raise InvalidParameter(f"elbow must be +1 or -1, got {elbow!r}")
-        self.elbow = elbow
-        if not (self.radius > 0 and self.duration > 0 and self.hold >= 0):
-            raise InvalidParameter("circle needs radius > 0, duration > 0 and hold >= 0")
+        self.elbow = int(elbow)
         distance = np.linalg.norm(self.centre)
         inner, outer = abs(self.l1 - self.l2), self.l1 + self.l2
         if not (inner < distance - self.radius and distance + self.radius < outer):
@@ -309,12 +368,17 @@ class Tabulated(Reference):
     """
 
     def __init__(self, step: float, q: np.ndarray) -> None:
-        q = np.asarray(q, dtype=float)
-        if q.ndim != 2 or len(q) < 3:
+        width = np.shape(q)[1] if isinstance(q, np.ndarray) and q.ndim == 2 else (
+            len(q[0]) if isinstance(q, (list, tuple)) and q and isinstance(q[0], (list, tuple))
+            else 0)
+        try:
+            q = check_matrix("q", q, width, owner="the tabulated reference")
+        except InvalidState as error:
+            raise InvalidParameter(f"{error}: a tabulated reference needs at least 3 samples of "
+                                   "q, each a row of finite numbers") from None
+        if q.ndim != 2 or len(q) < 3 or q.shape[1] == 0:
             raise InvalidParameter("a tabulated reference needs at least 3 samples of q")
-        if not step > 0:
-            raise InvalidParameter(f"step must be > 0 s, got {step!r}")
-        self.step = float(step)
+        self.step = real_number("step [s]", step, low=0.0, strict=True)
         self.n = q.shape[1]
         self.grid = np.arange(len(q)) * self.step
         self.q = q
@@ -362,8 +426,20 @@ class CartesianCircle(Tabulated):
         duration: float = 8.0,
         step: float = 2e-3,
     ) -> None:
-        q = np.asarray(q_start, dtype=float).copy()
-        normal_vector = np.asarray(normal, dtype=float)
+        if not isinstance(robot, RobotModel):
+            raise InvalidParameter(f"robot must be a RobotModel, got {type(robot).__name__}")
+        q = check_vector("q_start", q_start, robot.n, owner=robot.name).copy()
+        radius = real_number("radius [m]", radius, low=0.0, strict=True)
+        hold = real_number("hold [s]", hold, low=0.0)
+        duration = real_number("duration [s]", duration, low=MIN_DURATION)
+        step = real_number("step [s]", step, low=0.0, strict=True)
+        if (hold + duration) / step > MAX_IK_POINTS:
+            raise InvalidParameter(
+                f"the circle asks for {(hold + duration) / step:.3g} IK points ((hold + duration) / "
+                f"step); at most {MAX_IK_POINTS:.0e}: shorten it or take a longer step")
+        normal_vector = real_vector("normal", normal, 3)
+        if not np.linalg.norm(normal_vector) > 1e-12:
+            raise InvalidParameter(f"normal must be a non-zero 3-vector, got {normal!r}")
         normal_vector /= np.linalg.norm(normal_vector)
         helper = np.array([0.0, 0.0, 1.0]) if abs(normal_vector[2]) < 0.9 else np.array([1, 0, 0.0])
         u = np.cross(normal_vector, helper)
@@ -430,8 +506,12 @@ def default_sinusoid(
     ``A (2 pi f + 1.875 / fade_in)``. Phases are spread over the joints so that they do not
     move in lockstep.
     """
-    if not (amplitude > 0 and frequency > 0):
-        raise InvalidParameter("amplitude and frequency must be > 0")
+    if not isinstance(robot, RobotModel):
+        raise InvalidParameter(f"robot must be a RobotModel, got {type(robot).__name__}")
+    amplitude = real_number("amplitude [rad]", amplitude, low=0.0, strict=True)
+    frequency = real_number("frequency [Hz]", frequency, low=0.0, strict=True)
+    fade_in = real_number("fade_in [s]", fade_in, low=0.0)
+    speed_fraction = real_number("speed_fraction", speed_fraction, low=0.0, strict=True)
     low = np.maximum(robot.lower_position_limit, -math.pi)
     high = np.minimum(robot.upper_position_limit, math.pi)
     omega = 2 * math.pi * frequency

@@ -17,6 +17,7 @@ ENTRY_POINTS = (
     ("urdf", "URDF loading: from_urdf, from_urdf_string, RobotModel.load"),
     ("model", "model queries: mass, bias, gravity, forward/inverse dynamics, frames"),
     ("controllers", "controller constructors, gains, update / preview / step, saved state"),
+    ("references", "JointSinusoid, QuinticMove, TwoLinkCircle, Tabulated, sample, check_limits"),
 )
 
 
