@@ -82,14 +82,14 @@ def test_pruned_trials_say_why(tmp_path):
     # adaptation gains far above what a 1 ms loop allows: refused by the controller's own check
     extra = "[space.'rbf.adaptation_gain']\nlow = 50.0\nhigh = 100.0\n"
     path = write_study(tmp_path, trials=3, extra=extra)
-    with pytest.raises(InvalidParameter, match="no trial finished.*too large for a 1 ms period"):
+    with pytest.raises(InvalidParameter, match="did not finish.*too large for a 1 ms period"):
         run_tuning(path, tmp_path / "out", duration=0.5)
     # on plants with a huge disturbance every trial diverges: pruned, naming the sample
     path = write_study(tmp_path, trials=2)
     (tmp_path / "campaign.toml").write_text(
         CAMPAIGN + '\n[[uncertainty]]\nparameter = "disturbance_amplitude"\njoint = "joint1"\n'
                    'distribution = "uniform"\nlow = 4000.0\nhigh = 5000.0\n')
-    with pytest.raises(InvalidParameter, match="diverged on training sample [01]"):
+    with pytest.raises(InvalidParameter, match="did not finish.*diverged on training sample [01]"):
         run_tuning(path, tmp_path / "out2", duration=0.5, validate=False)
 
 
@@ -225,3 +225,18 @@ def test_a_trial_chattering_more_than_the_defaults_is_pruned(tmp_path):
              or not t.user_attrs.get("prune_reason", "").startswith("refused")]
     assert later and all(t.user_attrs["prune_reason"].startswith("chatters") for t in later)
     assert tuned.gains == load_study(path).space.controller(study.trials[0].params).gains
+
+
+def test_the_defaults_run_alone_first_and_must_finish(tmp_path):
+    # trial 0 is the scenario's controller exactly (its automatic adaptation gain resolved)
+    spec = load_study(write_study(tmp_path))
+    scenario = spec.training.scenario
+    base = scenario.controller("fxtsmc_rbf_residual")
+    assert spec.space.controller(spec.space.defaults()).gains == base.gains
+    # a scenario whose own gains diverge on the training plants: a clear error, not a study
+    path = write_study(tmp_path, trials=3)
+    (tmp_path / "campaign.toml").write_text(
+        CAMPAIGN + '\n[[uncertainty]]\nparameter = "disturbance_amplitude"\njoint = "joint1"\n'
+                   'distribution = "uniform"\nlow = 4000.0\nhigh = 5000.0\n')
+    with pytest.raises(InvalidParameter, match="own gains .trial 0. did not finish"):
+        run_tuning(path, tmp_path / "out", duration=0.5, workers=2, validate=False)

@@ -152,7 +152,7 @@ def write_figures(folder: OutputFolder, study, spec: TuneSpec) -> list[Path]:
     ax.plot(numbers, values, "o", ms=3, label="complete trials")
     if values:
         ax.step(numbers, np.minimum.accumulate(values), where="post", label="best so far")
-        default = [trial_value(t) for t in complete if t.number == 0]
+        default = [trial_value(t) for t in complete if t.user_attrs.get("defaults")]
         if default:
             ax.axhline(default[0], color="k", ls="--", lw=0.8, label="scenario's gains")
     pruned = sum(t.state == optuna.trial.TrialState.PRUNED for t in study.trials)

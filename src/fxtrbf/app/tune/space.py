@@ -91,11 +91,14 @@ class SearchSpace:
     ranges: tuple[GainRange, ...]
 
     @classmethod
-    def default(cls, base: ControllerSpec, changes: Mapping[str, Mapping[str, Any]] | None = None
-                ) -> SearchSpace:
+    def default(cls, base: ControllerSpec, changes: Mapping[str, Mapping[str, Any]] | None = None,
+                *, automatic_adaptation_gain: float | None = None) -> SearchSpace:
         """The default space of ``base``'s kind, with ``changes`` (name -> low/high/log/fixed).
 
-        ``rbf.sigma`` is searched only when the scenario's network has a leakage.
+        ``rbf.sigma`` is searched only when the scenario's network has a leakage. An automatic
+        ``adaptation_gain`` (None) is replaced by ``automatic_adaptation_gain``, the value the
+        controller resolves on the nominal model at the study's period, so that the factor 1
+        reproduces the scenario's controller exactly.
 
         Raises:
             InvalidParameter: An unknown gain, or a change that leaves an invalid range.
@@ -116,6 +119,10 @@ class SearchSpace:
                 raise InvalidParameter(f"space.{name}: unknown key {sorted(unknown)[0]!r}; valid: "
                                        "low, high, log, fixed")
             defaults[name] = dataclasses.replace(defaults[name], **dict(change))
+        if base.rbf is not None and base.rbf.adaptation_gain is None \
+                and automatic_adaptation_gain is not None:
+            base = dataclasses.replace(base, rbf=dataclasses.replace(
+                base.rbf, adaptation_gain=float(automatic_adaptation_gain)))
         space = cls(base, tuple(defaults.values()))
         space.controller({r.name: r.low for r in space.ranges})  # every bound builds: or fail now
         space.controller({r.name: r.high for r in space.ranges})

@@ -13,6 +13,8 @@ import json
 import math
 import re
 from dataclasses import dataclass
+
+import numpy as np
 from pathlib import Path
 
 from ...errors import FxtrbfError, InvalidScenario
@@ -80,6 +82,16 @@ class TuneSpec:
     def tuned_name(self) -> str:
         """The tuned controller's name in the written scenario: ``NAME_tuned``."""
         return f"{self.controller}_tuned"
+
+
+def _resolved_adaptation_gain(campaign: CampaignSpec, spec) -> float | None:
+    """The ``F_W`` the scenario's controller uses at the study's period (its automatic choice)."""
+    if spec.rbf is None or spec.rbf.adaptation_gain is not None:
+        return None
+    sc = campaign.scenario
+    nominal = sc.build_nominal()
+    table = sc.build_reference(nominal).tabulate(np.linspace(0.0, sc.duration, 101))
+    return float(spec.build(nominal, sc.dt, operating_points=table).adaptation_gain)
 
 
 def packaged_studies() -> list[str]:
@@ -169,7 +181,8 @@ def load_study(name_or_path: str | Path, *, trials: int | None = None,
     space_table.done()
     spec = base.scenario.controller(controller)
     try:
-        space = SearchSpace.default(spec, changes)
+        space = SearchSpace.default(spec, changes,
+                                    automatic_adaptation_gain=_resolved_adaptation_gain(base, spec))
     except FxtrbfError as error:
         raise space_table.error(next(iter(changes), "space"), str(error)) from error
     if not space.searched:

@@ -140,11 +140,14 @@ def run_study(spec: TuneSpec, storage_path: Path, *, workers: int = 1,
         asked = 0
         try:
             while asked < left or active:
-                while asked < left and len(active) < in_flight:
+                # trial 0 (the scenario's gains) alone first: its medians scale every cost
+                limit = in_flight if "references" in study.user_attrs else 1
+                while asked < left and len(active) < limit:
                     asked += 1
                     started = _start(study, spec, executor, work)
                     if started is None:
                         bar.advance(1)
+                        _require_references(study)
                     else:
                         active.append(started)
                 if not active:
@@ -157,6 +160,7 @@ def run_study(spec: TuneSpec, storage_path: Path, *, workers: int = 1,
                     if _collect(study, spec, a, done):
                         active.remove(a)
                         bar.advance(1)
+                        _require_references(study)
         except KeyboardInterrupt:
             raise CampaignInterrupted("interrupted: the finished trials are kept in the study; run "
                                       "the same command with --resume to go on") from None
@@ -168,6 +172,26 @@ def run_study(spec: TuneSpec, storage_path: Path, *, workers: int = 1,
         log(f"{len(study.trials)} trials")
     del optuna
     return study
+
+
+def _require_references(study) -> None:
+    """Stop when the scenario's own gains (trial 0) did not finish: nothing scales the costs.
+
+    Raises:
+        InvalidParameter: With trial 0's reason and the fix.
+    """
+    import optuna
+
+    if "references" in study.user_attrs:
+        return
+    ended = [t for t in study.trials if t.user_attrs.get("defaults")
+             and t.state == optuna.trial.TrialState.PRUNED]
+    if ended:
+        reason = ended[-1].user_attrs.get("prune_reason", "pruned")
+        raise InvalidParameter(
+            f"the scenario's own gains (trial 0) did not finish on the training plants: {reason}. "
+            "The cost of every trial is relative to them: give the scenario's controller gains "
+            "that run at this period (the tuned ranges are factors on them), then tune again")
 
 
 def _requeue_interrupted(study) -> None:
@@ -233,7 +257,8 @@ def _collect(study, spec: TuneSpec, active: _Active, done) -> bool:
             _prune(study, active, f"saturated {100 * row['saturated_fraction']:.1f} % of the time on "
                                   f"sample {row['sample']} (max_saturation = {spec.max_saturation:g})")
             return True
-        if spec.mode == "single" and active.trial.number > 0 and len(active.rows) < len(active.futures):
+        if (spec.mode == "single" and not active.trial.user_attrs.get("defaults")
+                and len(active.rows) < len(active.futures)):
             step = len(active.rows)
             active.trial.report(_statistic(study, spec, list(active.rows.values()))[0], step)
             if active.trial.should_prune():
@@ -243,7 +268,7 @@ def _collect(study, spec: TuneSpec, active: _Active, done) -> bool:
     if len(active.rows) < len(active.futures):
         return False
     rows = list(active.rows.values())
-    if active.trial.number == 0 or active.trial.user_attrs.get("defaults"):
+    if active.trial.user_attrs.get("defaults"):
         _store_references(study, rows)
     elif spec.max_chattering is not None:
         ratio = _chattering_ratio(study, spec, rows)
