@@ -230,6 +230,19 @@ def validation_rows(results: CampaignResults, spec: TuneSpec) -> list[str]:
     return lines
 
 
+_REASON_KINDS = (("refused", "refused by the controller's period check"),
+                 ("diverged", "diverged on a training plant"), ("failed", "failed on a training plant"),
+                 ("saturated", "saturated beyond max_saturation"),
+                 ("chatters", "chattered more than max_chattering x the defaults"),
+                 ("pruned by the median", "worse than the median of earlier trials"))
+
+
+def _reason_kind(reason: str) -> str:
+    """The kind of a prune reason, for counting (its details are in ``trials.csv``)."""
+    return next((kind for start, kind in _REASON_KINDS if reason.startswith(start)),
+                reason.split(":")[0])
+
+
 def render(spec: TuneSpec, study, tuned: ControllerSpec, validation: CampaignResults | None,
            command: str, wall: float) -> str:
     """The text of ``report.md``."""
@@ -239,7 +252,7 @@ def render(spec: TuneSpec, study, tuned: ControllerSpec, validation: CampaignRes
     reasons: dict[str, int] = {}
     for t in study.trials:
         if t.state == optuna.trial.TrialState.PRUNED:
-            reason = str(t.user_attrs.get("prune_reason", "")).split(":")[0]
+            reason = _reason_kind(str(t.user_attrs.get("prune_reason", "")))
             reasons[reason] = reasons.get(reason, 0) + 1
     lines = [
         f"# Tuning study `{spec.name}`", "",
