@@ -64,8 +64,11 @@ def main() -> None:
         with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                           dashboard_address=None, host="127.0.0.1") as cluster, Client(cluster) as client:
             cluster_up = time.perf_counter() - started
-            times["campaign, Dask LocalCluster 2 workers"] = campaign(
-                spec, scratch / "dask", executor=client.get_executor(pure=False)) + cluster_up
+            executor = client.get_executor(pure=False)
+            cold = campaign(spec, scratch / "dask", executor=executor)
+            times["campaign, Dask LocalCluster 2 workers (cluster start included)"] = cold + cluster_up
+            times["campaign, Dask LocalCluster 2 workers (workers warm)"] = campaign(
+                spec, scratch / "dask-warm", executor=executor)
     finally:
         shutil.rmtree(scratch, ignore_errors=True)
 
@@ -87,8 +90,10 @@ def main() -> None:
               f"{100 * ((one - fixed) / bare - 1):+.1f} %",
               f"- Scaling efficiency at 2 local workers: "
               f"{100 * one / (2 * times['campaign, 2 local workers']):.0f} %",
-              f"- Scaling efficiency at 2 Dask workers: "
-              f"{100 * one / (2 * times['campaign, Dask LocalCluster 2 workers']):.0f} %"]
+              f"- Scaling efficiency at 2 Dask workers: {100 * one / (2 * (cold + cluster_up)):.0f} % "
+              f"with the cluster's start ({cluster_up:.1f} s) and the workers' first imports, "
+              f"{100 * one / (2 * times['campaign, Dask LocalCluster 2 workers (workers warm)']):.0f} % "
+              "on a warm cluster (a second campaign on it)"]
     text = "\n".join(lines) + "\n"
     print(text)
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)

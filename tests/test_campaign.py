@@ -189,13 +189,19 @@ BAD_FILES = [
      'low = 0.0', "both low and high"),
     ('[[uncertainty]]\nparameter = "delay"\ndistribution = "lognormal"\nmedian = 1.0\nsigma = 0.0',
      "sigma"),
+    ('[[uncertainty]]\nparameter = "payload_com_z"\ndistribution = "uniform"\nlow = 0.0\nhigh = 0.1',
+     "without payload_mass"),
+    ('[[uncertainty]]\nparameter = "disturbance_frequency"\ndistribution = "uniform"\nlow = 0.5\n'
+     'high = 2.0', "without disturbance_amplitude"),
+    ('[sensing]\nvelocity = "low_pass"\n[[uncertainty]]\nparameter = "velocity_noise"\n'
+     'distribution = "uniform"\nlow = 0.0\nhigh = 0.01', "the sample .* is refused"),
 ]
 
 
 @pytest.mark.parametrize("line, match", BAD_FILES, ids=[m for _, m in BAD_FILES])
 def test_bad_campaign_files_name_the_key(tmp_path, line, match):
     text = CAMPAIGN.format(samples=2, chunk=1, extra="")
-    if line.startswith("[[") or line.startswith("bogus"):
+    if line.startswith("[") or line.startswith("bogus"):
         text += "\n" + line + "\n"
     else:
         key = line.split(" = ")[0]
@@ -273,8 +279,8 @@ def test_a_diverging_sample_is_stored_as_diverged_and_loses(tmp_path):
 
 
 def test_rows_are_unique_and_a_repeated_chunk_adds_nothing(tmp_path):
-    store = CampaignStore.create(tmp_path / "c.sqlite", "text", ["x"], np.array([[1.0], [2.0]]),
-                                 "0", {"controllers": ["a"]})
+    store = CampaignStore.create(tmp_path / "c.sqlite", "fingerprint", "text", ["x"],
+                                 np.array([[1.0], [2.0]]), "0", {"controllers": ["a"]})
     row = {"sample": 0, "controller": "a", "status": "finished", "rmse": 0.1, "rmse_joints": [0.1]}
     assert store.add_runs([row]) == 1
     assert store.add_runs([row, dict(row, rmse=0.2)]) == 0
@@ -452,3 +458,41 @@ def test_the_packaged_campaigns_load():
     for name in packaged_campaigns():
         spec = load_campaign(name, samples=2)
         assert spec.samples == 2 and draw_samples(spec).shape == (2, len(spec.columns))
+
+
+def test_a_lognormal_scale_factor_is_accepted_without_truncation(tmp_path):
+    extra = ('\n[[uncertainty]]\nparameter = "inertia_scale"\nlink = "link1"\n'
+             'distribution = "lognormal"\nmedian = 1.0\nsigma = 0.1\n')
+    spec = load_campaign(write_campaign(tmp_path, extra=extra))
+    assert np.all(draw_samples(spec)[:, -1] > 0)
+
+
+def test_a_spec_changed_in_python_is_another_campaign(tmp_path):
+    import dataclasses
+
+    spec = load_campaign(write_campaign(tmp_path), duration=0.3)
+    out = tmp_path / "out"
+    run_campaign(spec, out, report=False)
+    changed = dataclasses.replace(spec, seed=9)
+    assert changed.fingerprint != spec.fingerprint
+    with pytest.raises(CampaignDatabaseError, match="another campaign"):
+        run_campaign(changed, out, resume=True)
+    # comments and report settings are not part of it
+    assert dataclasses.replace(spec, worst=5, success_rmse=0.5).fingerprint == spec.fingerprint
+
+
+@pytest.mark.parametrize("field, value", [("samples", 0), ("chunk", 0), ("samples", 2.5),
+                                          ("sampler", "halton"), ("base_plant", "nomnal")])
+def test_campaign_specs_check_their_fields(tmp_path, field, value):
+    import dataclasses
+
+    spec = load_campaign(write_campaign(tmp_path))
+    with pytest.raises(InvalidParameter, match=field):
+        dataclasses.replace(spec, **{field: value})
+
+
+def test_the_report_command_reproduces_the_overrides(tmp_path):
+    results_dir = tmp_path / "out"
+    run_campaign(write_campaign(tmp_path), results_dir, duration=0.25, samples=2)
+    report = (results_dir / "report.md").read_text()
+    assert "--samples 2 --duration 0.25" in report

@@ -349,3 +349,28 @@ def test_a_plot_beside_a_result_is_replaced_with_its_folder(tmp_path, monkeypatc
     check_complete(out)  # the manifest still holds: it lists what run wrote
     assert main([*command, "--force"]) == 0  # the plot and the replay are fxtrbf's: replaced too
     assert files_in(out) == [LEDGER, MANIFEST, "section5_smc.json", "section5_smc.npz"]
+
+
+def test_two_commands_into_one_folder_are_refused_while_the_first_runs(tmp_path):
+    import subprocess
+    import sys
+    import time
+
+    from fxtrbf.app.output import OutputFolder
+    from fxtrbf.errors import OutputExists
+
+    out = tmp_path / "out"
+    first = subprocess.Popen([sys.executable, "-c",
+                              f"from fxtrbf.app.output import OutputFolder\n"
+                              f"folder = OutputFolder({str(out)!r}, 'campaign')\n"
+                              "print('locked', flush=True)\nimport time\ntime.sleep(30)"],
+                             stdout=subprocess.PIPE, text=True)
+    try:
+        assert first.stdout.readline().strip() == "locked"
+        with pytest.raises(OutputExists, match="another fxtrbf command is writing"):
+            OutputFolder(out, "campaign", resume=True)
+    finally:
+        first.kill()
+        first.wait(timeout=30)
+    time.sleep(0.1)
+    OutputFolder(out, "campaign", resume=True).finish()  # the lock died with its process

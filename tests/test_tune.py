@@ -82,8 +82,12 @@ def test_pruned_trials_say_why(tmp_path):
     # adaptation gains far above what a 1 ms loop allows: refused by the controller's own check
     extra = "[space.'rbf.adaptation_gain']\nlow = 50.0\nhigh = 100.0\n"
     path = write_study(tmp_path, trials=3, extra=extra)
-    with pytest.raises(InvalidParameter, match="did not finish.*too large for a 1 ms period"):
-        run_tuning(path, tmp_path / "out", duration=0.5)
+    study, tuned, _ = run_tuning(path, tmp_path / "out", duration=0.5, validate=False)
+    assert study.trials[0].state.name == "COMPLETE"  # the scenario's gains, outside the range
+    for trial in study.trials[1:]:
+        assert trial.state.name == "PRUNED"
+        assert "too large for a 1 ms period" in trial.user_attrs["prune_reason"]
+    assert tuned.rbf == load_scenario("section5").controller("fxtsmc_rbf_residual").rbf
     # on plants with a huge disturbance every trial diverges: pruned, naming the sample
     path = write_study(tmp_path, trials=2)
     (tmp_path / "campaign.toml").write_text(
@@ -240,3 +244,27 @@ def test_the_defaults_run_alone_first_and_must_finish(tmp_path):
                    'distribution = "uniform"\nlow = 4000.0\nhigh = 5000.0\n')
     with pytest.raises(InvalidParameter, match="own gains .trial 0. did not finish"):
         run_tuning(path, tmp_path / "out", duration=0.5, workers=2, validate=False)
+
+
+def test_more_trials_on_resume_validate_the_new_best_gains(tmp_path):
+    path = write_study(tmp_path, trials=1)
+    out = tmp_path / "out"
+    run_tuning(path, out, duration=0.3)
+    study, tuned, validation = run_tuning(path, out, trials=3, duration=0.3, resume=True)
+    assert len(study.trials) == 3
+    check_complete(out)
+    assert set(validation.status[tuned.name]) == {"finished"}
+
+
+def test_resume_with_another_study_file_is_refused(tmp_path):
+    path = write_study(tmp_path, trials=1)
+    out = tmp_path / "out"
+    run_tuning(path, out, duration=0.3, validate=False)
+    other = tmp_path / "other.toml"
+    other.write_text(path.read_text().replace('name = "tiny_tune"', 'name = "other_tune"'))
+    with pytest.raises(CampaignDatabaseError, match="not only 'other_tune'"):
+        run_tuning(other, out, duration=0.3, resume=True, validate=False)
+    seeded = tmp_path / "seeded.toml"
+    seeded.write_text(path.read_text().replace("seed = 4", "seed = 5"))
+    with pytest.raises(CampaignDatabaseError, match="another tuning file"):
+        run_tuning(seeded, out, duration=0.3, resume=True, validate=False)

@@ -59,11 +59,16 @@ class OutputFolder:
         self.command = command
         if self.root.exists() and not self.root.is_dir():
             raise OutputExists(f"--out {self.root} is a file; name a folder (it is created if missing)")
+        try:
+            self.root.mkdir(parents=True, exist_ok=True)
+        except OSError as error:
+            raise OutputNotWritable(f"cannot write to {self.root}: {error.strerror or error}; "
+                                    "choose a folder you can write with --out") from error
+        self._lock = _lock_folder(self.root)
         entries = _entries(self.root)
         if entries:
             self._take_over(entries, force=force, resume=resume)
         try:
-            self.root.mkdir(parents=True, exist_ok=True)
             probe = self.root / f".write-test{PARTIAL}"
             probe.write_bytes(b"")
             probe.unlink()
@@ -179,7 +184,9 @@ class OutputFolder:
             "finished": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
             **summary, "files": files,
         }
-        return self.write_text(MANIFEST, json.dumps(document, indent=2) + "\n")
+        written_manifest = self.write_text(MANIFEST, json.dumps(document, indent=2) + "\n")
+        _unlock_folder(self._lock)
+        return written_manifest
 
 
 def claim(path: str | Path) -> None:
@@ -195,6 +202,41 @@ def claim(path: str | Path) -> None:
         if _read_ledger(root) is not None:
             _enter(root, target.relative_to(root).as_posix())
             return
+
+
+#: Folders this process holds locked (resolved path -> descriptor): a second command on one
+#: of them in this process (a notebook cell run again) takes the lock over.
+_HELD: dict[str, int] = {}
+
+
+def _lock_folder(root: Path) -> str:
+    """Lock the folder against other processes until :meth:`OutputFolder.finish` or exit.
+
+    Raises:
+        OutputExists: Another process holds it (two fxtrbf commands into one ``--out``).
+    """
+    key = str(root.resolve())
+    if key in _HELD:
+        return key
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - not POSIX: no lock
+        return key
+    handle = os.open(root, os.O_RDONLY)
+    try:
+        fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError as error:
+        os.close(handle)
+        raise OutputExists(f"another fxtrbf command is writing {root} now; wait for it to end or "
+                           "choose another --out") from error
+    _HELD[key] = handle
+    return key
+
+
+def _unlock_folder(key: str) -> None:
+    handle = _HELD.pop(key, None)
+    if handle is not None:
+        os.close(handle)  # closing the descriptor releases the lock
 
 
 def check_complete(path: str | Path) -> dict:

@@ -8,6 +8,7 @@ run on each. :func:`run_chunk` returns one row per run, with the metrics of
 
 from __future__ import annotations
 
+import hashlib
 import time
 import warnings
 from collections.abc import Mapping
@@ -23,7 +24,6 @@ from ...model import RobotModel
 from ...reference import Reference
 from ...result import Result
 from .spec import CampaignSpec
-from .store import fingerprint
 
 
 @dataclass(frozen=True)
@@ -40,7 +40,8 @@ _BUILT: dict[str, tuple[RobotModel, Reference]] = {}
 
 def nominal_and_reference(spec: CampaignSpec) -> tuple[RobotModel, Reference]:
     """The campaign's nominal model and reference, built once per process."""
-    key = fingerprint(spec.source_text)
+    sc = spec.scenario
+    key = hashlib.sha256(repr((sc.robot, sc.reference, sc.duration)).encode()).hexdigest()
     if key not in _BUILT:
         if len(_BUILT) > 4:
             _BUILT.clear()
@@ -64,14 +65,15 @@ def evaluate(spec: CampaignSpec, sample: int, values: Mapping[str, float], contr
 
     The result (with end-effector paths) is returned only with ``keep_result``, for the worst
     samples that the report saves; otherwise it is None and the run skips the paths.
-    A run that diverges is a row with status ``"diverged"``; any other fxtrbf error during the
-    run (a sampled plant the integrator refuses, say) is a ``"failed"`` row with its message.
+    A run that diverges is a row with status ``"diverged"``; any other error during the run (a
+    sampled plant the integrator refuses, say) is a ``"failed"`` row with its message, so that
+    one bad plant never stops, or poisons the resume of, a whole campaign.
     """
     nominal, reference = nominal_and_reference(spec)
-    scenario = spec.scenario_for(values, sample)
     row: dict[str, Any] = {"sample": sample, "controller": controller}
     started = time.perf_counter()
     try:
+        scenario = spec.scenario_for(values, sample)
         with warnings.catch_warnings():  # saturation is a metric of the run, not news per run
             warnings.simplefilter("ignore", TorqueSaturationWarning)
             result = scenario.run_on(nominal, reference, controller,
@@ -79,8 +81,10 @@ def evaluate(spec: CampaignSpec, sample: int, values: Mapping[str, float], contr
         status = "finished"
     except SimulationDiverged as error:
         result, status = error.result, "diverged"
-    except FxtrbfError as error:
-        row.update(status="failed", message=str(error), wall_time=time.perf_counter() - started)
+    except Exception as error:  # noqa: BLE001 - one sampled plant's failure is a row, not a crash
+        what = "" if isinstance(error, FxtrbfError) else f"{type(error).__name__}: "
+        row.update(status="failed", message=what + str(error),
+                   wall_time=time.perf_counter() - started)
         return row, None
     row["wall_time"] = time.perf_counter() - started
     row["status"] = status

@@ -42,9 +42,20 @@ def cluster_executor(scheduler: str) -> Iterator[Executor]:
         raise InvalidParameter(f"cannot reach the Dask scheduler at {scheduler!r} ({error}); start "
                                "one with `dask scheduler` and give its tcp://HOST:PORT") from error
     try:
+        _wait_for_workers(client, scheduler)
         yield client.get_executor(pure=False)
     finally:
         client.close()
+
+
+def _wait_for_workers(client, scheduler: str, timeout: float = 30.0) -> None:
+    """Wait until the cluster has a worker; a cluster without any would wait forever."""
+    deadline = time.monotonic() + timeout
+    while not client.scheduler_info().get("workers"):
+        if time.monotonic() > deadline:
+            raise InvalidParameter(f"the Dask scheduler at {scheduler} has no worker after "
+                                   f"{timeout:g} s; start some with `dask worker {scheduler}`")
+        time.sleep(0.5)
 
 
 def local_pool(workers: int) -> ProcessPoolExecutor:
@@ -109,7 +120,15 @@ def _drain(pool: Executor, pending: dict[int, Chunk], on_rows: Callable[[list[di
     futures: dict[Future, int] = {pool.submit(run_chunk, chunk): key for key, chunk in pending.items()}
     try:
         for future in as_completed(futures):
-            on_rows(future.result())
+            try:
+                rows = future.result()
+            except BrokenProcessPool:
+                raise
+            except Exception as error:  # a cluster's lost task (KilledWorker), a worker's crash
+                raise CampaignInterrupted(
+                    f"a chunk of work failed on its worker ({type(error).__name__}: {error}); the "
+                    "runs stored so far are kept: run the same command with --resume") from error
+            on_rows(rows)
             del pending[futures[future]]
     finally:
         for future in futures:

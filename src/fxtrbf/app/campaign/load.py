@@ -11,6 +11,7 @@ import json
 import math
 from pathlib import Path
 
+import numpy as np
 import pinocchio as pin
 
 from ...errors import FxtrbfError, InvalidScenario
@@ -119,6 +120,12 @@ def load_campaign(name_or_path: str | Path, *, samples: int | None = None,
     repeated = sorted({c for c in columns if columns.count(c) > 1})
     if repeated:
         raise top.error("uncertainty", f"{repeated[0]} is sampled twice: give each quantity once")
+    sampled = {u.parameter for u in uncertainties}
+    for needs, what in (("payload_mass", "payload_com_"), ("disturbance_amplitude",
+                                                           "disturbance_frequency")):
+        if needs not in sampled and any(p.startswith(what) for p in sampled):
+            raise top.error("uncertainty", f"{what.rstrip('_')}* is sampled without {needs}, so it "
+                                           f"would change nothing: sample {needs} too")
     if any(u.parameter.startswith("payload") for u in uncertainties):
         try:
             nominal.joint_id(payload_link)
@@ -126,7 +133,7 @@ def load_campaign(name_or_path: str | Path, *, samples: int | None = None,
             raise payload.error("link", str(error)) from error
     top.done()
     overrides = {"samples": count, "duration": duration, "dt": dt}
-    return CampaignSpec(
+    spec = CampaignSpec(
         name=name, description=description, path=file, scenario=scenario,
         controllers=tuple(controllers), uncertainties=tuple(uncertainties), samples=count,
         seed=seed, sampler=sampler, base_plant=base_plant, payload_link=payload_link,
@@ -135,10 +142,29 @@ def load_campaign(name_or_path: str | Path, *, samples: int | None = None,
         joint_names=tuple(nominal.joint_names),
         options=tuple(option for key, value in {"samples": samples, "duration": duration,
                                                  "dt": dt}.items() if value is not None
-                      for option in (f"--{key}", f"{value:g}")),
+                      for option in (f"--{key}", repr(value))),
         source_text=f"{text}\n--- scenario ---\n{scenario_text}\n--- overrides ---\n"
                     f"{json.dumps(overrides, sort_keys=True)}",
     )
+    _check_extremes(top, spec, nominal)
+    return spec
+
+
+def _check_extremes(top: TableReader, spec: CampaignSpec, nominal: RobotModel) -> None:
+    """Build the samples of every column at its lowest, then at its highest value.
+
+    A combination the plant or the sensor model refuses fails here, naming the values, and not
+    in every worker.
+    """
+    for end in (1e-9, 1.0 - 1e-9):
+        values = {u.column: float(u.distribution.values(np.array([end]))[0])
+                  for u in spec.uncertainties}
+        try:
+            sc = spec.scenario_for(values, 0)
+            sc.plant.build(nominal)
+        except FxtrbfError as error:
+            shown = ", ".join(f"{k}={v:.3g}" for k, v in values.items())
+            raise top.error("uncertainty", f"the sample {shown} is refused: {error}") from error
 
 
 def _with_duration(top: TableReader, scenario, duration: float):
@@ -158,7 +184,8 @@ def _read_uncertainty(item: TableReader, nominal: RobotModel) -> list[Uncertaint
     kind = PARAMETERS[parameter]
     distribution = _read_distribution(item)
     low, _ = distribution.support
-    if low < kind.minimum or (kind.strict and low <= kind.minimum):
+    open_at_zero = distribution.kind == "lognormal" and low <= 0.0  # a log-normal never reaches 0
+    if low < kind.minimum or (kind.strict and low <= kind.minimum and not open_at_zero):
         bound = ">" if kind.strict else ">="
         raise item.error("low", f"{parameter} ({kind.meaning}) must be {bound} {kind.minimum:g} "
                                 f"[{kind.unit}], but {distribution.describe()} reaches {low:g}: "

@@ -112,9 +112,13 @@ class CampaignResults:
         return True
 
 
-def results_from_store(store: CampaignStore, name: str = "") -> CampaignResults:
-    """The arrays of an open campaign database."""
-    settings = json.loads(store.meta("settings"))
+def results_from_store(store: CampaignStore, settings: dict | None = None) -> CampaignResults:
+    """The arrays of an open campaign database.
+
+    ``settings`` (controllers, labels, success bound) replaces the stored ones: a resumed
+    campaign reports with its current file's settings.
+    """
+    settings = settings or json.loads(store.meta("settings"))
     ids, parameters = store.samples()
     index = {int(s): i for i, s in enumerate(ids)}
     controllers = settings["controllers"]
@@ -129,7 +133,7 @@ def results_from_store(store: CampaignStore, name: str = "") -> CampaignResults:
         for metric in METRICS:
             value = row[metric.name]
             values[controller][metric.name][i] = np.nan if value is None else value
-    return CampaignResults(name or settings.get("name", ""), settings, store.columns, ids,
+    return CampaignResults(settings.get("name", ""), settings, store.columns, ids,
                            parameters, status, values)
 
 

@@ -31,7 +31,7 @@ from .report import write_report
 from .results import DATABASE, CampaignResults, results_from_store
 from .sampling import draw_samples
 from .spec import CampaignSpec
-from .store import CampaignStore, fingerprint
+from .store import CampaignStore
 
 #: Largest number of local worker processes.
 MAX_WORKERS = 256
@@ -98,7 +98,7 @@ def run_campaign(
 
         chunks = [Chunk(spec, tuple(todo[i:i + spec.chunk])) for i in range(0, len(todo), spec.chunk)]
         run_chunks(chunks, commit, workers=workers, executor=executor)
-        results = results_from_store(store, spec.name)
+        results = results_from_store(store, settings=report_settings(spec))
     if report:
         write_report(results, folder, spec, _command(spec, out))
     runs = sum(int(np.sum(results.complete(c))) for c in results.controllers)
@@ -162,10 +162,10 @@ def check_resumable(path: Path, spec: CampaignSpec) -> None:
         return
     store = CampaignStore.open(path)
     try:
-        if store.meta("fingerprint") != fingerprint(spec.source_text):
+        if store.meta("fingerprint") != spec.fingerprint:
             raise CampaignDatabaseError(
-                f"{path} belongs to another campaign (its file, its scenario, --samples or "
-                "--duration differ from this run's); resume with the same file and options, or "
+                f"{path} belongs to another campaign (what varies, its scenario, --samples, "
+                "--duration or --dt differ from this run's); resume with the same file and options, or "
                 "pass --force to start again, or choose another --out")
     finally:
         store.close()
@@ -178,14 +178,18 @@ def _open_store(folder: OutputFolder, spec: CampaignSpec) -> CampaignStore:
     if path.exists():
         check_resumable(path, spec)
         return CampaignStore.open(path)
-    settings = {
+    return CampaignStore.create(path, spec.fingerprint, spec.source_text, spec.columns,
+                                draw_samples(spec), __version__, report_settings(spec))
+
+
+def report_settings(spec: CampaignSpec) -> dict:
+    """What a report needs besides the runs: controllers, labels, success bound (JSON-ready)."""
+    return {
         "name": spec.name, "controllers": list(spec.controllers),
         "labels": {c.name: c.label for c in spec.scenario.controllers},
         "success_rmse": spec.success_rmse, "settling_band": spec.settling_band,
         "sampler": spec.sampler, "seed": spec.seed, "samples": spec.samples,
     }
-    return CampaignStore.create(path, spec.source_text, spec.columns, draw_samples(spec),
-                                __version__, settings)
 
 
 def _command(spec: CampaignSpec, out: str | Path) -> str:

@@ -9,6 +9,7 @@ disturbance. Every controller of a sample sees the same plant (a paired design).
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -17,9 +18,11 @@ from typing import Any
 import numpy as np
 
 from ...disturbances import SinusoidalDisturbance
+from ...errors import InvalidParameter
 from ...sensing import SensorModel
 from ..scenario import PayloadSpec, PlantSpec, Scenario
 from .distributions import Distribution
+from .store import SCHEMA
 
 #: The samplers of :mod:`fxtrbf.app.campaign.sampling`.
 SAMPLERS = ("sobol", "latin_hypercube", "random")
@@ -73,8 +76,9 @@ PARAMETERS: dict[str, ParameterKind] = {kind.name: kind for kind in (
                   "frequency of that disturbance"),
 )}
 
-_PLANT_SCALES = {"mass_scale": "mass_scale", "com_scale": "com_scale",
-                 "inertia_scale": "inertia_scale", "length_scale": "length_scale"}
+#: The per-link factors, named as the fields of :class:`PlantSpec` they multiply.
+_PLANT_SCALES = ("mass_scale", "com_scale", "inertia_scale", "length_scale")
+
 _SENSING = ("position_noise", "velocity_noise", "delay", "jitter")
 
 
@@ -119,7 +123,7 @@ class CampaignSpec:
         joint_names: The nominal robot's joints, in the order of q (per-joint columns).
         options: The command-line overrides this spec was loaded with (``--samples 8``, ...),
             for the report's reproduce command.
-        source_text: The file's text and its scenario's (what a resumed run must match).
+        source_text: The file's text and its scenario's, stored in the database as a record.
     """
 
     name: str
@@ -143,6 +147,33 @@ class CampaignSpec:
     options: tuple[str, ...] = ()
     source_text: str = ""
 
+    def __post_init__(self) -> None:
+        for name, low in (("samples", 1), ("chunk", 1), ("worst", 0), ("seed", 0)):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < low:
+                raise InvalidParameter(f"campaign {name} must be an integer >= {low}, got {value!r}")
+        if self.sampler not in SAMPLERS:
+            raise InvalidParameter(f"campaign sampler must be one of {', '.join(SAMPLERS)}, got "
+                                   f"{self.sampler!r}")
+        if self.base_plant not in ("scenario", "nominal"):
+            raise InvalidParameter(f"campaign base_plant must be 'scenario' or 'nominal', got "
+                                   f"{self.base_plant!r}")
+        if not self.uncertainties:
+            raise InvalidParameter("a campaign needs at least one uncertainty (what varies)")
+
+    @property
+    def fingerprint(self) -> str:
+        """SHA-256 of everything the stored samples and runs depend on: what a resume must match.
+
+        Comments, file paths and the report's settings (``worst``, ``chunk``, the success bound)
+        are not part of it.
+        """
+        scenario = dataclasses.replace(self.scenario, path="", description="")
+        content = (SCHEMA, scenario, self.controllers, self.uncertainties, self.samples,
+                   self.seed, self.sampler, self.base_plant, self.payload_link, self.payload_com,
+                   self.disturbance_frequency, self.settling_band, self.joint_names)
+        return hashlib.sha256(repr(content).encode()).hexdigest()
+
     @property
     def columns(self) -> list[str]:
         """The sampled quantities' column names, in file order."""
@@ -164,15 +195,14 @@ class CampaignSpec:
 
     def _plant(self, values: Mapping[str, float]) -> PlantSpec:
         base = self.scenario.plant if self.base_plant == "scenario" else PlantSpec()
-        scales: dict[str, Any] = {field: dict(getattr(base, field))
-                                               for field in _PLANT_SCALES.values()}
+        scales: dict[str, Any] = {field: dict(getattr(base, field)) for field in _PLANT_SCALES}
         friction = np.array(base.friction or np.zeros(self._joints()), dtype=float)
         payloads = list(base.payloads)
         payload_mass = values.get("payload_mass")
         for u in self.uncertainties:
             value = values[u.column]
             if u.parameter in _PLANT_SCALES:
-                field = scales[_PLANT_SCALES[u.parameter]]
+                field = scales[u.parameter]
                 field[str(u.target)] = field.get(str(u.target), 1.0) * value
             elif u.parameter == "friction":
                 friction[self._joint_index(str(u.target))] += value

@@ -14,7 +14,6 @@ Tables:
 
 from __future__ import annotations
 
-import hashlib
 import json
 import sqlite3
 from collections.abc import Iterable, Sequence
@@ -26,7 +25,8 @@ import numpy as np
 from ...errors import CampaignDatabaseError
 
 FORMAT = "fxtrbf-campaign"
-SCHEMA = 1
+#: Bumped whenever the tables or :data:`METRICS` change; an older database is refused.
+SCHEMA = 2
 
 
 @dataclass(frozen=True)
@@ -72,11 +72,6 @@ CREATE TABLE IF NOT EXISTS runs (
 """
 
 
-def fingerprint(source_text: str) -> str:
-    """SHA-256 of a campaign's source text (file + scenario + overrides)."""
-    return hashlib.sha256(source_text.encode()).hexdigest()
-
-
 class CampaignStore:
     """An open campaign database.
 
@@ -88,20 +83,23 @@ class CampaignStore:
         self.path = path
 
     @classmethod
-    def create(cls, path: str | Path, source_text: str, columns: Sequence[str],
+    def create(cls, path: str | Path, fingerprint: str, source_text: str, columns: Sequence[str],
                samples: np.ndarray, version: str, settings: dict) -> CampaignStore:
         """A new database at ``path`` holding the spec and every sample (one transaction).
 
-        ``settings`` (JSON-ready: controllers, labels, success bound, ...) is what a report of
-        the database needs besides the runs.
+        ``fingerprint`` identifies what the runs depend on (a resumed campaign must match it),
+        ``source_text`` records the files; ``settings`` (JSON-ready: controllers, labels,
+        success bound, ...) is what a report of the database needs besides the runs.
         """
         path = Path(path)
         db = _connect(path)
         meta = {"format": FORMAT, "schema": str(SCHEMA), "fxtrbf": version,
-                "fingerprint": fingerprint(source_text), "source": source_text,
+                "fingerprint": fingerprint, "source": source_text,
                 "columns": json.dumps(list(columns)), "settings": json.dumps(settings)}
-        with db:
-            db.executescript(_SCHEMA_SQL)
+        with db:  # one transaction: the tables, the spec and the samples, or nothing
+            for statement in _SCHEMA_SQL.split(";"):
+                if statement.strip():
+                    db.execute(statement)
             db.executemany("INSERT INTO meta VALUES (?, ?)", meta.items())
             db.executemany("INSERT INTO samples VALUES (?, ?)",
                            ((i, json.dumps(dict(zip(columns, map(float, row)))))
@@ -132,7 +130,10 @@ class CampaignStore:
         if meta.get("format") != FORMAT:
             db.close()
             raise CampaignDatabaseError(f"{path} is an SQLite file but not an fxtrbf campaign")
-        if meta.get("schema") != str(SCHEMA):
+        columns = {row[1] for row in db.execute("PRAGMA table_info(runs)")}
+        expected = {"sample", "controller", "status", "rmse_joints", "message",
+                    *(m.name for m in METRICS)}
+        if meta.get("schema") != str(SCHEMA) or columns != expected:
             db.close()
             raise CampaignDatabaseError(f"{path} has campaign schema {meta.get('schema')}, this "
                                         f"fxtrbf reads {SCHEMA}: rerun the campaign with --force")

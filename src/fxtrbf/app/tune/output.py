@@ -16,7 +16,9 @@ from typing import Any
 
 import numpy as np
 
+from ...errors import CampaignDatabaseError
 from ..campaign import CampaignResults, run_campaign
+from ..campaign.run import check_resumable
 from ..campaign.statistics import quantiles, win_rate
 from ..output import OutputFolder
 from ..scenario import ControllerSpec
@@ -73,32 +75,49 @@ def write_gain_files(folder: OutputFolder, spec: TuneSpec, tuned: ControllerSpec
     """
     table = controller_table(tuned)
     scenario = spec.training.scenario
+    campaign = spec.validation
     text = Path(scenario.path).read_text()
     if scenario.robot.urdf:
         text = re.sub(r'(?m)^urdf\s*=.*$', f"urdf = {toml_value(str(scenario.robot.urdf))}", text)
     files = [folder.write_text("best_gains.toml",
                                f"# Tuned by `fxtrbf tune {spec.path}`: paste into a scenario's "
                                f"controllers\n{table}")]
-    files.append(folder.write_text("tuned_scenario.toml", text.rstrip() + "\n\n# Added by fxtrbf "
-                                   f"tune ({spec.name}): the best gains of the study\n" + table))
-    campaign = spec.validation
+    files.append(folder.write_text(
+        "tuned_scenario.toml", text.rstrip() + f"\n\n# Added by fxtrbf tune ({spec.name}): the best "
+        f"gains of the study, tuned at dt = {scenario.dt:g} s with the sensing of "
+        f"{Path(campaign.path).name} (tuned_campaign.toml runs them so)\n" + table))
     controllers = [spec.tuned_name, spec.controller, *spec.compare]
     head = {"scenario": "tuned_scenario.toml", "controllers": controllers,
-            "samples": campaign.samples, "seed": campaign.seed}
+            "samples": campaign.samples, "seed": campaign.seed, "dt": scenario.dt}
     files.append(folder.write_text("tuned_campaign.toml",
                                    _with_top_keys(Path(campaign.path).read_text(), head)))
     return files
 
 
 def _with_top_keys(text: str, keys: dict[str, Any]) -> str:
-    """A TOML text with top-level ``keys`` set (replacing those lines before the first table)."""
+    """A TOML text with top-level ``keys`` set, written first.
+
+    Their old values (one line, or a multi-line array, before the first table) are removed.
+    """
     lines = text.splitlines()
     first_table = next((i for i, line in enumerate(lines) if line.lstrip().startswith("[")),
                        len(lines))
     pattern = re.compile(r"^\s*(" + "|".join(map(re.escape, keys)) + r")\s*=")
-    head = [line for line in lines[:first_table] if not pattern.match(line)]
+    head: list[str] = []
+    depth = 0
+    for line in lines[:first_table]:
+        if depth > 0 or pattern.match(line):  # a value to drop, until its brackets close
+            depth += _bracket_balance(line)
+            continue
+        head.append(line)
     new = [f"{key} = {toml_value(value)}" for key, value in keys.items()]
     return "\n".join(new + head + lines[first_table:]) + "\n"
+
+
+def _bracket_balance(line: str) -> int:
+    """Opened minus closed brackets of a TOML line, outside strings and comments."""
+    code = re.sub(r'"(?:[^"\\]|\\.)*"|\'[^\']*\'', "", line).split("#")[0]
+    return code.count("[") - code.count("]")
 
 
 def validation_campaign(spec: TuneSpec, tuned: ControllerSpec, path: str = ""):
@@ -295,11 +314,15 @@ def run_validation(folder: OutputFolder, spec: TuneSpec, tuned: ControllerSpec, 
     """Run the held-out campaign into ``validation/`` (a campaign folder inside this one)."""
     folder.adopt("validation/.fxtrbf-output")
     target = folder.path("validation")
-    resume = resume and (target / "campaign.sqlite").exists()
     written = str(folder.path("tuned_campaign.toml"))
-    results = run_campaign(validation_campaign(spec, tuned, written), target, workers=workers,
-                           executor=executor, resume=resume, force=not resume and target.exists(),
-                           progress=progress)
+    campaign = validation_campaign(spec, tuned, written)
+    try:  # the same best gains as a killed run: go on with its validation
+        check_resumable(target / "campaign.sqlite", campaign)
+        resume = resume and (target / "campaign.sqlite").exists()
+    except CampaignDatabaseError:  # other best gains (more trials): validate them afresh
+        resume = False
+    results = run_campaign(campaign, target, workers=workers, executor=executor, resume=resume,
+                           force=not resume and target.exists(), progress=progress)
     for path in sorted(target.rglob("*")):
         if path.is_file():
             folder.adopt(path.relative_to(folder.root).as_posix())

@@ -105,8 +105,12 @@ class SearchSpace:
         """
         defaults = {name: GainRange(name, low, high, log, factor)
                     for name, low, high, log, factor in DEFAULT_RANGES[base.kind]}
+        if base.kind == "fxtsmc_rbf" and base.rbf is None:  # a spec made in Python
+            base = dataclasses.replace(base, rbf=RBFParameters())
         if base.rbf is not None and base.rbf.leakage == "none":
             defaults.pop("rbf.sigma", None)
+        if base.rbf is not None and base.rbf.widths is not None:  # explicit widths: no width
+            defaults.pop("rbf.width", None)
         for name, change in (changes or {}).items():
             if name not in defaults:
                 if name == "rbf.sigma" and base.kind == "fxtsmc_rbf":
@@ -134,12 +138,11 @@ class SearchSpace:
         return tuple(r for r in self.ranges if r.fixed is None)
 
     def defaults(self) -> dict[str, float]:
-        """The trial values that reproduce the scenario's own gains (factor 1, its shapes)."""
-        values = {}
-        for r in self.searched:
-            value = 1.0 if r.factor else float(self._base_value(r.name))
-            values[r.name] = min(max(value, r.low), r.high)
-        return values
+        """The trial values of the scenario's own gains (factor 1, its shapes).
+
+        Kept even outside a range the file narrowed: trial 0 is the scenario's controller.
+        """
+        return {r.name: 1.0 if r.factor else float(self._base_value(r.name)) for r in self.searched}
 
     def controller(self, values: Mapping[str, float], name: str | None = None) -> ControllerSpec:
         """The controller spec of a trial (``values``: searched name -> value).

@@ -9,13 +9,14 @@ campaign's sampler with two other seeds.
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
 import math
 import re
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
-from pathlib import Path
 
 from ...errors import FxtrbfError, InvalidScenario
 from ..campaign import CampaignSpec, load_campaign
@@ -79,9 +80,24 @@ class TuneSpec:
     source_text: str = ""
 
     @property
+    def fingerprint(self) -> str:
+        """SHA-256 of what a trial's result depends on (not the budget ``trials``)."""
+        content = (self.training.fingerprint, self.controller, self.space, self.sampler, self.seed,
+                   self.mode, self.quantile, self.weights, self.max_saturation, self.max_chattering)
+        return hashlib.sha256(repr(content).encode()).hexdigest()
+
+    @property
     def tuned_name(self) -> str:
-        """The tuned controller's name in the written scenario: ``NAME_tuned``."""
-        return f"{self.controller}_tuned"
+        """The tuned controller's name in the written scenario: ``NAME_tuned``.
+
+        ``NAME_tuned2``, ... when the scenario already has a controller of that name.
+        """
+        taken = {c.name for c in self.training.scenario.controllers}
+        name, count = f"{self.controller}_tuned", 1
+        while name in taken:
+            count += 1
+            name = f"{self.controller}_tuned{count}"
+        return name
 
 
 def _resolved_adaptation_gain(campaign: CampaignSpec, spec) -> float | None:
@@ -181,8 +197,12 @@ def load_study(name_or_path: str | Path, *, trials: int | None = None,
     space_table.done()
     spec = base.scenario.controller(controller)
     try:
-        space = SearchSpace.default(spec, changes,
-                                    automatic_adaptation_gain=_resolved_adaptation_gain(base, spec))
+        automatic = _resolved_adaptation_gain(base, spec)
+    except FxtrbfError as error:
+        raise top.error("controller", f"{controller!r} does not run at dt = "
+                                      f"{base.scenario.dt:g} s: {error}") from error
+    try:
+        space = SearchSpace.default(spec, changes, automatic_adaptation_gain=automatic)
     except FxtrbfError as error:
         raise space_table.error(next(iter(changes), "space"), str(error)) from error
     if not space.searched:
@@ -205,7 +225,7 @@ def load_study(name_or_path: str | Path, *, trials: int | None = None,
         max_chattering=max_chattering,
         options=tuple(option for key, value in {"trials": trials, "duration": duration,
                                                  "dt": dt}.items() if value is not None
-                      for option in (f"--{key}", f"{value:g}")),
+                      for option in (f"--{key}", repr(value))),
         source_text=f"{text}\n--- campaign ---\n{campaign_text}\n{base.source_text}\n"
                     f"--- overrides ---\n{overrides}",
     )

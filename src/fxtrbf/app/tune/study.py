@@ -21,9 +21,11 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import math
+import warnings
 from collections import deque
 from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, Executor, Future, wait
+from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 from typing import Any
 
@@ -33,7 +35,7 @@ from ...errors import CampaignDatabaseError, FxtrbfError, InvalidParameter
 from ..campaign.evaluate import Chunk, nominal_and_reference, run_chunk
 from ..campaign.execute import CampaignInterrupted, Progress, cluster_executor, local_pool
 from ..campaign.sampling import draw_samples
-from ..campaign.store import fingerprint
+from ..campaign.statistics import quantiles
 from .spec import TuneSpec
 
 STUDY_FILE = "study.sqlite"
@@ -72,6 +74,7 @@ class _Active:
     trial: Any
     futures: dict[Future, int]
     rows: dict[int, dict] = dataclasses.field(default_factory=dict)
+    reported: int = 0
 
 
 def optuna_study(spec: TuneSpec, storage_path: Path):
@@ -88,21 +91,30 @@ def optuna_study(spec: TuneSpec, storage_path: Path):
     pruner = optuna.pruners.MedianPruner(n_startup_trials=5, n_warmup_steps=2)
     directions: list[Any] = ["minimize"] if spec.mode == "single" else ["minimize", "minimize"]
     existed = storage_path.exists()
+    storage = f"sqlite:///{storage_path}"
     try:
+        if existed:
+            names = optuna.study.get_all_study_names(storage)
+            if names != [spec.name]:
+                raise CampaignDatabaseError(
+                    f"{storage_path} holds the studies {names}, not only {spec.name!r}: resume with "
+                    "the same study file, --force to start again, or another --out")
         study = optuna.create_study(
-            storage=f"sqlite:///{storage_path}", study_name=spec.name, load_if_exists=True,
+            storage=storage, study_name=spec.name, load_if_exists=True,
             sampler=sampler, pruner=pruner if spec.mode == "single" else optuna.pruners.NopPruner(),
             directions=directions)
+    except CampaignDatabaseError:
+        raise
     except Exception as error:  # sqlalchemy/optuna raise their own types for a foreign file
         raise CampaignDatabaseError(f"{storage_path} is not an optuna study of fxtrbf ({error}); "
                                     "start again with --force or choose another --out") from error
-    stamp = fingerprint(spec.source_text)
-    if existed and study.user_attrs.get("fingerprint") not in (None, stamp):
+    if existed and study.user_attrs.get("fingerprint") != spec.fingerprint:
         raise CampaignDatabaseError(
-            f"{storage_path} holds a study of another tuning file (or another --duration); "
-            "resume with the same file and options, --force to start again, or another --out")
+            f"{storage_path} holds a study of another tuning file (its campaign, space, cost, "
+            "--duration or --dt differ); resume with the same file and options, --force to start "
+            "again, or another --out")
     if not existed:
-        study.set_user_attr("fingerprint", stamp)
+        study.set_user_attr("fingerprint", spec.fingerprint)
         study.set_user_attr("space", [r.name for r in spec.space.searched])
     return study
 
@@ -123,7 +135,7 @@ def run_study(spec: TuneSpec, storage_path: Path, *, workers: int = 1,
     work = [(i, dict(zip(spec.training.columns, map(float, row)))) for i, row in enumerate(samples)]
     finished = [t for t in study.trials if t.state in (optuna.trial.TrialState.COMPLETE,
                                                           optuna.trial.TrialState.PRUNED)]
-    if not finished:
+    if not any(t.user_attrs.get("defaults") for t in study.trials):
         study.enqueue_trial(spec.space.defaults(), user_attrs={"defaults": True})
     left = spec.trials - len(finished)
     bar = Progress(max(left, 0), progress, what="trials", title=f"tune {spec.name}")
@@ -164,13 +176,15 @@ def run_study(spec: TuneSpec, storage_path: Path, *, workers: int = 1,
         except KeyboardInterrupt:
             raise CampaignInterrupted("interrupted: the finished trials are kept in the study; run "
                                       "the same command with --resume to go on") from None
+        except BrokenProcessPool as error:
+            raise CampaignInterrupted(f"a worker process died ({error}); the finished trials are "
+                                      "kept: --resume runs the interrupted ones again") from error
         finally:
             for a in active:
                 for future in a.futures:
                     future.cancel()
     if log:
         log(f"{len(study.trials)} trials")
-    del optuna
     return study
 
 
@@ -185,7 +199,7 @@ def _require_references(study) -> None:
     if "references" in study.user_attrs:
         return
     ended = [t for t in study.trials if t.user_attrs.get("defaults")
-             and t.state == optuna.trial.TrialState.PRUNED]
+             and t.state in (optuna.trial.TrialState.PRUNED, optuna.trial.TrialState.FAIL)]
     if ended:
         reason = ended[-1].user_attrs.get("prune_reason", "pruned")
         raise InvalidParameter(
@@ -210,10 +224,13 @@ def _start(study, spec: TuneSpec, executor: Executor, work) -> _Active | None:
 
     trial = study.ask()
     values = {}
-    for r in spec.space.searched:
-        values[r.name] = trial.suggest_float(r.name, r.low, r.high, log=r.log)
+    with warnings.catch_warnings():  # the defaults' values may lie outside a narrowed range
+        warnings.simplefilter("ignore", UserWarning)
+        for r in spec.space.searched:
+            values[r.name] = trial.suggest_float(r.name, r.low, r.high, log=r.log)
     try:
-        controller = spec.space.controller(values)
+        controller = (spec.space.base if trial.user_attrs.get("defaults")
+                      else spec.space.controller(values))
         _check_builds(spec, controller)
     except FxtrbfError as error:
         trial.set_user_attr("prune_reason", f"refused before running: {error}")
@@ -244,6 +261,8 @@ def _collect(study, spec: TuneSpec, active: _Active, done) -> bool:
     for future in [f for f in active.futures if f in done and active.futures[f] not in active.rows]:
         try:
             row = future.result()[0]
+        except BrokenProcessPool:
+            raise
         except Exception as error:  # noqa: BLE001 - a lost worker's task: the trial fails
             _prune(study, active, f"a run raised {type(error).__name__}: {error}",
                    optuna.trial.TrialState.FAIL)
@@ -257,14 +276,20 @@ def _collect(study, spec: TuneSpec, active: _Active, done) -> bool:
             _prune(study, active, f"saturated {100 * row['saturated_fraction']:.1f} % of the time on "
                                   f"sample {row['sample']} (max_saturation = {spec.max_saturation:g})")
             return True
-        if (spec.mode == "single" and not active.trial.user_attrs.get("defaults")
-                and len(active.rows) < len(active.futures)):
-            step = len(active.rows)
-            active.trial.report(_statistic(study, spec, list(active.rows.values()))[0], step)
-            if active.trial.should_prune():
-                _prune(study, active, f"pruned by the median rule after {step} of "
-                                      f"{len(active.futures)} samples")
-                return True
+        if spec.mode == "single" and not active.trial.user_attrs.get("defaults"):
+            # report in sample order (0, 1, 2, ...), so that step k of every trial is the same
+            # plants whatever order a pool returns them in
+            step = active.reported
+            while step in active.rows:
+                step += 1
+            if active.reported < step < len(active.futures):
+                active.reported = step
+                active.trial.report(_statistic(study, spec, [active.rows[i] for i in range(step)])[0],
+                                    step)
+                if active.trial.should_prune():
+                    _prune(study, active, f"pruned by the median rule after {step} of "
+                                          f"{len(active.futures)} samples")
+                    return True
     if len(active.rows) < len(active.futures):
         return False
     rows = list(active.rows.values())
@@ -280,7 +305,7 @@ def _collect(study, spec: TuneSpec, active: _Active, done) -> bool:
     values = _statistic(study, spec, rows)
     for name in ("rmse", "tv_rate", "rms_torque", "max_error"):
         active.trial.set_user_attr(f"p{round(100 * spec.quantile)}_{name}",
-                                   float(np.quantile([r[name] for r in rows], spec.quantile)))
+                                   float(_quantile([r[name] for r in rows], spec.quantile)))
     study.tell(active.trial, values if spec.mode == "pareto" else values[0])
     return True
 
@@ -307,7 +332,12 @@ def _chattering_ratio(study, spec: TuneSpec, rows: list[dict]) -> float:
     reference = study.user_attrs.get("reference_tv") or {}
     ratios = [r["tv_rate"] / reference[str(r["sample"])] for r in rows
               if reference.get(str(r["sample"]), 0.0) > 0]
-    return float(np.quantile(ratios, spec.quantile)) if ratios else 0.0
+    return float(_quantile(ratios, spec.quantile)) if ratios else 0.0
+
+
+def _quantile(values, q: float) -> float:
+    """The empirical quantile without interpolation, as in campaign reports."""
+    return quantiles(np.asarray(values, dtype=float), (q,))[0]
 
 
 def _statistic(study, spec: TuneSpec, rows: list[dict]) -> list[float]:
@@ -321,10 +351,10 @@ def _statistic(study, spec: TuneSpec, rows: list[dict]) -> list[float]:
         return value if value > 0 else 1.0
 
     if spec.mode == "pareto":
-        return [float(np.quantile([r["rmse"] / scale("rmse") for r in rows], spec.quantile)),
-                float(np.quantile([r["tv_rate"] / scale("tv_rate") for r in rows], spec.quantile))]
+        return [float(_quantile([r["rmse"] / scale("rmse") for r in rows], spec.quantile)),
+                float(_quantile([r["tv_rate"] / scale("tv_rate") for r in rows], spec.quantile))]
     costs = [sum(w * r[m] / scale(m) for m, w in spec.weights) for r in rows]
-    return [float(np.quantile(costs, spec.quantile))]
+    return [float(_quantile(costs, spec.quantile))]
 
 
 def best_values(study, spec: TuneSpec) -> dict[str, float]:
