@@ -33,6 +33,7 @@ def test_the_campaign_page_runs_with_its_api(tmp_path, monkeypatch):
     assert small != block
     monkeypatch.chdir(tmp_path)
     namespace: dict = {}
+    namespace["__name__"] = "__main__"
     exec(compile(small, "docs/campaigns.md", "exec"), namespace)
     assert len(namespace["results"].samples) == 2
     assert (tmp_path / "runs" / "ur5" / "manifest.json").is_file()

@@ -160,6 +160,8 @@ def render(results: CampaignResults, spec: CampaignSpec,
         lines.append(f"| `{u.column}` | {PARAMETERS[u.parameter].unit} | {u.distribution.describe()} |")
 
     lines += ["", "## Success and RMSE", "",
+              "RMSE quantiles count an unfinished run as inf; the other columns are over the "
+              "runs that finished.", "",
               "| controller | tracked | 95 % CI | diverged | failed | RMSE median [rad] | "
               "RMSE p90 [rad] | RMSE worst [rad] | max abs(e) p90 [rad] | RMS torque median [N m] "
               "| TV median [N m/s] | saturated p90 |",

@@ -33,6 +33,8 @@ class CampaignResults:
         parameters: Sampled values, shape ``(S, len(columns))``.
         status: Controller -> status per sample (``""`` where the run is missing).
         metrics: Controller -> metric name -> values per sample (NaN where missing).
+        rmse_joints: Controller -> RMSE per joint, shape ``(S, n)`` (NaN where missing).
+        messages: Controller -> why a run diverged or failed (``""`` otherwise).
     """
 
     name: str
@@ -42,6 +44,8 @@ class CampaignResults:
     parameters: np.ndarray
     status: dict[str, np.ndarray]
     metrics: dict[str, dict[str, np.ndarray]]
+    rmse_joints: dict[str, np.ndarray]
+    messages: dict[str, np.ndarray]
 
     @property
     def controllers(self) -> list[str]:
@@ -77,7 +81,10 @@ class CampaignResults:
         names = [m.name for m in METRICS]
         with open(path, "w", newline="") as file:
             writer = csv.writer(file)
-            writer.writerow(["sample", "controller", "status", *names, *self.columns])
+            n = next(iter(self.rmse_joints.values())).shape[1] if self.rmse_joints else 0
+            joints = [f"rmse_joint{j + 1}" for j in range(n)]
+            writer.writerow(["sample", "controller", "status", *names, *joints, "message",
+                             *self.columns])
             for i, sample in enumerate(self.samples):
                 for controller in self.controllers:
                     if not self.complete(controller)[i]:
@@ -85,6 +92,8 @@ class CampaignResults:
                     values = [self.metrics[controller][n][i] for n in names]
                     writer.writerow([int(sample), controller, self.status[controller][i],
                                      *(_csv(v) for v in values),
+                                     *(_csv(v) for v in self.rmse_joints[controller][i]),
+                                     self.messages[controller][i],
                                      *(repr(float(p)) for p in self.parameters[i])])
 
     def to_parquet(self, path: str | Path) -> bool:
@@ -123,18 +132,25 @@ def results_from_store(store: CampaignStore, settings: dict | None = None) -> Ca
     index = {int(s): i for i, s in enumerate(ids)}
     controllers = settings["controllers"]
     status = {c: np.full(len(ids), "", dtype=object) for c in controllers}
+    messages = {c: np.full(len(ids), "", dtype=object) for c in controllers}
     values = {c: {m.name: np.full(len(ids), np.nan) for m in METRICS} for c in controllers}
-    for row in store.runs():
+    rows = store.runs()
+    n = max((len(r["rmse_joints"]) for r in rows if r["rmse_joints"]), default=0)
+    per_joint = {c: np.full((len(ids), n), np.nan) for c in controllers}
+    for row in rows:
         controller = row["controller"]
         if controller not in status:
             continue
         i = index[int(row["sample"])]
         status[controller][i] = row["status"]
+        messages[controller][i] = row["message"] or ""
+        if row["rmse_joints"]:
+            per_joint[controller][i] = row["rmse_joints"]
         for metric in METRICS:
             value = row[metric.name]
             values[controller][metric.name][i] = np.nan if value is None else value
     return CampaignResults(settings.get("name", ""), settings, store.columns, ids,
-                           parameters, status, values)
+                           parameters, status, values, per_joint, messages)
 
 
 def load_results(folder: str | Path) -> CampaignResults:

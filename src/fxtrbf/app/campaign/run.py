@@ -43,6 +43,7 @@ def run_campaign(
     *,
     samples: int | None = None,
     duration: float | None = None,
+    dt: float | None = None,
     workers: int = 1,
     scheduler: str | None = None,
     executor: Executor | None = None,
@@ -58,6 +59,7 @@ def run_campaign(
         out: Output folder (``campaign.sqlite``, ``report.md``, figures, ``worst/``).
         samples: Override the file's number of samples.
         duration: Override the scenario's run duration [s].
+        dt: Override the control period [s].
         workers: Local worker processes (1: in this process).
         scheduler: Address of a Dask scheduler (``tcp://HOST:PORT``); overrides ``workers``.
         executor: Any ``concurrent.futures`` executor to run chunks on (a Dask client's, say).
@@ -74,13 +76,15 @@ def run_campaign(
         CampaignInterrupted: Ctrl-C or workers that kept dying; what was stored is kept.
     """
     check_run_options(workers, resume, force)
+    if scheduler is not None and executor is not None:
+        raise InvalidParameter("give scheduler= or executor=, not both")
     if isinstance(campaign, CampaignSpec):
-        if samples is not None or duration is not None:
-            raise InvalidParameter("samples= and duration= apply to a campaign file; change a "
-                                   "CampaignSpec with dataclasses.replace")
+        if samples is not None or duration is not None or dt is not None:
+            raise InvalidParameter("samples=, duration= and dt= apply to a campaign file; change "
+                                   "a CampaignSpec with dataclasses.replace")
         spec = campaign
     else:
-        spec = load_campaign(campaign, samples=samples, duration=duration)
+        spec = load_campaign(campaign, samples=samples, duration=duration, dt=dt)
     preflight(spec)
     if resume:
         check_resumable(Path(out) / DATABASE, spec)

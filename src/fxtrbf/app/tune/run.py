@@ -35,6 +35,7 @@ def run_tuning(
     *,
     trials: int | None = None,
     duration: float | None = None,
+    dt: float | None = None,
     workers: int = 1,
     scheduler: str | None = None,
     executor: Executor | None = None,
@@ -50,6 +51,7 @@ def run_tuning(
         out: Output folder.
         trials: Override the file's number of trials.
         duration: Override the scenario's run duration [s].
+        dt: Override the control period [s].
         workers: Local worker processes (1: this process).
         scheduler: Dask scheduler address (``tcp://HOST:PORT``).
         executor: Any ``concurrent.futures`` executor.
@@ -65,10 +67,10 @@ def run_tuning(
     """
     check_run_options(workers, resume, force)
     if not isinstance(study_file, TuneSpec):
-        spec = load_study(study_file, trials=trials, duration=duration)
-    elif trials is not None or duration is not None:
-        raise InvalidParameter("trials= and duration= apply to a tuning file; change a TuneSpec "
-                               "with dataclasses.replace")
+        spec = load_study(study_file, trials=trials, duration=duration, dt=dt)
+    elif trials is not None or duration is not None or dt is not None:
+        raise InvalidParameter("trials=, duration= and dt= apply to a tuning file; change a "
+                               "TuneSpec with dataclasses.replace")
     else:
         spec = study_file
     preflight(spec.training)
