@@ -36,6 +36,8 @@ from .validation import check_vector
 #: joints) and 1e9 RK4 steps.
 MAX_TICKS = 100_000_000
 MAX_STEPS = 1_000_000_000
+#: Most RK4 steps per control period (a plant stiffer than that needs a shorter period).
+MAX_SUBSTEPS = 1000
 
 
 class Plant(Protocol):
@@ -136,6 +138,13 @@ def simulate(
     """
     if not isinstance(controller, Controller):
         raise InvalidParameter(f"controller must be an fxtrbf Controller, got {type(controller).__name__}")
+    if not isinstance(plant, RobotModel) and not (callable(getattr(plant, "at", None))
+                                                  and isinstance(getattr(plant, "n", None), int)):
+        raise InvalidParameter(f"plant must be a RobotModel or a time-varying plant (with n and "
+                               f"at(t)), got {type(plant).__name__}: {plant!r}")
+    if not isinstance(reference, Reference):
+        raise InvalidParameter(f"reference must be an fxtrbf Reference (JointSinusoid, "
+                               f"QuinticMove, ...), got {type(reference).__name__}: {reference!r}")
     dt = controller.period
     n = controller.n
     if plant.n != n or reference.n != n:
@@ -143,21 +152,41 @@ def simulate(
             f"plant ({plant.n}), controller ({n}) and reference ({reference.n}) need the same "
             "number of joints"
         )
-    if isinstance(substeps, bool) or not (isinstance(substeps, int) and substeps >= 1):
-        raise InvalidParameter(f"substeps must be an integer >= 1, got {substeps!r}")
+    if isinstance(substeps, bool) or not (isinstance(substeps, int) and 1 <= substeps <= MAX_SUBSTEPS):
+        raise InvalidParameter(f"substeps must be an integer in [1, {MAX_SUBSTEPS}], got {substeps!r}")
     if isinstance(duration, bool) or not (isinstance(duration, (int, float))
-                                          and math.isfinite(duration) and duration > 0):
+                                          and _finite_number(duration) and duration > 0):
         raise InvalidParameter(f"duration must be a finite number of seconds > 0, got {duration!r}")
-    if not (isinstance(error_bound, (int, float)) and error_bound > 0):
+    if isinstance(error_bound, bool) or not (isinstance(error_bound, (int, float)) and error_bound > 0):
         raise InvalidParameter(f"error_bound must be > 0 [rad], got {error_bound!r}")
+    for name, flag in (("check_limits", check_limits), ("record_end_effector", record_end_effector)):
+        if not isinstance(flag, bool):
+            raise InvalidParameter(f"{name} must be True or False, got {flag!r}")
+    if progress is not None and not callable(progress):
+        raise InvalidParameter(f"progress must be a function of the fraction done, got {progress!r}")
+    if metadata is not None and not (isinstance(metadata, dict)
+                                     and all(isinstance(key, str) for key in metadata)):
+        raise InvalidParameter(f"metadata must be a dict with string keys, got {metadata!r}")
+    if nominal is not None and not (isinstance(nominal, RobotModel) and nominal.n == n):
+        raise InvalidParameter(f"nominal must be a RobotModel of {n} joints (the model of the "
+                               f"reference's end-effector path), got {nominal!r}")
     if noise is not None and sensing is not None:
         raise InvalidParameter("give noise or sensing, not both (noise is a SensorModel's "
                                "position_noise and velocity_noise)")
     if noise is not None:
+        if not isinstance(noise, MeasurementNoise):
+            raise InvalidParameter(f"noise must be a MeasurementNoise, got {type(noise).__name__}")
         sensing = noise.sensor_model()
     sensing = sensing or SensorModel()
     if not isinstance(sensing, SensorModel):
         raise InvalidParameter(f"sensing must be a SensorModel, got {type(sensing).__name__}")
+    disturbances = check_disturbances(disturbances, n)
+    model = plant if isinstance(plant, RobotModel) else plant.at(0.0)
+    nominal = nominal or controller.model
+    if record_end_effector:
+        frame_name = frame or model.ee_frame
+        model.frame_id(frame_name)  # an unknown frame fails now, not after the run
+        nominal.frame_id(frame_name)
     ticks = max(1, int(round(duration / dt)))
     if ticks > MAX_TICKS or ticks * substeps > MAX_STEPS:
         raise InvalidParameter(
@@ -169,10 +198,11 @@ def simulate(
     table = reference.tabulate(times)
     if check_limits:
         reference.check_limits(controller.model, times, table=table)
+    else:
+        check_finite_table(table, times, controller.model)
     controller.check_period(operating_points(table))
     q = table[0][0].copy() if q0 is None else check_vector("q0", q0, n).copy()
     v = table[1][0].copy() if v0 is None else check_vector("v0", v0, n).copy()
-    model = plant if isinstance(plant, RobotModel) else plant.at(0.0)
     check_stiffness(model, q, dt / substeps, substeps)
 
     recorder = Recorder(ticks, n)
@@ -183,13 +213,11 @@ def simulate(
                                  disturbances, sensing, error_bound, progress)
     wall = time.perf_counter() - started
 
-    nominal = nominal or controller.model
     info = _metadata(plant, controller, nominal, frame, substeps, count * dt, wall,
                      int(recorder.saturated[:count].sum()))
     info["sensing"] = None if sensing.is_exact else dataclasses.asdict(sensing)
     info.update(metadata or {})
     if record_end_effector:
-        frame_name = frame or model.ee_frame
         ee = model.frame_path(recorder.q[:count], frame_name)  # a mass change moves no frame
         ee_reference = nominal.frame_path(table[0][:count], frame_name)
     else:
@@ -203,6 +231,49 @@ def simulate(
             result,
         )
     return result
+
+
+def _finite_number(x: float) -> bool:
+    try:
+        return math.isfinite(x)
+    except OverflowError:  # an int too large for a float
+        return False
+
+
+def check_disturbances(disturbances: Sequence[Disturbance], n: int) -> tuple[Disturbance, ...]:
+    """The disturbances as a tuple, each checked at t = 0: a number or ``n`` finite torques.
+
+    Raises:
+        InvalidParameter: Not a list of callables, or one fails or returns anything else at t = 0.
+    """
+    if callable(disturbances) or not isinstance(disturbances, (list, tuple)):
+        raise InvalidParameter(f"disturbances must be a list of functions of t returning torques "
+                               f"[N m] (write [d] for one), got {disturbances!r}")
+    for i, disturbance in enumerate(disturbances):
+        if not callable(disturbance):
+            raise InvalidParameter(f"disturbance {i} must be a function of t [s], got "
+                                   f"{disturbance!r}")
+        try:
+            value = disturbance(0.0)
+        except Exception as error:  # noqa: BLE001 - the user's function: say which one failed
+            raise InvalidParameter(f"disturbance {i} fails at t = 0: {type(error).__name__}: "
+                                   f"{error}") from error
+        shape = np.shape(value) if isinstance(value, (np.ndarray, np.generic, float, int)) else None
+        if (isinstance(value, bool) or shape not in ((), (n,))
+                or np.asarray(value).dtype.kind not in "fiu"
+                or not np.all(np.isfinite(value))):
+            raise InvalidParameter(f"disturbance {i} must return a number or a numpy array of {n} "
+                                   f"finite torques [N m]; at t = 0 it returns {value!r}")
+    return tuple(disturbances)
+
+
+def check_finite_table(table: tuple[np.ndarray, ...], times: np.ndarray, robot: RobotModel) -> None:
+    """Raise :class:`InvalidParameter` where the tabulated reference is not finite."""
+    for name, values in zip(("position", "velocity", "acceleration"), table):
+        if not np.all(np.isfinite(values)):
+            k, j = np.argwhere(~np.isfinite(values))[0]
+            raise InvalidParameter(f"the reference's {name} of {robot.joint_names[j]} is "
+                                   f"{values[k, j]} at t={times[k]:.3f} s: it must be finite")
 
 
 def operating_points(table: tuple[np.ndarray, ...], count: int = 100) -> OperatingPoints:

@@ -18,6 +18,7 @@ ENTRY_POINTS = (
     ("model", "model queries: mass, bias, gravity, forward/inverse dynamics, frames"),
     ("controllers", "controller constructors, gains, update / preview / step, saved state"),
     ("references", "JointSinusoid, QuinticMove, TwoLinkCircle, Tabulated, sample, check_limits"),
+    ("simulate", "simulate and every keyword"),
 )
 
 
