@@ -26,6 +26,7 @@ from typing import Literal
 import numpy as np
 
 from .errors import InvalidParameter
+from .validation import finite_real
 from .velocity import FiniteDifference, LevantDifferentiator, LowPassDifference, VelocityEstimator
 
 VelocitySource = Literal["measured", "difference", "low_pass", "levant"]
@@ -64,14 +65,12 @@ class SensorModel:
         for name, unit in (("position_noise", "rad"), ("velocity_noise", "rad/s"),
                            ("jitter", "s")):
             value = getattr(self, name)
-            if isinstance(value, bool) or not (isinstance(value, (int, float))
-                                               and math.isfinite(value) and value >= 0):
+            if not (isinstance(value, (int, float)) and finite_real(value) and value >= 0):
                 raise InvalidParameter(f"sensing {name} must be a finite number >= 0 [{unit}], "
                                        f"got {value!r}")
         for name, unit in (("cutoff", "Hz"), ("lipschitz", "rad/s^2")):
             value = getattr(self, name)
-            if isinstance(value, bool) or not (isinstance(value, (int, float))
-                                               and math.isfinite(value) and value > 0):
+            if not (isinstance(value, (int, float)) and finite_real(value) and value > 0):
                 raise InvalidParameter(f"sensing {name} must be a finite number > 0 [{unit}], "
                                        f"got {value!r}")
         for name, high in (("counts_per_revolution", 2**40), ("delay", 10_000), ("seed", 2**63)):

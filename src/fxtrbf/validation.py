@@ -44,6 +44,28 @@ def check_vector(name: str, x: Any, n: int, *, owner: str = "robot") -> np.ndarr
     return array
 
 
+def check_time(t: Any, name: str = "t") -> float:
+    """Return ``t`` as a finite float [s], or raise :class:`InvalidState` (bools and strings too)."""
+    if not isinstance(t, bool) and isinstance(t, _REAL):
+        try:
+            value = float(t)
+        except OverflowError:  # an int too large for a float
+            value = math.inf
+        if math.isfinite(value):
+            return value
+    raise InvalidState(f"{name} must be a finite time in seconds, got {t!r}")
+
+
+def finite_real(x: Any) -> bool:
+    """Whether ``x`` is a real number (not a bool) with a finite float value."""
+    if isinstance(x, bool) or not isinstance(x, _REAL):
+        return False
+    try:
+        return math.isfinite(float(x))
+    except OverflowError:
+        return False
+
+
 def check_matrix(name: str, x: Any, n: int, *, owner: str = "robot") -> np.ndarray:
     """Return ``x`` as a float array of shape ``(N, n)``, or raise :class:`InvalidState`.
 

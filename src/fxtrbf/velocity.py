@@ -35,6 +35,7 @@ from abc import ABC, abstractmethod
 import numpy as np
 
 from .errors import InvalidParameter, InvalidState
+from .validation import check_time, check_vector, finite_real
 
 #: Levant's parameters of the first-order differentiator (Levant 1998, 2003).
 LEVANT_LAMBDA_1 = 1.5
@@ -61,16 +62,23 @@ class VelocityEstimator(ABC):
         self._estimate = np.zeros(self.n)
 
     def update(self, t: float, q: np.ndarray) -> np.ndarray:
-        """The velocity estimate [rad/s] after the sample ``q`` [rad] at time ``t`` [s]."""
+        """The velocity estimate [rad/s] after the sample ``q`` [rad] at time ``t`` [s].
+
+        Raises:
+            InvalidState: ``t`` is not a finite time or is earlier than the previous sample's,
+                or ``q`` is not a finite real vector of length ``n``.
+        """
+        t = check_time(t)
+        q = check_vector("q", q, self.n, owner=type(self).__name__)
         if self._last_time is None:
-            self._start(np.asarray(q, dtype=float))
+            self._start(q)
         else:
             dt = t - self._last_time
             if dt < 0:
                 raise InvalidState(f"{type(self).__name__}: time went backward ({t} after "
                                    f"{self._last_time}); call reset() to restart")
             if dt > 0:
-                self._advance(dt, np.asarray(q, dtype=float))
+                self._advance(dt, q)
         self._last_time = t
         return self._estimate.copy()
 
@@ -124,9 +132,14 @@ class LevantDifferentiator(VelocityEstimator):
 
     def __init__(self, n: int, lipschitz: float | np.ndarray) -> None:
         super().__init__(n)
-        bound = np.broadcast_to(np.asarray(lipschitz, dtype=float), (n,)).copy()
-        if not (np.all(np.isfinite(bound)) and np.all(bound > 0)):
-            raise InvalidParameter(f"lipschitz (L) must be > 0 [rad/s^2], got {lipschitz!r}")
+        values = lipschitz if isinstance(lipschitz, (list, tuple, np.ndarray)) else [lipschitz]
+        values = list(np.ravel(values)) if isinstance(values, np.ndarray) else list(values)
+        if len(values) == 1:
+            values = values * n
+        if len(values) != n or not all(finite_real(v) and v > 0 for v in values):
+            raise InvalidParameter(f"lipschitz (L) must be one number or {n} numbers > 0 "
+                                   f"[rad/s^2], got {lipschitz!r}")
+        bound = np.array(values, dtype=float)
         self.lipschitz = bound
 
     def _start(self, q: np.ndarray) -> None:
@@ -141,6 +154,5 @@ class LevantDifferentiator(VelocityEstimator):
 
 
 def _check_positive(name: str, value: float, unit: str) -> None:
-    if isinstance(value, bool) or not (isinstance(value, (int, float)) and math.isfinite(value)
-                                       and value > 0):
+    if not (finite_real(value) and value > 0):
         raise InvalidParameter(f"{name} must be a finite number > 0 [{unit}], got {value!r}")

@@ -19,6 +19,8 @@ ENTRY_POINTS = (
     ("controllers", "controller constructors, gains, update / preview / step, saved state"),
     ("references", "JointSinusoid, QuinticMove, TwoLinkCircle, Tabulated, sample, check_limits"),
     ("simulate", "simulate and every keyword"),
+    ("sensing", "SensorModel, MeasurementNoise, velocity estimators"),
+    ("perturb", "fxtrbf.perturb: scaled links, payloads, friction, time-varying mass"),
 )
 
 

@@ -46,7 +46,7 @@ import numpy as np
 
 from ..errors import InvalidParameter, InvalidState
 from ..model import RobotModel
-from ..validation import check_matrix, check_vector
+from ..validation import check_matrix, check_time, check_vector
 from .saturation import clip_in_place
 
 Scaling = Literal["none", "inertia", "mass_matrix"]
@@ -219,14 +219,7 @@ class Controller(ABC):
         return applied, saturated
 
     def _check_time(self, t: Any) -> float:
-        if not isinstance(t, bool) and isinstance(t, (int, float, np.floating, np.integer)):
-            try:
-                value = float(t)
-            except OverflowError:
-                value = math.inf
-            if math.isfinite(value):
-                return value
-        raise InvalidState(f"t must be a finite time in seconds, got {t!r}")
+        return check_time(t)
 
     def _check_vectors(self, *vectors: Any) -> list[np.ndarray]:
         n = self.model.n
