@@ -7,15 +7,22 @@ into the body of the joint before them, and the perturbation acts on that whole 
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
 
-from .errors import InvalidParameter
+from .errors import InvalidParameter, InvalidState
 from .model import RobotModel, frame_index
+from .validation import check_vector, finite_real
+
+#: The range of a factor on a link's mass, inertia, centre of mass or length (a plant differs
+#: from its model by a factor, not by orders of magnitude beyond these).
+FACTOR_RANGE = (1e-6, 1e6)
+#: Largest payload mass [kg] and distance of its centre of mass from its link's frame [m].
+MAX_PAYLOAD = 1e6
+MAX_PAYLOAD_REACH = 100.0
 
 
 def scale_link_mass(robot: RobotModel, link: str, factor: float) -> RobotModel:
@@ -26,6 +33,7 @@ def scale_link_mass(robot: RobotModel, link: str, factor: float) -> RobotModel:
         link: Link, frame or joint name.
         factor: Mass multiplier, > 0 (``1.1`` is +10 %).
     """
+    _check_robot(robot)
     _check_factor("mass factor", factor)
     joint = robot.joint_id(link)
 
@@ -49,6 +57,7 @@ def scale_link_com(robot: RobotModel, link: str, factor: float) -> RobotModel:
         link: Link, frame or joint name.
         factor: Lever multiplier, > 0 (``1.1`` moves the COM 10 % further out).
     """
+    _check_robot(robot)
     _check_factor("COM factor", factor)
     joint = robot.joint_id(link)
 
@@ -65,6 +74,7 @@ def scale_link_inertia(robot: RobotModel, link: str, factor: float) -> RobotMode
     Mass and centre of mass stay, so the triangle inequality of the principal moments holds for
     every factor.
     """
+    _check_robot(robot)
     _check_factor("inertia factor", factor)
     joint = robot.joint_id(link)
 
@@ -78,8 +88,13 @@ def scale_link_inertia(robot: RobotModel, link: str, factor: float) -> RobotMode
 
 def add_friction(robot: RobotModel, friction: Sequence[float]) -> RobotModel:
     """The robot with extra viscous friction ``friction`` [N m s/rad] per joint (added, >= 0)."""
-    extra = np.asarray(friction, dtype=float)
-    if extra.shape != (robot.n,) or not np.all(np.isfinite(extra)) or np.any(extra < 0):
+    _check_robot(robot)
+    try:
+        extra = check_vector("friction", friction, robot.n, owner=robot.name)
+    except InvalidState as error:
+        raise InvalidParameter(f"friction must be {robot.n} finite numbers >= 0 [N m s/rad]: "
+                               f"{error}") from None
+    if np.any(extra < 0):
         raise InvalidParameter(f"friction must be {robot.n} finite numbers >= 0 [N m s/rad], "
                                f"got {friction!r}")
     return robot.with_friction(robot.friction + extra)
@@ -94,6 +109,7 @@ def scale_link_length(robot: RobotModel, link: str, factor: float) -> RobotModel
     in size at constant mass). On the paper's arm, scaling ``link1`` moves joint 2 to
     ``factor * L1`` and the centre of mass to ``factor * r1`` and makes ``I1 -> factor**2 I1``.
     """
+    _check_robot(robot)
     _check_factor("length factor", factor)
     joint = robot.joint_id(link)
 
@@ -134,14 +150,18 @@ def add_payload(
         inertia: Rotational inertia about its centre of mass [kg m^2] (3x3); a point mass when
             omitted.
     """
-    if not (math.isfinite(mass) and mass > 0):
-        raise InvalidParameter(f"payload mass must be > 0 kg, got {mass!r}")
-    com_array = np.asarray(com, dtype=float)
-    if com_array.shape != (3,) or not np.all(np.isfinite(com_array)):
-        raise InvalidParameter(f"payload com must be 3 finite numbers [m], got {com!r}")
-    rotational = np.zeros((3, 3)) if inertia is None else np.asarray(inertia, dtype=float)
-    if rotational.shape != (3, 3):
-        raise InvalidParameter(f"payload inertia must be 3x3 [kg m^2], got shape {rotational.shape}")
+    _check_robot(robot)
+    if not (finite_real(mass) and 0 < mass <= MAX_PAYLOAD):
+        raise InvalidParameter(f"payload mass must be a number in (0, {MAX_PAYLOAD:g}] kg, got "
+                               f"{mass!r}")
+    try:
+        com_array = check_vector("payload com", com, 3, owner="a point [m]")
+    except InvalidState as error:
+        raise InvalidParameter(f"payload com must be 3 finite numbers [m]: {error}") from None
+    if np.linalg.norm(com_array) > MAX_PAYLOAD_REACH:
+        raise InvalidParameter(f"payload com {com_array.tolist()} is more than "
+                               f"{MAX_PAYLOAD_REACH:g} m from its link's frame: give it in metres")
+    rotational = np.zeros((3, 3)) if inertia is None else _inertia_matrix(inertia)
     joint = robot.joint_id(link)
     model = robot.pinocchio_model
     if model.existFrame(link):
@@ -149,7 +169,7 @@ def add_payload(
         in_joint = frame.placement
     else:
         in_joint = pin.SE3.Identity()
-    payload = pin.Inertia(mass, com_array, rotational)
+    payload = pin.Inertia(float(mass), com_array, rotational)
 
     def edit(model: pin.Model) -> None:
         model.inertias[joint] = model.inertias[joint] + in_joint.act(payload)
@@ -173,6 +193,10 @@ class LinearRamp:
     def __post_init__(self) -> None:
         _check_factor("ramp start", self.start)
         _check_factor("ramp end", self.end)
+        for name in ("t0", "t1"):
+            if not finite_real(getattr(self, name)):
+                raise InvalidParameter(f"ramp {name} must be a finite time [s], got "
+                                       f"{getattr(self, name)!r}")
         if not self.t1 > self.t0:
             raise InvalidParameter(f"ramp needs t1 > t0, got t0={self.t0}, t1={self.t1}")
 
@@ -199,6 +223,10 @@ class TimeVaryingMass:
     """
 
     def __init__(self, robot: RobotModel, link: str, factor: Callable[[float], float]) -> None:
+        _check_robot(robot)
+        if not callable(factor):
+            raise InvalidParameter(f"factor must be a function of time t [s] (e.g. a LinearRamp), "
+                                   f"got {factor!r}")
         self._robot = robot.copy()
         self._joint = robot.joint_id(link)
         # A reference into the private model's inertia of that body, edited in place by at().
@@ -221,15 +249,16 @@ class TimeVaryingMass:
 
     def mass_factor(self, t: float) -> float:
         """The mass multiplier at time ``t`` [s]."""
-        value = float(self.factor(t))
+        value = self.factor(t)
         _check_factor("mass factor", value)
-        return value
+        return float(value)
 
     def at(self, t: float) -> RobotModel:
         """The plant at time ``t`` [s] (the same object, updated in place)."""
-        value = float(self.factor(t))
+        value = self.factor(t)
         if value != self._current:
             _check_factor("mass factor", value)
+            value = float(value)
             self._body.mass = value * self._mass
             self._body.inertia = value * self._rotational
             self._current = value
@@ -241,8 +270,31 @@ class TimeVaryingMass:
 
 
 def _check_factor(what: str, factor: float) -> None:
-    if not (isinstance(factor, (int, float)) and math.isfinite(factor) and factor > 0):
-        raise InvalidParameter(f"{what} must be a positive finite number, got {factor!r}")
+    low, high = FACTOR_RANGE
+    if not (finite_real(factor) and low <= factor <= high):
+        raise InvalidParameter(f"{what} must be a number in [{low:g}, {high:g}], got {factor!r}")
+
+
+def _check_robot(robot: RobotModel) -> None:
+    if not isinstance(robot, RobotModel):
+        raise InvalidParameter(f"robot must be a RobotModel, got {type(robot).__name__}: {robot!r}")
+
+
+def _inertia_matrix(inertia) -> np.ndarray:
+    """A payload's rotational inertia: a finite, symmetric, positive semi-definite 3x3 [kg m^2]."""
+    rows = inertia.tolist() if isinstance(inertia, np.ndarray) else inertia
+    if not (isinstance(rows, (list, tuple)) and len(rows) == 3 and all(
+            isinstance(row, (list, tuple)) and len(row) == 3 and all(finite_real(x) for x in row)
+            for row in rows)):
+        raise InvalidParameter(f"payload inertia must be a 3x3 table of finite numbers [kg m^2], "
+                               f"got {inertia!r}")
+    matrix = np.array(rows, dtype=float)
+    if np.abs(matrix - matrix.T).max() > 1e-9 * (1 + np.abs(matrix).max()):
+        raise InvalidParameter(f"payload inertia must be symmetric, got {matrix.tolist()}")
+    if np.linalg.eigvalsh(matrix).min() < -1e-12 * (1 + np.abs(matrix).max()):
+        raise InvalidParameter(f"payload inertia must be positive semi-definite (principal moments "
+                               f">= 0), got {matrix.tolist()}")
+    return matrix
 
 
 def last_links_mass(robot: RobotModel, links: int = 3) -> float:
@@ -269,6 +321,11 @@ def payload_plant(
         link: Link or frame that carries it; default: the end-effector frame.
         com: Payload centre of mass in that frame [m].
     """
+    _check_robot(robot)
+    if mass is None and not (finite_real(fraction) and fraction > 0):
+        raise InvalidParameter(f"payload fraction must be a finite number > 0, got {fraction!r}")
+    if mass is not None and not finite_real(mass):
+        raise InvalidParameter(f"payload mass must be a finite number [kg], got {mass!r}")
     payload = float(mass) if mass is not None else fraction * last_links_mass(robot)
     plant = add_payload(robot, link or robot.ee_frame, payload, com)
     return plant, payload
