@@ -21,6 +21,7 @@ ENTRY_POINTS = (
     ("simulate", "simulate and every keyword"),
     ("sensing", "SensorModel, MeasurementNoise, velocity estimators"),
     ("perturb", "fxtrbf.perturb: scaled links, payloads, friction, time-varying mass"),
+    ("scenario", "scenario files: load_scenario, every table and key"),
 )
 
 

@@ -64,10 +64,21 @@ def hold(n: int = 2):
 
 # ---------------------------------------------------------------------------------- TOML
 def toml(document: dict[str, Any]) -> str:
-    """``document`` as TOML text (tables as ``[a.b]``, lists of tables as ``[[a]]``)."""
+    """``document`` as TOML text (tables as ``[a.b]``, lists of tables as ``[[a]]``).
+
+    Keys whose value is :data:`DELETE` are left out.
+    """
     lines: list[str] = []
-    _table(document, [], lines)
+    _table(_pruned(document), [], lines)
     return "\n".join(lines) + "\n"
+
+
+def _pruned(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {k: _pruned(v) for k, v in value.items() if v is not DELETE}
+    if isinstance(value, list):
+        return [_pruned(v) for v in value]
+    return value
 
 
 def _key(key: str) -> str:

@@ -16,7 +16,7 @@ from pathlib import Path
 from ...controllers import CONTROLLERS
 from ...controllers.registry import MODES
 from ...disturbances import Disturbance, SinusoidalDisturbance, StepDisturbance
-from ...errors import InvalidScenario
+from ...errors import FxtrbfError, InvalidScenario
 from ...rbf import RBFParameters
 from ...sensing import MeasurementNoise, SensorModel
 from .reader import TableReader, find_file, packaged_files, read_toml
@@ -90,6 +90,11 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     if noise is not None and sensing is not None:
         raise top.error("noise", "give [noise] or [sensing], not both ([sensing] has "
                                  "position_noise and velocity_noise)")
+    if sensing is not None:
+        try:
+            sensing.check_period(dt)
+        except FxtrbfError as error:
+            raise top.error("sensing", f"{error} (run.dt = {dt:g} s)") from error
     controllers = _read_controllers(top.table("controllers"), top)
     tables = _read_tables(top.table("tables"), [c.name for c in controllers]) \
         if top.has("tables") else None
@@ -228,7 +233,7 @@ def _read_noise(table: TableReader) -> MeasurementNoise | None:
     noise = MeasurementNoise(
         table.number("position_std", 0.0, low=0.0),
         table.number("velocity_std", 0.0, low=0.0),
-        table.integer("seed", 0),
+        table.integer("seed", 0, high=2**63),
     )
     table.done()
     return noise

@@ -53,7 +53,8 @@ def read_toml(path: Path) -> tuple[str, dict]:
     """``(text, data)`` of a TOML file.
 
     Raises:
-        InvalidScenario: Not UTF-8, or not valid TOML; the message names the file.
+        InvalidScenario: Unreadable, not UTF-8, not valid TOML, or nested too deeply for the
+            parser; the message names the file.
     """
     try:
         text = path.read_text(encoding="utf-8")
@@ -62,6 +63,11 @@ def read_toml(path: Path) -> tuple[str, dict]:
         raise InvalidScenario(f"{path} is not UTF-8 text ({error}); save it as UTF-8") from error
     except tomllib.TOMLDecodeError as error:
         raise InvalidScenario(f"{path} is not valid TOML: {error}") from error
+    except RecursionError as error:
+        raise InvalidScenario(f"{path} nests arrays or tables too deeply to be read (is it a "
+                              "scenario, campaign or study file?)") from error
+    except OSError as error:
+        raise InvalidScenario(f"{path} cannot be read: {error}") from error
 
 
 class TableReader:
@@ -112,7 +118,7 @@ class TableReader:
             return value
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise self.error(key, f"must be a number, got {value!r}")
-        value = float(value)
+        value = _float(value)
         if not math.isfinite(value):
             raise self.error(key, f"must be finite, got {value!r}")
         if low is not None and (value <= low if strict_low else value < low):
@@ -164,7 +170,7 @@ class TableReader:
             isinstance(x, (int, float)) and not isinstance(x, bool) for x in value
         ):
             raise self.error(key, f"must be a list of numbers, got {value!r}")
-        if not all(math.isfinite(x) for x in value):
+        if not all(math.isfinite(_float(x)) for x in value):
             raise self.error(key, f"must hold finite numbers, got {value!r}")
         if length is not None and len(value) != length:
             raise self.error(key, f"must have {length} numbers, got {len(value)}")
@@ -229,6 +235,14 @@ class TableReader:
 
 
 def _number(table: TableReader, key: str, x: Any) -> float:
-    if isinstance(x, bool) or not isinstance(x, (int, float)):
-        raise table.error(key, f"must be a number or a list of numbers, got {x!r}")
+    if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(_float(x)):
+        raise table.error(key, f"must be a finite number or a list of them, got {x!r}")
     return float(x)
+
+
+def _float(x: int | float) -> float:
+    """``float(x)``, or inf for an integer too large for a float (TOML integers are unbounded)."""
+    try:
+        return float(x)
+    except OverflowError:
+        return math.inf

@@ -33,7 +33,7 @@ from ...rbf import RBFParameters
 from ...reference import JointSinusoid, QuinticMove, Reference, TwoLinkCircle
 from ...result import Result
 from ...sensing import MeasurementNoise, SensorModel
-from ...simulator import simulate
+from ...simulator import check_disturbances, simulate
 
 
 @dataclass(frozen=True)
@@ -104,6 +104,8 @@ class SinusoidSpec:
         centre = self.centre
         if centre is None:
             centre = 0.5 * (nominal.lower_position_limit + nominal.upper_position_limit)
+        _check_lengths(nominal, centre=centre, amplitude=self.amplitude,
+                       frequency=self.frequency, phase=self.phase)
         return JointSinusoid(centre, self.amplitude, self.frequency, self.phase,
                              fade_in=self.fade_in)
 
@@ -120,7 +122,19 @@ class QuinticSpec:
 
     def build(self, nominal: RobotModel) -> Reference:
         """The move."""
+        _check_lengths(nominal, start=self.start, goal=self.goal)
         return QuinticMove(self.start, self.goal, self.t0, self.duration)
+
+
+def _check_lengths(nominal: RobotModel, **values: Any) -> None:
+    """Refuse a per-joint list whose length is not the robot's joint count (or 1)."""
+    for key, value in values.items():
+        count = len(value)
+        if count != nominal.n and not (count == 1 and key != "centre" and key not in
+                                       ("start", "goal")):
+            one = " (or one for all)" if key not in ("centre", "start", "goal") else ""
+            raise InvalidParameter(f"reference.{key} has {count} numbers; {nominal.name} has "
+                                   f"{nominal.n} joints: give {nominal.n}{one}")
 
 
 ReferenceSpec = CircleSpec | SinusoidSpec | QuinticSpec
@@ -378,7 +392,13 @@ class Scenario:
             raise self._error(f"plant: {error}") from error
         duration = duration or self.duration
         samples = reference.tabulate(np.linspace(0.0, duration, 101))
-        ctrl = spec.build(nominal, self.dt, operating_points=samples)
+        try:
+            ctrl = spec.build(nominal, self.dt, operating_points=samples)
+            check_disturbances(self.disturbances, nominal.n)
+        except FxtrbfError as error:
+            where = "disturbance" if isinstance(error, InvalidParameter) and "disturbance" in \
+                str(error) else f"controllers.{spec.name}"
+            raise self._error(f"{where}: {error}") from error
         metadata = {
             "scenario": self.name,
             "scenario_file": self.path,
