@@ -22,6 +22,7 @@ ENTRY_POINTS = (
     ("sensing", "SensorModel, MeasurementNoise, velocity estimators"),
     ("perturb", "fxtrbf.perturb: scaled links, payloads, friction, time-varying mass"),
     ("scenario", "scenario files: load_scenario, every table and key"),
+    ("campaign", "campaign files: load_campaign, run_campaign"),
 )
 
 
