@@ -23,6 +23,7 @@ ENTRY_POINTS = (
     ("perturb", "fxtrbf.perturb: scaled links, payloads, friction, time-varying mass"),
     ("scenario", "scenario files: load_scenario, every table and key"),
     ("campaign", "campaign files: load_campaign, run_campaign"),
+    ("tune", "tuning files: load_study"),
 )
 
 
