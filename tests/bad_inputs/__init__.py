@@ -24,6 +24,7 @@ ENTRY_POINTS = (
     ("scenario", "scenario files: load_scenario, every table and key"),
     ("campaign", "campaign files: load_campaign, run_campaign"),
     ("tune", "tuning files: load_study"),
+    ("result_files", "result files: Result.load, Result.save"),
 )
 
 
