@@ -22,7 +22,9 @@ A fifth class, ``hang``, is given by the runner when a case passes its time limi
 Command-line cases (``argv``) run ``fxtrbf.app.cli.main(argv)`` inside the working folder and
 are ``clear`` when the exit status is 2, nothing on stderr looks like a traceback, and stderr is
 one line ``fxtrbf: error: ...`` (an error of fxtrbf's) or argparse's usage line followed by one
-line ``fxtrbf SUBCOMMAND: error: ...`` (an option argparse refuses: ``usage=True``).
+line ``fxtrbf SUBCOMMAND: error: ...`` (an option argparse refuses: ``usage=True``). Lines
+``fxtrbf: warning: ...`` before the error are allowed when they say something about the input
+(not numpy's "invalid value encountered", which means a NaN reached the arithmetic).
 """
 
 from __future__ import annotations
@@ -173,6 +175,9 @@ def _cli_outcome(case: Case, workdir: Path) -> Outcome:
             escaped, status = error, None
     err = stderr.getvalue()
     lines = [line for line in err.splitlines() if line.strip()]
+    noise = [line for line in lines if "encountered in" in line]  # numpy's RuntimeWarnings
+    if not noise:
+        lines = [line for line in lines if not line.startswith("fxtrbf: warning: ")]
     if escaped is not None or "Traceback (most recent call last)" in err:
         what = f"{type(escaped).__name__}: {escaped}" if escaped is not None else lines[-1]
         return Outcome("rejected" if case.valid else "traceback", _line(f"raw exception {what}"))

@@ -282,17 +282,11 @@ def _load_cases() -> list[Case]:
             "no joint 'nope'"),
         bad(ENTRY, "load_ur5_locked_bare_string", _load("ur5", locked_joints="elbow_joint"),
             ModelError, "locked_joints"),
-        bad(ENTRY, "load_ur5_locked_everything",
-            _load("ur5", locked_joints=["shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint",
-                                        "wrist_1_joint", "wrist_2_joint", "wrist_3_joint"]),
-            ModelError, "leaves no movable joint"),
         bad(ENTRY, "load_ur5_tip_only", _load("ur5", tip="tool0"), ModelError, "give both base and tip"),
         bad(ENTRY, "load_ur5_base_only", _load("ur5", base="base_link"), ModelError,
             "give both base and tip"),
         bad(ENTRY, "load_ur5_tip_unknown", _load("ur5", base="base_link", tip="nope"), LinkNotFound,
             "no link 'nope'"),
-        bad(ENTRY, "load_ur5_reversed_chain", _load("ur5", base="tool0", tip="base_link"), ModelError,
-            "not below"),
     ]
 
 

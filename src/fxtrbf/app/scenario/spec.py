@@ -34,6 +34,7 @@ from ...reference import JointSinusoid, QuinticMove, Reference, TwoLinkCircle
 from ...result import Result
 from ...sensing import MeasurementNoise, SensorModel
 from ...simulator import check_disturbances, simulate
+from ...validation import finite_real
 
 
 @dataclass(frozen=True)
@@ -385,12 +386,15 @@ class Scenario:
     ) -> Result:
         """:meth:`run` with the nominal model and reference already built (campaigns reuse them)."""
         spec = self.controller(controller)
+        if duration is not None and not (finite_real(duration) and duration > 0):
+            raise self._error(f"the run's duration must be a finite number of seconds > 0, got "
+                              f"{duration!r} (None: the file's run.duration)")
         plant_spec = plant or self.plant
         try:
             true_plant = plant_spec.build(nominal)
         except FxtrbfError as error:
             raise self._error(f"plant: {error}") from error
-        duration = duration or self.duration
+        duration = self.duration if duration is None else duration
         samples = reference.tabulate(np.linspace(0.0, duration, 101))
         try:
             ctrl = spec.build(nominal, self.dt, operating_points=samples)
