@@ -74,10 +74,19 @@ def from_urdf(
 
     def geometry() -> tuple[Any, Any]:
         full = build_from_xml(text, str(path), locked=requested, chain=chain)
-        geoms = [
-            pin.buildGeomFromUrdf(full, str(path), kind, list(dirs))
-            for kind in (pin.GeometryType.VISUAL, pin.GeometryType.COLLISION)
-        ]
+        geoms = []
+        for kind in (pin.GeometryType.VISUAL, pin.GeometryType.COLLISION):
+            geom = pin.GeometryModel()
+            try:
+                with _captured_stderr():
+                    pin.buildGeomFromUrdf(full, str(path), kind, geom, list(dirs))
+            except (RuntimeError, ValueError) as error:
+                raise ModelError(
+                    f"{path}: its meshes cannot be loaded for drawing ({error}); the dynamics do not "
+                    f"need them, playback does: give the folders that hold them with "
+                    f"package_dirs=[...] (searched: {', '.join(dirs)}), or fix the mesh files"
+                ) from error
+            geoms.append(geom)
         if to_lock:
             _, geoms = lock_joints(full, geoms, to_lock)
         return geoms[0], geoms[1]

@@ -27,7 +27,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
-from .errors import LinkNotFound, ModelError
+from .errors import FxtrbfError, LinkNotFound, ModelError
 from .validation import check_finite_result as _finite
 from .validation import check_matrix, check_vector
 
@@ -367,7 +367,14 @@ class RobotModel:
         if geometry.visual is None:
             if geometry.loader is None:
                 raise ModelError(f"{self.name} has no geometry to draw")
-            geometry.visual, geometry.collision = geometry.loader()
+            try:
+                geometry.visual, geometry.collision = geometry.loader()
+            except (RuntimeError, ValueError, OSError) as error:
+                if isinstance(error, FxtrbfError):
+                    raise
+                raise ModelError(f"{self.name}: its geometry cannot be loaded for drawing "
+                                 f"({type(error).__name__}: {error}); check its mesh files and "
+                                 "package folders") from error
         return geometry.visual, geometry.collision
 
     def __repr__(self) -> str:

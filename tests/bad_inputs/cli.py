@@ -51,6 +51,20 @@ def _files(folder: Path) -> None:
         "factors": [1.1], "controllers": ["ctc"], "rows": [{"label": "m1", "mass": ["link1"]}]}}))
 
 
+def _mesh_run(folder: Path) -> None:
+    """``mesh_run.npz``: a run of a URDF arm whose joint spheres are meshes that do not exist."""
+    from fxtrbf import RobotModel, simulate
+    from fxtrbf.controllers import ComputedTorque
+
+    from .common import hold
+
+    _files(folder)
+    text = edited(paper_urdf(), '<geometry><sphere radius="0.06"/></geometry>',
+                  '<geometry><mesh filename="package://nowhere/joint.stl"/></geometry>')
+    robot = RobotModel.from_urdf(write(folder, "mesh_arm.urdf", text), gravity=(0, -9.81, 0))
+    simulate(robot, ComputedTorque(robot), hold(), duration=0.02).save(folder / "mesh_run")
+
+
 def c(name: str, argv: str, match: str | None = None, **options) -> Case:
     """A command line (split on spaces) run after :func:`_files`."""
     return cli(name, argv.split(), match, prepare=_files, **options)
@@ -181,6 +195,10 @@ def _cases() -> list[Case]:
         c("play_html_exists", "play run.npz --html a_file", "exists"),
         c("play_geometry_unknown", "play run.npz --geometry mesh", "--geometry", **usage),
         c("play_wait_negative", "play run.npz --speed 0 --wait -1", "wait|speed"),
+        cli("play_html_meshes_missing", "play mesh_run.npz --html replay.html".split(),
+            "meshes cannot be loaded", prepare=_mesh_run),
+        c("plot_valid", "plot run.npz --out run.png", ok=True),
+        c("play_valid_html", "play run.npz --html replay.html", ok=True),
         # scenarios
         c("scenarios_unknown", "scenarios nope", "not found"),
         c("scenarios_valid", "scenarios", ok=True),

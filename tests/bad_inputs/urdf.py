@@ -331,4 +331,44 @@ def _valid_cases() -> list[Case]:
     ]
 
 
-CASES: list[Case] = _file_cases() + _option_cases() + _string_cases() + _load_cases() + _valid_cases()
+#: A one-triangle ASCII STL mesh.
+STL = ("solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 0.1 0 0\nvertex 0 0.1 0\n"
+       "endloop\nendfacet\nendsolid t\n")
+
+
+def _geometry(mesh: str, files: dict[str, str | bytes] | None = None, **options):
+    """The paper's arm with a joint sphere drawn by ``mesh``; its geometry built for playback."""
+
+    def call(folder: Path):
+        from fxtrbf import RobotModel
+
+        for name, content in (files or {}).items():
+            write(folder, name, content)
+        text = edited(paper_urdf(), '<geometry><sphere radius="0.06"/></geometry>',
+                      f'<geometry><mesh filename="{mesh}"/></geometry>')
+        robot = RobotModel.from_urdf(write(folder, "arm.urdf", text), **options)
+        return robot.visual_and_collision_models()
+
+    return call
+
+
+def _geometry_cases() -> list[Case]:
+    return [
+        bad(ENTRY, "playback_mesh_missing", _geometry("package://nowhere/joint.stl"), ModelError,
+            "meshes cannot be loaded.*could not be found"),
+        bad(ENTRY, "playback_mesh_corrupt",
+            _geometry("meshes/joint.stl", {"meshes/joint.stl": b"\x00\x01 not a mesh"}), ModelError,
+            "meshes cannot be loaded"),
+        bad(ENTRY, "playback_mesh_wrong_package_dir",
+            lambda d: _geometry("package://mine/joint.stl", {"pkg/mine/joint.stl": STL},
+                                package_dirs=[d / "elsewhere"])(d), ModelError, "package_dirs"),
+        valid(ENTRY, "playback_valid_primitives",
+              lambda d: _load_path(write(d, "arm.urdf", paper_urdf())).visual_and_collision_models()),
+        valid(ENTRY, "playback_valid_mesh_in_package",
+              lambda d: _geometry("package://mine/joint.stl", {"pkg/mine/joint.stl": STL},
+                                  package_dirs=[d / "pkg"])(d)),
+    ]
+
+
+CASES: list[Case] = (_file_cases() + _option_cases() + _string_cases() + _load_cases()
+                     + _valid_cases() + _geometry_cases())
