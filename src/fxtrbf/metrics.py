@@ -12,14 +12,38 @@ import numpy as np
 
 from .errors import InvalidParameter
 from .result import Result
+from .validation import finite_real
 
 Window = tuple[float, float] | None
 
 
+def _check_result(result: Result) -> None:
+    if not isinstance(result, Result):
+        raise InvalidParameter(f"result must be a Result (Result.load reads one), got "
+                               f"{type(result).__name__}")
+
+
+def _number(name: str, value: Any, *, positive: bool = False) -> float:
+    """``value`` as a finite float (> 0 with ``positive``), or :class:`InvalidParameter`."""
+    if not finite_real(value) or (positive and not value > 0):
+        raise InvalidParameter(f"{name} must be a finite number{' > 0' if positive else ''}, "
+                               f"got {value!r}")
+    return float(value)
+
+
 def _mask(result: Result, window: Window) -> np.ndarray:
+    _check_result(result)
     if window is None:
         return np.ones(len(result.t), dtype=bool)
-    start, end = window
+    if isinstance(window, (str, bytes)) or not (isinstance(window, (tuple, list, np.ndarray))
+                                                and len(window) == 2):
+        raise InvalidParameter(f"window must be (t_start, t_end) in seconds or None (the whole "
+                               f"run), got {window!r}")
+    start = _number("the window's start", window[0])
+    end = float(window[1]) if isinstance(window[1], (int, float)) and window[1] == np.inf else \
+        _number("the window's end", window[1])
+    if not end > start:
+        raise InvalidParameter(f"the window {tuple(window)} s must end after it starts")
     mask = (result.t >= start) & (result.t < end)
     if not np.any(mask):
         raise InvalidParameter(
@@ -29,15 +53,21 @@ def _mask(result: Result, window: Window) -> np.ndarray:
     return mask
 
 
+def _masked(result: Result, name: str, window: Window) -> np.ndarray:
+    """The samples of array ``name`` of ``result`` inside ``window`` (both checked first)."""
+    mask = _mask(result, window)
+    return getattr(result, name)[mask]
+
+
 def rmse(result: Result, window: Window = None) -> np.ndarray:
     """Root mean square position error per joint [rad] over ``window``."""
-    e = result.e[_mask(result, window)]
+    e = _masked(result, "e", window)
     return np.sqrt(np.mean(e**2, axis=0))
 
 
 def max_error(result: Result, window: Window = None) -> np.ndarray:
     """Largest absolute position error per joint [rad]."""
-    return np.max(np.abs(result.e[_mask(result, window)]), axis=0)
+    return np.max(np.abs(_masked(result, "e", window)), axis=0)
 
 
 def settling_time(result: Result, tolerance: float, t_start: float = 0.0) -> float:
@@ -45,6 +75,9 @@ def settling_time(result: Result, tolerance: float, t_start: float = 0.0) -> flo
 
     ``inf`` if the run ends outside the band.
     """
+    _check_result(result)
+    tolerance = _number("tolerance [rad]", tolerance, positive=True)
+    t_start = _number("t_start [s]", t_start)
     after = result.t >= t_start
     outside = np.any(np.abs(result.e) > tolerance, axis=1) & after
     if not np.any(outside):
@@ -55,7 +88,7 @@ def settling_time(result: Result, tolerance: float, t_start: float = 0.0) -> flo
 
 def rms_torque(result: Result, window: Window = None) -> np.ndarray:
     """Root mean square applied torque per joint [N m]."""
-    tau = result.tau[_mask(result, window)]
+    tau = _masked(result, "tau", window)
     return np.sqrt(np.mean(tau**2, axis=0))
 
 
@@ -68,7 +101,7 @@ DEFAULT_CUTOFF_HZ = 20.0
 
 def _windowed_torque(result: Result, window: Window) -> np.ndarray:
     """The applied torque samples in ``window``, ``(m, n)`` (raises if the window is empty)."""
-    return result.tau[_mask(result, window)]
+    return _masked(result, "tau", window)
 
 
 def torque_change_per_tick(result: Result, window: Window = None) -> np.ndarray:
@@ -186,9 +219,11 @@ def high_frequency_power_fraction(
         InvalidParameter: ``cutoff`` is not positive, or at or above the Nyquist frequency
             ``1 / (2 dt)``; or the window holds no sample.
     """
-    cutoff = float(cutoff)
-    if not cutoff > 0.0:  # also catches NaN
+    if isinstance(cutoff, bool) or not isinstance(cutoff, (int, float, np.integer, np.floating)) \
+            or not cutoff > 0.0:  # also catches NaN; inf goes on to the Nyquist check
         raise InvalidParameter(f"cutoff must be a positive frequency in Hz, got {cutoff!r}")
+    cutoff = float(cutoff) if finite_real(cutoff) else float("inf")
+    _check_result(result)
     dt = result.dt
     nyquist = 0.5 / dt if dt > 0 else float("inf")
     if cutoff >= nyquist:
@@ -221,7 +256,7 @@ def _interval(result: Result, mask: np.ndarray) -> np.ndarray:
 
 def mae(result: Result, window: Window = None) -> np.ndarray:
     """Mean absolute position error per joint [rad]."""
-    return np.mean(np.abs(result.e[_mask(result, window)]), axis=0)
+    return np.mean(np.abs(_masked(result, "e", window)), axis=0)
 
 
 def ise(result: Result, window: Window = None) -> np.ndarray:
@@ -255,7 +290,7 @@ def control_effort(result: Result, window: Window = None) -> np.ndarray:
 
 def steady_state_error(result: Result, window: Window = None, fraction: float = 0.1) -> np.ndarray:
     """Mean absolute error per joint over the last ``fraction`` of the window [rad]."""
-    if not 0 < fraction <= 1:
+    if not (finite_real(fraction) and 0 < fraction <= 1):
         raise InvalidParameter(f"fraction must be in (0, 1], got {fraction!r}")
     index = np.flatnonzero(_mask(result, window))
     tail = index[int(np.floor((1 - fraction) * len(index))):]
@@ -283,8 +318,9 @@ def reaching_time(result: Result, band: float, t_start: float = 0.0) -> np.ndarr
 
     ``|s_i| <= band`` [rad/s] from then to the end of the run; ``inf`` if it ends outside.
     """
-    if not band > 0:
-        raise InvalidParameter(f"band must be > 0 rad/s, got {band!r}")
+    _check_result(result)
+    band = _number("band [rad/s]", band, positive=True)
+    t_start = _number("t_start [s]", t_start)
     after = result.t >= t_start
     times = np.empty(result.n)
     for joint in range(result.n):
@@ -299,7 +335,7 @@ def reaching_time(result: Result, band: float, t_start: float = 0.0) -> np.ndarr
 
 def time_saturated(result: Result, window: Window = None) -> float:
     """Time during which the torque was clipped at an effort limit [s]."""
-    return float(np.sum(result.saturated[_mask(result, window)]) * result.dt)
+    return float(np.sum(_masked(result, "saturated", window)) * result.dt)
 
 
 def summary(result: Result, window: Window = None, tolerance: float = 1e-2) -> dict[str, Any]:
