@@ -6,6 +6,8 @@ Cases marked ``known`` are failures in files other engineers own: strict xfails,
 shows up here. ``python benchmarks/bad_inputs.py`` runs the same corpus and counts the outcomes.
 """
 
+import contextlib
+import resource
 import signal
 import warnings
 
@@ -15,6 +17,9 @@ from tests.bad_inputs import all_cases, outcome
 
 #: A case that runs longer than this [s] is a hang.
 TIME_LIMIT = 30
+#: Address space a case may add to this process [bytes]: a case that allocates without bound
+#: fails with MemoryError rather than taking the machine's memory.
+MEMORY_HEADROOM = 4 * 2**30
 
 CASES = all_cases()
 
@@ -27,6 +32,22 @@ def _alarm(signum, frame):
     raise Hang(f"the case ran longer than {TIME_LIMIT} s")
 
 
+@contextlib.contextmanager
+def _memory_cap():
+    """Lower the soft address-space limit to what the process uses now plus the headroom."""
+    soft, hard = resource.getrlimit(resource.RLIMIT_AS)
+    with open("/proc/self/statm") as statm:
+        used = int(statm.read().split()[0]) * resource.getpagesize()
+    cap = used + MEMORY_HEADROOM
+    if hard != resource.RLIM_INFINITY:
+        cap = min(cap, hard)
+    resource.setrlimit(resource.RLIMIT_AS, (cap, hard))
+    try:
+        yield
+    finally:
+        resource.setrlimit(resource.RLIMIT_AS, (soft, hard))
+
+
 def _param(case):
     marks = [pytest.mark.xfail(strict=True, reason=case.known)] if case.known else []
     return pytest.param(case, id=case.id, marks=marks)
@@ -37,7 +58,7 @@ def test_case(case, tmp_path):
     previous = signal.signal(signal.SIGALRM, _alarm)
     signal.alarm(TIME_LIMIT)
     try:
-        with warnings.catch_warnings():
+        with warnings.catch_warnings(), _memory_cap():
             warnings.simplefilter("ignore")  # reference adjustments, saturation: not the point
             result = outcome(case, tmp_path)
     finally:
@@ -53,3 +74,21 @@ def test_every_entry_point_has_bad_and_valid_cases():
     for entry, _ in ENTRY_POINTS:
         kinds = {case.valid for case in CASES if case.entry == entry}
         assert kinds == {True, False}, f"{entry}: needs both bad and valid cases"
+
+
+def test_the_benchmark_script_counts_an_entry_point(tmp_path):
+    """benchmarks/bad_inputs.py runs the corpus in its worker and writes the counts table."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    process = subprocess.run(
+        [sys.executable, str(root / "benchmarks" / "bad_inputs.py"), "--entry", "sensing",
+         "--out", str(tmp_path)], cwd=root, capture_output=True, text=True, timeout=300)
+    assert process.returncode == 0, process.stderr[-2000:]
+    report = (tmp_path / "bad_inputs.md").read_text()
+    count = sum(case.entry == "sensing" for case in CASES)
+    bad = sum(case.entry == "sensing" and not case.valid for case in CASES)
+    assert f"| sensing | {count} ({bad} + {count - bad}) | {bad} | 0 | 0 | 0 | 0 | {count - bad} | 0 |" \
+        in report
