@@ -32,6 +32,12 @@ KNOWN = {
     "track_quintic_amplitude_nan": "src/fxtrbf/app/cli.py: --amplitude is not checked for "
                                    "--reference quintic; the error names 'start', which the user "
                                    "never typed",
+    "play_wait_negative": "src/fxtrbf/playback.py (play) and cli.py: --wait is not checked; "
+                          "after the viewer has started, time.sleep(-1) raises a raw ValueError",
+    "play_wait_nan": "src/fxtrbf/playback.py (play) and cli.py: --wait nan reaches time.sleep "
+                     "after the viewer has started: a raw ValueError",
+    "play_loops_zero": "src/fxtrbf/playback.py (play: max(1, loops)) and cli.py: --loops 0 or "
+                       "negative is not refused; the run plays once and the command exits 0",
 }
 
 
@@ -194,7 +200,11 @@ def _cases() -> list[Case]:
         c("play_host_with_html", "play run.npz --html replay.html --host 127.0.0.1", "--host"),
         c("play_html_exists", "play run.npz --html a_file", "exists"),
         c("play_geometry_unknown", "play run.npz --geometry mesh", "--geometry", **usage),
-        c("play_wait_negative", "play run.npz --speed 0 --wait -1", "wait|speed"),
+        c("play_speed_zero_wait_negative", "play run.npz --speed 0 --wait -1", "wait|speed"),
+        c("play_wait_negative", "play run.npz --wait -1", "wait", known=KNOWN["play_wait_negative"]),
+        c("play_wait_nan", "play run.npz --wait nan", "wait", known=KNOWN["play_wait_nan"]),
+        c("play_loops_zero", "play run.npz --wait 0 --loops 0", "loops",
+          known=KNOWN["play_loops_zero"]),
         cli("play_html_meshes_missing", "play mesh_run.npz --html replay.html".split(),
             "meshes cannot be loaded", prepare=_mesh_run),
         c("plot_valid", "plot run.npz --out run.png", ok=True),
