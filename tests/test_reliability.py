@@ -90,5 +90,5 @@ def test_result_files_holding_pickled_objects_are_refused(tmp_path, paper_arm):
     arrays["q"] = np.array([{"payload": "object"}] * len(result), dtype=object)
     np.savez(path, **arrays)
     json.loads(path.with_suffix(".json").read_text())  # the metadata is intact
-    with pytest.raises(ResultFileError, match="cannot be read"):
+    with pytest.raises(ResultFileError, match="holds pickled Python objects"):
         Result.load(path)
