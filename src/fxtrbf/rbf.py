@@ -43,8 +43,6 @@ DEFAULT_ADAPTATION_GAIN = 400.0
 #: Largest number of hidden nodes (a size cap): 10 000 nodes on a 7-joint arm are 350 000 centre
 #: entries to evaluate every tick.
 MAX_NODES = 10_000
-#: Largest number of hidden nodes (each tick costs ``nodes x 5n`` operations).
-MAX_NODES = 10_000
 #: Codes of the leakage kinds in the compiled update.
 LEAKAGES: dict[str, int] = {"none": 0, "sigma": 1, "e": 2}
 
