@@ -443,6 +443,12 @@ def play(
     if not (speed > 0 and math.isfinite(speed)):
         raise InvalidParameter(f"speed must be > 0 (1 = real time), got {speed!r}")
     check_fps(fps)
+    if isinstance(loops, bool) or not isinstance(loops, (int, np.integer)) or not 1 <= loops <= 10_000:
+        raise InvalidParameter(f"loops must be an integer in [1, 10000], got {loops!r}")
+    if isinstance(wait_for_browser, bool) or not (isinstance(wait_for_browser, (int, float))
+                                                  and 0 <= wait_for_browser <= 86_400):
+        raise InvalidParameter(f"wait_for_browser (--wait) must be a number of seconds in "
+                               f"[0, 86400], got {wait_for_browser!r}")
     robot = robot_of(result)
     own = viewer is None
     viewer = viewer or _viewer(host)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import signal
 import sys
 import warnings
@@ -138,8 +139,13 @@ def _track(args: argparse.Namespace) -> int:
     from . import track
     from .output import OutputFolder
 
-    if not (args.duration > 0 and args.dt > 0):
-        raise InvalidParameter(f"--duration and --dt must be > 0 s, got {args.duration}, {args.dt}")
+    if not (0 < args.duration < math.inf and 0 < args.dt < math.inf):
+        raise InvalidParameter(f"--duration and --dt must be finite numbers of seconds > 0, got "
+                               f"{args.duration}, {args.dt}")
+    for option, value in (("--amplitude", args.amplitude), ("--frequency", args.frequency),
+                          ("--radius", args.radius)):
+        if not 0 < value < math.inf:
+            raise InvalidParameter(f"{option} must be a finite number > 0, got {value}")
     robot = _load_robot(args)
     plant = robot
     notes = []

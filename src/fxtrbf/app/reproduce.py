@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import metrics
-from ..errors import SimulationDiverged
+from ..errors import InvalidParameter, SimulationDiverged
 from ..result import Result
 from . import paper_tables
 from .output import OutputFolder
@@ -156,6 +156,8 @@ def reproduce(
             output and ``force`` is false.
         OutputNotWritable: ``out`` cannot be written (found before the first run).
     """
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or not 1 <= jobs <= 256:
+        raise InvalidParameter(f"jobs (--jobs) must be an integer in [1, 256], got {jobs!r}")
     sc = load_scenario(scenario)
     folder = OutputFolder(out, "reproduce", force=force)
     out = folder.root

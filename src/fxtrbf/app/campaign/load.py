@@ -25,6 +25,10 @@ from .spec import PARAMETERS, SAMPLERS, CampaignSpec, Uncertainty
 
 #: At most this many samples unless the file raises ``max_samples`` (a size cap, not a limit).
 DEFAULT_MAX_SAMPLES = 100_000
+#: Bytes a sampled value takes in memory and in the database (a float and its JSON text).
+SAMPLE_BYTES = 48
+#: The largest sample table a campaign may ask for, whatever ``max_samples`` says.
+MAX_SAMPLE_BYTES = 2 * 2**30
 
 
 def packaged_campaigns() -> list[str]:
@@ -117,6 +121,12 @@ def load_campaign(name_or_path: str | Path, *, samples: int | None = None,
     if not uncertainties:
         raise top.error("uncertainty", "at least one [[uncertainty]] table is needed (what varies)")
     columns = [u.column for u in uncertainties]
+    size = count * len(columns) * SAMPLE_BYTES
+    if size > MAX_SAMPLE_BYTES:
+        raise top.error("samples", f"{count} samples x {len(columns)} quantities need about "
+                                   f"{size / 2**30:.3g} GiB for the samples alone (at most "
+                                   f"{MAX_SAMPLE_BYTES / 2**30:g} GiB): lower samples, or split the "
+                                   "campaign into several with other seeds")
     repeated = sorted({c for c in columns if columns.count(c) > 1})
     if repeated:
         raise top.error("uncertainty", f"{repeated[0]} is sampled twice: give each quantity once")
