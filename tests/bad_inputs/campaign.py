@@ -231,11 +231,7 @@ def _run_cases() -> list[Case]:
         bad(ENTRY, "run_samples_a_billion",
             lambda d: _run(prepare=lambda f: _write(f, changed(BASE, samples=10**9,
                                                                max_samples=10**9)))(d),
-            InvalidScenario, "samples", known=(
-                "src/fxtrbf/app/campaign (sampling.draw_samples via run.py): samples = 10**9 "
-                "(max_samples raised to 10**9) allocates the 15 GiB sample table before any "
-                "estimate of its size: a raw MemoryError (under the corpus's memory cap; "
-                "without one, the machine's memory)")),
+            InvalidScenario, "GiB for the samples alone"),
         valid(ENTRY, "run_valid", _run()),
         valid(ENTRY, "run_valid_resume_finished", _run(resume=True, prepare=_finished)),
         valid(ENTRY, "run_valid_resume_before_any_run", _run(resume=True)),

@@ -20,25 +20,6 @@ from .tune import BASE as STUDY
 
 NEGATIVE_MASS = edited(paper_urdf(), '<mass value="9.0"/>', '<mass value="-9.0"/>')
 
-#: Known failures in files other engineers own (strict xfails): case -> what happens and where.
-KNOWN = {
-    "reproduce_jobs_zero": "src/fxtrbf/app/reproduce.py (and cli.py): --jobs 0 (or any value "
-                           "< 1) is not checked; the whole reproduction runs in this process "
-                           "and exits 0",
-    "track_duration_inf": "src/fxtrbf/app/cli.py (_track checks duration > 0, not finite) and "
-                          "app/track.py (compare tabulates linspace(0, inf)): numpy prints "
-                          "'invalid value encountered' warnings before an error about "
-                          "operating_points, not --duration",
-    "track_quintic_amplitude_nan": "src/fxtrbf/app/cli.py: --amplitude is not checked for "
-                                   "--reference quintic; the error names 'start', which the user "
-                                   "never typed",
-    "play_wait_negative": "src/fxtrbf/playback.py (play) and cli.py: --wait is not checked; "
-                          "after the viewer has started, time.sleep(-1) raises a raw ValueError",
-    "play_wait_nan": "src/fxtrbf/playback.py (play) and cli.py: --wait nan reaches time.sleep "
-                     "after the viewer has started: a raw ValueError",
-    "play_loops_zero": "src/fxtrbf/playback.py (play: max(1, loops)) and cli.py: --loops 0 or "
-                       "negative is not refused; the run plays once and the command exits 0",
-}
 
 
 def _files(folder: Path) -> None:
@@ -99,7 +80,7 @@ def _cases() -> list[Case]:
         # reproduce
         c("reproduce_jobs_zero",
           f"reproduce --out rep --jobs 0 --scenario tiny_tables.toml --no-html --quiet {short}",
-          "jobs", known=KNOWN["reproduce_jobs_zero"]),
+          "jobs"),
         c("reproduce_jobs_text", "reproduce --out rep --jobs two", "--jobs", **usage),
         c("reproduce_duration_negative", "reproduce --out rep --duration -1", "duration"),
         c("reproduce_duration_nan", "reproduce --out rep --duration nan --no-html --quiet",
@@ -128,8 +109,7 @@ def _cases() -> list[Case]:
         c("track_dt_zero", f"track paper_arm --controller ctc --dt 0 {short}", "--dt"),
         c("track_dt_nan", f"track paper_arm --controller ctc --dt nan {short}", "dt"),
         c("track_duration_negative", "track paper_arm --controller ctc --duration -1", "duration"),
-        c("track_duration_inf", "track paper_arm --controller ctc --duration inf", "duration",
-          known=KNOWN["track_duration_inf"]),
+        c("track_duration_inf", "track paper_arm --controller ctc --duration inf", "duration"),
         c("track_duration_inf_circle",
           "track paper_arm --controller ctc --reference circle --duration inf", "duration"),
         c("track_substeps_zero", f"track paper_arm --controller ctc --substeps 0 {short}",
@@ -146,7 +126,7 @@ def _cases() -> list[Case]:
           f"track paper_arm --controller ctc --reference circle --radius nan {short}", "radius"),
         c("track_quintic_amplitude_nan",
           f"track paper_arm --controller ctc --reference quintic --amplitude nan {short}",
-          "amplitude", known=KNOWN["track_quintic_amplitude_nan"]),
+          "amplitude"),
         c("track_payload_negative", f"track paper_arm --controller ctc --payload -1 {short}",
           "payload"),
         c("track_payload_fraction_nan",
@@ -201,10 +181,9 @@ def _cases() -> list[Case]:
         c("play_html_exists", "play run.npz --html a_file", "exists"),
         c("play_geometry_unknown", "play run.npz --geometry mesh", "--geometry", **usage),
         c("play_speed_zero_wait_negative", "play run.npz --speed 0 --wait -1", "wait|speed"),
-        c("play_wait_negative", "play run.npz --wait -1", "wait", known=KNOWN["play_wait_negative"]),
-        c("play_wait_nan", "play run.npz --wait nan", "wait", known=KNOWN["play_wait_nan"]),
-        c("play_loops_zero", "play run.npz --wait 0 --loops 0", "loops",
-          known=KNOWN["play_loops_zero"]),
+        c("play_wait_negative", "play run.npz --wait -1", "wait"),
+        c("play_wait_nan", "play run.npz --wait nan", "wait"),
+        c("play_loops_zero", "play run.npz --wait 0 --loops 0", "loops"),
         cli("play_html_meshes_missing", "play mesh_run.npz --html replay.html".split(),
             "meshes cannot be loaded", prepare=_mesh_run),
         c("plot_valid", "plot run.npz --out run.png", ok=True),
