@@ -76,48 +76,46 @@ class CampaignResults:
         low, high = wilson_interval(successes, trials)
         return (successes / trials if trials else float("nan")), low, high
 
-    def to_csv(self, path: str | Path) -> None:
-        """One row per (sample, controller): status, metrics, then the sampled parameters."""
+    def table(self) -> tuple[list[str], list[list]]:
+        """``(header, rows)``, one row per run done (NaN where a value is missing).
+
+        Columns: sample, controller, status, the metrics, RMSE per joint, message, then the
+        sampled parameters.
+        """
         names = [m.name for m in METRICS]
+        joints = next(iter(self.rmse_joints.values())).shape[1] if self.rmse_joints else 0
+        header = ["sample", "controller", "status", *names,
+                  *(f"rmse_joint{j + 1}" for j in range(joints)), "message", *self.columns]
+        rows = []
+        for i, sample in enumerate(self.samples):
+            for controller in self.controllers:
+                if self.complete(controller)[i]:
+                    rows.append([int(sample), controller, str(self.status[controller][i]),
+                                 *(float(self.metrics[controller][n][i]) for n in names),
+                                 *(float(v) for v in self.rmse_joints[controller][i]),
+                                 str(self.messages[controller][i]),
+                                 *(float(p) for p in self.parameters[i])])
+        return header, rows
+
+    def to_csv(self, path: str | Path) -> None:
+        """:meth:`table` as CSV (numbers written exactly, an empty field for NaN)."""
+        header, rows = self.table()
         with open(path, "w", newline="") as file:
             writer = csv.writer(file)
-            n = next(iter(self.rmse_joints.values())).shape[1] if self.rmse_joints else 0
-            joints = [f"rmse_joint{j + 1}" for j in range(n)]
-            writer.writerow(["sample", "controller", "status", *names, *joints, "message",
-                             *self.columns])
-            for i, sample in enumerate(self.samples):
-                for controller in self.controllers:
-                    if not self.complete(controller)[i]:
-                        continue
-                    values = [self.metrics[controller][n][i] for n in names]
-                    writer.writerow([int(sample), controller, self.status[controller][i],
-                                     *(_csv(v) for v in values),
-                                     *(_csv(v) for v in self.rmse_joints[controller][i]),
-                                     self.messages[controller][i],
-                                     *(repr(float(p)) for p in self.parameters[i])])
+            writer.writerow(header)
+            for row in rows:
+                writer.writerow([_csv(v) if isinstance(v, float) else v for v in row])
 
     def to_parquet(self, path: str | Path) -> bool:
-        """The same table as :meth:`to_csv` in Parquet; False (nothing written) without pyarrow."""
+        """:meth:`table` in Parquet; False (nothing written) without pyarrow."""
         try:
             import pyarrow as pa
             import pyarrow.parquet as pq
         except ImportError:
             return False
-        table: dict[str, list] = {"sample": [], "controller": [], "status": []}
-        table.update({m.name: [] for m in METRICS})
-        table.update({c: [] for c in self.columns})
-        for i, sample in enumerate(self.samples):
-            for controller in self.controllers:
-                if not self.complete(controller)[i]:
-                    continue
-                table["sample"].append(int(sample))
-                table["controller"].append(controller)
-                table["status"].append(str(self.status[controller][i]))
-                for m in METRICS:
-                    table[m.name].append(float(self.metrics[controller][m.name][i]))
-                for j, column in enumerate(self.columns):
-                    table[column].append(float(self.parameters[i, j]))
-        pq.write_table(pa.table(table), str(path))
+        header, rows = self.table()
+        pq.write_table(pa.table({name: [row[j] for row in rows] for j, name in enumerate(header)}),
+                       str(path))
         return True
 
 

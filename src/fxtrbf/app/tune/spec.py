@@ -10,9 +10,6 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
-import json
-import math
-import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -20,7 +17,6 @@ import numpy as np
 
 from ...errors import FxtrbfError, InvalidScenario
 from ..campaign import CampaignSpec, load_campaign
-from ..campaign.load import campaign_path
 from ..scenario.load import file_name_part
 from ..scenario.reader import TableReader, find_file, packaged_files, read_toml
 from .space import SearchSpace
@@ -57,8 +53,6 @@ class TuneSpec:
             scenario's gains' on the same plant, at ``quantile`` over the plants, is pruned
             (1.0: no more chattering than the defaults); None: no such limit.
         options: The command-line overrides it was loaded with, for the report.
-        source_text: What a resumed study must match (files and the duration override; not
-            the number of trials, so a study can be resumed with more).
     """
 
     name: str
@@ -77,7 +71,6 @@ class TuneSpec:
     max_saturation: float = 0.05
     max_chattering: float | None = None
     options: tuple[str, ...] = ()
-    source_text: str = ""
 
     @property
     def fingerprint(self) -> str:
@@ -136,7 +129,7 @@ def load_study(name_or_path: str | Path, *, trials: int | None = None,
     """
     path = study_path(name_or_path)
     file = str(path)
-    text, data = read_toml(path)
+    _, data = read_toml(path)
     top = TableReader(data, "", file)
     name = file_name_part(top, "name", top.string("name", path.stem))
     campaign_name = top.string("campaign")
@@ -146,7 +139,6 @@ def load_study(name_or_path: str | Path, *, trials: int | None = None,
     validation_samples = top.integer("validation_samples", 32, low=1, high=100_000)
     try:
         base = load_campaign(campaign_file, samples=training_samples, duration=duration, dt=dt)
-        campaign_text = campaign_path(campaign_file).read_text()
     except InvalidScenario as error:
         raise top.error("campaign", str(error)) from error
     training_seed = top.integer("training_seed", base.seed + 1, low=0, high=2**32 - 1)
@@ -213,11 +205,6 @@ def load_study(name_or_path: str | Path, *, trials: int | None = None,
         base, samples=validation_samples, seed=validation_seed,
         source_text=base.source_text + f"\nvalidation seed={validation_seed} "
                                        f"samples={validation_samples}")
-    # the budget (trials) is not part of the study's identity: --resume --trials N goes further
-    overrides = json.dumps({"duration": duration, "dt": dt}, sort_keys=True)
-    text = re.sub(r"(?m)^trials\s*=.*$", "", text)
-    if not math.isfinite(quantile):  # pragma: no cover - the reader checks it
-        raise top.error("quantile", "must be a number in (0, 1]")
     return TuneSpec(
         name=name, path=file, training=training, validation=validation, controller=controller,
         compare=tuple(compare), space=space, trials=count, sampler=sampler, seed=seed, mode=mode,
@@ -226,6 +213,4 @@ def load_study(name_or_path: str | Path, *, trials: int | None = None,
         options=tuple(option for key, value in {"trials": trials, "duration": duration,
                                                  "dt": dt}.items() if value is not None
                       for option in (f"--{key}", repr(value))),
-        source_text=f"{text}\n--- campaign ---\n{campaign_text}\n{base.source_text}\n"
-                    f"--- overrides ---\n{overrides}",
     )

@@ -121,7 +121,7 @@ def optuna_study(spec: TuneSpec, storage_path: Path):
 
 def run_study(spec: TuneSpec, storage_path: Path, *, workers: int = 1,
               scheduler: str | None = None, executor: Executor | None = None,
-              progress: bool = False, log: Callable[[str], None] | None = None):
+              progress: bool = False):
     """Run the study's missing trials; returns the optuna study.
 
     Raises:
@@ -183,8 +183,6 @@ def run_study(spec: TuneSpec, storage_path: Path, *, workers: int = 1,
             for a in active:
                 for future in a.futures:
                     future.cancel()
-    if log:
-        log(f"{len(study.trials)} trials")
     return study
 
 
