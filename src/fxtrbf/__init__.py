@@ -27,6 +27,8 @@ _EXPORTS = {
     "FixedTimeSMCRBF": "controllers",
     "SlidingModeControl": "controllers",
     "ComputedTorque": "controllers",
+    "SlidingMode": "controllers",
+    "Composition": "sliding",
     "FixedTimeGains": "controllers",
     "SMCGains": "controllers",
     "CTCGains": "controllers",
@@ -96,6 +98,7 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs
         FixedTimeGains,
         FixedTimeSMC,
         FixedTimeSMCRBF,
+        SlidingMode,
         SlidingModeControl,
         SMCGains,
         TorqueSaturationWarning,
@@ -140,3 +143,4 @@ if TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs
     from .result import Result
     from .sensing import MeasurementNoise
     from .simulator import simulate
+    from .sliding import Composition

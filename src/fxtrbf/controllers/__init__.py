@@ -1,6 +1,7 @@
 """Controllers sharing one per-tick interface: ``out = controller.update(t, q, v, q_d, qd_d, qdd_d)``."""
 
 from .base import Controller, ControlOutput, TorqueSaturationWarning, gain_scale
+from .composed import SlidingMode
 from .ctc import ComputedTorque, CTCGains
 from .fxtsmc import FixedTimeGains, FixedTimeSMC
 from .fxtsmc_rbf import FixedTimeSMCRBF
@@ -18,6 +19,7 @@ __all__ = [
     "SlidingModeControl",
     "CTCGains",
     "ComputedTorque",
+    "SlidingMode",
     "CONTROLLERS",
     "ControllerKind",
     "build_controller",

@@ -13,7 +13,9 @@ from typing import Any
 from ..errors import InvalidParameter
 from ..model import RobotModel
 from ..rbf import RBFParameters
+from ..sliding.composition import Composition
 from .base import Controller, OperatingPoints
+from .composed import SlidingMode
 from .ctc import ComputedTorque, CTCGains
 from .fxtsmc import FixedTimeGains, FixedTimeSMC
 from .fxtsmc_rbf import FixedTimeSMCRBF
@@ -33,6 +35,8 @@ class ControllerKind:
         gains: The frozen dataclass of its gains.
         label: A label for reports (``FxTSMC-RBF``).
         adaptive: Whether it has an RBF network (then it takes ``rbf`` and ``mode``).
+        composed: Whether it is a composition (:class:`~fxtrbf.controllers.SlidingMode`):
+            its ``gains`` is a :class:`~fxtrbf.sliding.Composition` holding every part.
     """
 
     name: str
@@ -40,10 +44,13 @@ class ControllerKind:
     gains: type
     label: str
     adaptive: bool = False
+    composed: bool = False
 
     @property
     def scenario_keys(self) -> tuple[str, ...]:
         """The keys of a ``[controllers.NAME]`` table of a scenario file for this kind."""
+        if self.composed:
+            return ("type", "label", "surface", "reaching", "compensator", "scaling")
         return ("type", "label", "gains") + (("mode", "rbf") if self.adaptive else ())
 
     def build(
@@ -65,6 +72,13 @@ class ControllerKind:
             raise InvalidParameter(
                 f"{self.name} takes gains of type {self.gains.__name__}, got {type(gains).__name__}"
             )
+        if self.composed:
+            if rbf is not None:
+                raise InvalidParameter(
+                    f"{self.name} takes its RBF settings in its compensator: "
+                    "Composition(compensator=compensators.RBF(mode, params=RBFParameters(...)))")
+            return SlidingMode.from_composition(model, gains if gains is not None else Composition(),
+                                                period, operating_points=operating_points)
         if self.adaptive:
             if mode not in MODES:
                 raise InvalidParameter(f"mode must be one of {', '.join(MODES)}, got {mode!r}")
@@ -84,6 +98,7 @@ CONTROLLERS: dict[str, ControllerKind] = {
         ControllerKind("fxtsmc", FixedTimeSMC, FixedTimeGains, "FxTSMC"),
         ControllerKind("smc", SlidingModeControl, SMCGains, "SMC"),
         ControllerKind("ctc", ComputedTorque, CTCGains, "CTC"),
+        ControllerKind("sliding_mode", SlidingMode, Composition, "Sliding mode", composed=True),
     )
 }
 
@@ -108,7 +123,10 @@ def build_controller(
     mode: str = "residual",
     operating_points: OperatingPoints | None = None,
 ) -> Controller:
-    """A controller of ``kind`` (``fxtsmc_rbf``, ``fxtsmc``, ``smc``, ``ctc``) on ``model``.
+    """A controller of ``kind`` (``fxtsmc_rbf``, ``fxtsmc``, ``smc``, ``ctc``, ``sliding_mode``).
+
+    For ``sliding_mode``, ``gains`` is a :class:`~fxtrbf.sliding.Composition` (None: the
+    paper's FxTSMC as a composition).
 
     Default gains (``gains=None``) are accelerations applied through M(q) (``scaling =
     "mass_matrix"``; ``"inertia"`` in the model-free paper mode), so they work on the paper's

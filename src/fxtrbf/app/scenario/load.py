@@ -14,12 +14,15 @@ import re
 from pathlib import Path
 
 from ...controllers import CONTROLLERS
+from ...controllers.base import SCALINGS
 from ...controllers.registry import MODES
 from ...disturbances import Disturbance, SinusoidalDisturbance, StepDisturbance
 from ...errors import FxtrbfError, InvalidScenario
 from ...rbf import RBFParameters
 from ...sensing import MeasurementNoise, SensorModel
-from .reader import TableReader, find_file, packaged_files, read_toml
+from ...sliding import COMPENSATORS, REACHING_LAWS, SURFACES, Composition
+from ...sliding.compensators import RBF
+from .reader import REQUIRED, TableReader, find_file, packaged_files, read_toml
 from .spec import (
     REFERENCE_SPECS,
     CircleSpec,
@@ -263,6 +266,10 @@ def _read_controllers(table: TableReader, top: TableReader) -> tuple[ControllerS
         sub = table.table(key)
         kind = CONTROLLERS[sub.string("type", choices=tuple(CONTROLLERS))]
         label = sub.string("label", key)
+        if kind.composed:
+            specs.append(ControllerSpec(key, kind.name, label, "residual", _read_composition(sub)))
+            sub.done()
+            continue
         mode = sub.string("mode", "residual", choices=MODES) if kind.adaptive else "residual"
         gains = sub.dataclass("gains", kind.gains)
         rbf = sub.dataclass("rbf", RBFParameters) if kind.adaptive else None
@@ -272,6 +279,36 @@ def _read_controllers(table: TableReader, top: TableReader) -> tuple[ControllerS
         raise top.error("controllers", "at least one [controllers.NAME] table is needed")
     table.done()
     return tuple(specs)
+
+
+def _read_composition(sub: TableReader) -> Composition:
+    """The composition of a ``type = "sliding_mode"`` table.
+
+    Its keys: ``surface``, ``reaching``, ``compensator`` (tables, each with a ``type`` and the
+    part's gains; an ``rbf`` compensator takes ``mode`` and the keys of ``RBFParameters``) and
+    ``scaling`` (docs/compositions.md).
+    """
+    parts = []
+    for key, table, default in (("surface", SURFACES, "fixed_time"),
+                                ("reaching", REACHING_LAWS, "fixed_time"),
+                                ("compensator", COMPENSATORS, "nominal")):
+        given = sub.has(key)  # an absent part is the Python API's default, with its gains
+        part = sub.table(key)
+        name = part.string("type", REQUIRED if given else default, choices=tuple(table))
+        values = {k: v for k, v in part.data.items() if k not in ("type", "mode")}
+        values_reader = TableReader({key: values}, sub.where, sub.file)
+        if name == "rbf":
+            mode = part.string("mode", "residual", choices=MODES)
+            parts.append(RBF(mode, values_reader.dataclass(key, RBFParameters)))
+        else:
+            if part.has("mode"):
+                raise part.error("mode", f"applies only with type = \"rbf\", not {name!r}")
+            parts.append(values_reader.dataclass(key, table[name]))
+    scaling = sub.string("scaling", None, choices=SCALINGS)
+    try:
+        return Composition(*parts, scaling=scaling)
+    except FxtrbfError as error:
+        raise InvalidScenario(f"{sub.file}: {sub.where}: {error}") from error
 
 
 def _read_tables(table: TableReader, controller_names: list[str]) -> TablesSpec:

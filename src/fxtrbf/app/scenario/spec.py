@@ -445,6 +445,8 @@ def as_dict(params: Any) -> dict[str, Any] | None:
     """A parameter dataclass as a JSON-ready dict (tuples as lists), or None."""
     if params is None:
         return None
+    if hasattr(params, "to_dict"):  # a composition: its parts' names are class attributes
+        return params.to_dict()
     return {k: (list(v) if isinstance(v, tuple) else v) for k, v in dataclasses.asdict(params).items()}
 
 
