@@ -31,3 +31,19 @@ def test_uncompiled_ticks_equal_the_numpy_laws():
                str(TESTS / "test_laws_parity.py"), "-k", "tick")
     assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
     assert " passed" in run.stdout
+
+
+def test_uncompiled_rigid_body_algorithms_equal_pinocchio():
+    run = _run("-m", "pytest", "-q", "-x", "-p", "no:cacheprovider",
+               str(TESTS / "test_rigid_body.py"), "-k", "paper_arm or mixed or singular")
+    assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
+    assert " passed" in run.stdout
+
+
+def test_without_the_compiler_simulate_runs_the_python_loop_and_says_so():
+    probe = _run("-c", "import fxtrbf as f; r = f.RobotModel.load('paper_arm'); "
+                       "from fxtrbf.reference import default_sinusoid; "
+                       "m = f.simulate(r, f.FixedTimeSMC(r), default_sinusoid(r), duration=0.05)"
+                       ".metadata; print(m['loop'], '|', m['loop_fallback'])")
+    assert probe.returncode == 0, probe.stderr
+    assert probe.stdout.strip() == "python | the compiler is off (FXTRBF_DISABLE_JIT)"

@@ -27,13 +27,32 @@ F = TypeVar("F", bound=Callable)
 ENABLED: bool = os.environ.get("FXTRBF_DISABLE_JIT", "").strip().lower() in ("", "0", "false", "no")
 
 
-def jit(function: F) -> F:
-    """Compile ``function`` with numba (``nopython``, cached), unless the switch is off."""
+#: The floating-point liberties :func:`jit` allows with ``reassociate=True``: reordering and
+#: fused multiply-adds, never the assumption that values are finite (NaN checks stay valid).
+REASSOCIATE = frozenset({"contract", "reassoc", "nsz", "arcp"})
+
+
+def jit(function: F | None = None, *, inline: bool = False, reassociate: bool = False):
+    """Compile ``function`` with numba (``nopython``, cached), unless the switch is off.
+
+    ``@jit(inline=True)`` marks a helper that numba inlines into its callers' code before
+    optimising, rather than calling it. ``@jit(reassociate=True)`` lets the compiler reorder
+    sums and fuse multiply-adds (:data:`REASSOCIATE`): results then differ from the plain-Python
+    run in the last bits, which the rigid-body algorithms accept (they are checked against
+    Pinocchio to 1e-10 relative, not bit for bit).
+    """
+    if function is None:
+        return lambda f: jit(f, inline=inline, reassociate=reassociate)
     if not ENABLED:
         return function
     from numba import njit
 
-    return njit(cache=True)(function)  # type: ignore[return-value]
+    options: dict = {"cache": True}
+    if inline:
+        options["inline"] = "always"
+    if reassociate:
+        options["fastmath"] = set(REASSOCIATE)
+    return njit(**options)(function)  # type: ignore[return-value]
 
 
 def warm_up() -> None:
@@ -43,10 +62,18 @@ def warm_up() -> None:
     on its own. Without the compiler (``FXTRBF_DISABLE_JIT=1``) it only checks that the
     kernels run.
     """
-    from . import integrator
-    from .controllers import fxtsmc, saturation, smc
+    from . import integrator, rigid_body, sensing, velocity
+    from .controllers import ctc, fxtsmc, saturation, smc
 
     fxtsmc.warm_up()
     smc.warm_up()
+    ctc.warm_up()
     saturation.warm_up()
     integrator.warm_up()
+    velocity.warm_up()
+    sensing.warm_up()
+    rigid_body.warm_up()
+    if ENABLED:
+        from .closed_loop import warm_up as closed_loop_warm_up
+
+        closed_loop_warm_up()

@@ -247,6 +247,19 @@ class TimeVaryingMass:
         """Name for reports."""
         return f"{self._robot.name}[{self.link} mass varying]"
 
+    @property
+    def body(self) -> int:
+        """Index of the body whose mass varies (0 for the body of the first joint)."""
+        return self._joint - 1
+
+    def unscaled(self) -> RobotModel:
+        """A copy of the plant at mass factor 1 (what ``factor(t)`` multiplies)."""
+        robot = self._robot.copy()
+        body = robot._model.inertias[self._joint]
+        body.mass = self._mass
+        body.inertia = self._rotational.copy()
+        return robot
+
     def mass_factor(self, t: float) -> float:
         """The mass multiplier at time ``t`` [s]."""
         value = self.factor(t)

@@ -19,15 +19,24 @@ tick, and the controller integrates its adaptation over the real intervals.
 from __future__ import annotations
 
 import math
-from collections import deque
 from dataclasses import dataclass
-from typing import Literal
+from typing import Literal, NamedTuple
 
 import numpy as np
 
 from .errors import InvalidParameter
+from .jit import jit
 from .validation import finite_real
-from .velocity import FiniteDifference, LevantDifferentiator, LowPassDifference, VelocityEstimator
+from .velocity import (
+    LEVANT,
+    MEASURED,
+    FiniteDifference,
+    LevantDifferentiator,
+    LowPassDifference,
+    VelocityEstimator,
+    estimator_advance,
+    estimator_start,
+)
 
 VelocitySource = Literal["measured", "difference", "low_pass", "levant"]
 VELOCITY_SOURCES = ("measured", "difference", "low_pass", "levant")
@@ -122,29 +131,127 @@ class SensorModel:
         return times
 
 
+class SensorState(NamedTuple):
+    """The arrays of a :class:`Sensor`, as :func:`sense` reads and changes them.
+
+    Attributes:
+        settings: ``position_noise, velocity_noise, quantum, estimator code, cutoff, delay``.
+        lipschitz: Levant's ``L`` per joint [rad/s^2].
+        previous: The estimator's previous sample (Levant's ``z_0``).
+        estimate: The estimator's velocity [rad/s].
+        history: The last ``delay + 1`` measurements, ``(delay + 1, 2, n)`` (q, v rows).
+        clock: ``[measurements so far, time of the last]``.
+    """
+
+    settings: np.ndarray
+    lipschitz: np.ndarray
+    previous: np.ndarray
+    estimate: np.ndarray
+    history: np.ndarray
+    clock: np.ndarray
+
+
+#: Entries of :attr:`SensorState.settings`.
+POSITION_NOISE, VELOCITY_NOISE, QUANTUM, ESTIMATOR, CUTOFF, DELAY = range(6)
+
+
+@jit
+def sense(t, q, v, z_position, z_velocity, state, q_out, v_out):  # pragma: no cover - compiled
+    """One measurement at time ``t`` [s] of the true ``q`` [rad], ``v`` [rad/s].
+
+    Writes ``q_out``, ``v_out``: what the controller sees, ``delay`` measurements late.
+    ``z_position`` and ``z_velocity`` are standard normal draws (one per joint; unused where
+    the noise is zero): ``q + sigma_q z``, rounded to the encoder's quantum; the drive's
+    ``v + sigma_v z`` or the estimator's update from the measured positions.
+    """
+    settings = state.settings
+    delay = int(settings[DELAY])
+    seen = int(state.clock[0])
+    slot = seen % (delay + 1)
+    q_meas, v_meas = state.history[slot, 0], state.history[slot, 1]
+    sigma_q, sigma_v, quantum = settings[POSITION_NOISE], settings[VELOCITY_NOISE], settings[QUANTUM]
+    for i in range(q.shape[0]):
+        x = q[i] + sigma_q * z_position[i] if sigma_q > 0 else q[i]
+        q_meas[i] = np.rint(x / quantum) * quantum if quantum > 0 else x
+    code = int(settings[ESTIMATOR])
+    if code == MEASURED:
+        for i in range(q.shape[0]):
+            v_meas[i] = v[i] + sigma_v * z_velocity[i] if sigma_v > 0 else v[i]
+    else:
+        if seen == 0:
+            estimator_start(state.previous, q_meas)
+        else:
+            dt = t - state.clock[1]
+            if dt > 0:
+                estimator_advance(code, state.previous, state.estimate, q_meas, dt,
+                                  settings[CUTOFF], state.lipschitz)
+        for i in range(q.shape[0]):
+            v_meas[i] = state.estimate[i]
+    state.clock[0] = seen + 1
+    state.clock[1] = t
+    oldest = max(0, seen - delay) % (delay + 1)
+    for i in range(q.shape[0]):
+        q_out[i] = state.history[oldest, 0, i]
+        v_out[i] = state.history[oldest, 1, i]
+
+
+def warm_up() -> None:
+    """Compile (or load from the cache) :func:`sense`."""
+    x = np.zeros(1)
+    for code in (MEASURED, LEVANT):
+        state = SensorModel(position_noise=0.1, counts_per_revolution=100,
+                            velocity="measured" if code == MEASURED else "levant").sensor(1).state
+        sense(0.0, x, x, x, x, state, np.zeros(1), np.zeros(1))
+
+
 class Sensor:
-    """The stateful sensor of one run (made by :meth:`SensorModel.sensor`)."""
+    """The stateful sensor of one run (made by :meth:`SensorModel.sensor`).
+
+    Attributes:
+        state: Its :class:`SensorState` (what :func:`sense` reads and changes).
+        draws: Standard normal draws per measurement (position, then the drive's velocity).
+    """
 
     def __init__(self, model: SensorModel, n: int) -> None:
         self.model = model
         self.n = n
         self._rng = np.random.default_rng([model.seed, 0])
-        self._estimator = model.estimator(n)
-        self._step = 2.0 * math.pi / model.counts_per_revolution if model.counts_per_revolution else 0.0
-        self._history: deque[tuple[np.ndarray, np.ndarray]] = deque(maxlen=model.delay + 1)
+        code, cutoff, lipschitz = MEASURED, model.cutoff, np.full(n, float(model.lipschitz))
+        estimator = model.estimator(n)
+        if estimator is not None:
+            code, _, _ = estimator.settings()
+        quantum = 2.0 * math.pi / model.counts_per_revolution if model.counts_per_revolution else 0.0
+        settings = np.array([model.position_noise, model.velocity_noise, quantum, code, cutoff,
+                             model.delay], dtype=float)
+        self.state = SensorState(settings, lipschitz, np.zeros(n), np.zeros(n),
+                                 np.zeros((model.delay + 1, 2, n)), np.zeros(2))
+        self._position_draws = n if model.position_noise else 0
+        self._velocity_draws = n if model.velocity_noise and code == MEASURED else 0
+        self.draws = self._position_draws + self._velocity_draws
+
+    def normals(self, count: int) -> np.ndarray:
+        """The next ``count`` measurements' standard normal draws, ``(count, draws)``.
+
+        In the order :meth:`measure` takes them.
+        """
+        return self._rng.standard_normal((count, self.draws))
+
+    def split(self, draws: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(position, velocity)`` draws of one or more rows of :meth:`normals`.
+
+        Zeros where that noise is off (:func:`sense` then reads nothing of them).
+        """
+        zeros = np.zeros(draws.shape[:-1] + (self.n,))
+        position = draws[..., :self._position_draws] if self._position_draws else zeros
+        velocity = draws[..., self._position_draws:] if self._velocity_draws else zeros
+        return position, velocity
 
     def measure(self, t: float, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """What the controller sees at time ``t`` [s] of the true ``q`` [rad], ``v`` [rad/s]."""
-        m = self.model
-        q_meas = q + self._rng.normal(0.0, m.position_noise, self.n) if m.position_noise else q.copy()
-        if self._step:
-            q_meas = np.round(q_meas / self._step) * self._step
-        if self._estimator is None:
-            v_meas = v + self._rng.normal(0.0, m.velocity_noise, self.n) if m.velocity_noise else v.copy()
-        else:
-            v_meas = self._estimator.update(t, q_meas)
-        self._history.append((q_meas, v_meas))
-        return self._history[0]
+        z_position, z_velocity = self.split(self.normals(1)[0])
+        q_out, v_out = np.empty(self.n), np.empty(self.n)
+        sense(t, q, v, z_position, z_velocity, self.state, q_out, v_out)
+        return q_out, v_out
 
 
 @dataclass(frozen=True)

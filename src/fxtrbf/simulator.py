@@ -17,11 +17,12 @@ import dataclasses
 import math
 import time
 from collections.abc import Callable, Sequence
-from typing import Any, Protocol
+from typing import Any, Literal, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from . import closed_loop, jit, rigid_body
 from .controllers.base import Controller, ControlOutput, OperatingPoints
 from .disturbances import Disturbance
 from .errors import InvalidParameter, InvalidState, SimulationDiverged
@@ -29,7 +30,7 @@ from .integrator import RungeKutta4, check_stiffness, state_error
 from .model import RobotModel
 from .reference import Reference
 from .result import Result
-from .sensing import MeasurementNoise, SensorModel
+from .sensing import MeasurementNoise, Sensor, SensorModel
 from .validation import check_vector
 
 #: Largest run simulate accepts: 1e8 control ticks (a day at 1 kHz, ~10 GB of records for 6
@@ -38,6 +39,9 @@ MAX_TICKS = 100_000_000
 MAX_STEPS = 1_000_000_000
 #: Most RK4 steps per control period (a plant stiffer than that needs a shorter period).
 MAX_SUBSTEPS = 1000
+#: Which closed loop :func:`simulate` runs (its ``loop`` argument).
+Loop = Literal["auto", "compiled", "python"]
+LOOPS = ("auto", "compiled", "python")
 
 
 class Plant(Protocol):
@@ -103,6 +107,7 @@ def simulate(
     metadata: dict[str, Any] | None = None,
     check_limits: bool = True,
     record_end_effector: bool = True,
+    loop: Loop = "auto",
 ) -> Result:
     """Run ``controller`` on ``plant`` along ``reference`` for ``duration`` seconds.
 
@@ -127,6 +132,11 @@ def simulate(
         check_limits: Refuse a reference that leaves the controller model's joint position or
             speed limits (:class:`~fxtrbf.errors.InvalidParameter`), rather than track it.
         record_end_effector: Compute the end-effector paths (NaN when false, to save time).
+        loop: ``"auto"`` (default): the compiled closed loop (:mod:`fxtrbf.closed_loop`) when
+            every part has a compiled form, else the Python loop; ``"compiled"``: refuse a run
+            without one (:class:`~fxtrbf.errors.InvalidParameter` naming the part);
+            ``"python"``: the Python loop (the reference). ``result.metadata["loop"]`` says
+            which ran, ``["loop_fallback"]`` why the Python loop ran (None when compiled).
 
     Returns:
         The :class:`~fxtrbf.result.Result`.
@@ -159,6 +169,8 @@ def simulate(
         raise InvalidParameter(f"duration must be a finite number of seconds > 0, got {duration!r}")
     if isinstance(error_bound, bool) or not (isinstance(error_bound, (int, float)) and error_bound > 0):
         raise InvalidParameter(f"error_bound must be > 0 [rad], got {error_bound!r}")
+    if loop not in LOOPS:
+        raise InvalidParameter(f"loop must be one of {', '.join(LOOPS)}, got {loop!r}")
     for name, flag in (("check_limits", check_limits), ("record_end_effector", record_end_effector)):
         if not isinstance(flag, bool):
             raise InvalidParameter(f"{name} must be True or False, got {flag!r}")
@@ -206,20 +218,36 @@ def simulate(
     check_stiffness(model, q, dt / substeps, substeps)
 
     recorder = Recorder(ticks, n)
-    integrator = RungeKutta4(n, dt / substeps, q, v)
     controller.reset()
+    sensor = sensing.sensor(n)
+    compiled, fallback = None, "asked for (loop='python')"
+    if loop != "python":
+        try:
+            compiled = closed_loop.plan(plant, controller, sensor, disturbances, q, v, ticks)
+        except closed_loop.Unsupported as why:
+            if loop == "compiled":
+                raise InvalidParameter(f"loop='compiled' cannot run this simulation: {why}; "
+                                       "use loop='auto' to fall back to the Python loop") from None
+            fallback = str(why)
     started = time.perf_counter()
-    count, reason = _closed_loop(plant, controller, integrator, recorder, times, table, substeps,
-                                 disturbances, sensing, error_bound, progress)
+    if compiled is not None:
+        count, reason = _compiled_loop(compiled, controller, recorder, times, table, substeps,
+                                       error_bound, progress)
+    else:
+        integrator = RungeKutta4(n, dt / substeps, q, v)
+        count, reason = _closed_loop(plant, controller, integrator, recorder, times, table,
+                                     substeps, disturbances, sensor, error_bound, progress)
     wall = time.perf_counter() - started
 
     info = _metadata(plant, controller, nominal, frame, substeps, count * dt, wall,
                      int(recorder.saturated[:count].sum()))
     info["sensing"] = None if sensing.is_exact else dataclasses.asdict(sensing)
+    info["loop"] = "python" if compiled is None else "compiled"
+    info["loop_fallback"] = None if compiled is not None else fallback
     info.update(metadata or {})
     if record_end_effector:
-        ee = model.frame_path(recorder.q[:count], frame_name)  # a mass change moves no frame
-        ee_reference = nominal.frame_path(table[0][:count], frame_name)
+        ee = _frame_path(model, recorder.q[:count], frame_name)  # a mass change moves no frame
+        ee_reference = _frame_path(nominal, table[0][:count], frame_name)
     else:
         ee = ee_reference = np.full((count, 3), np.nan)
     result = recorder.result(count, times, table, ee, ee_reference, info)
@@ -286,15 +314,66 @@ def operating_points(table: tuple[np.ndarray, ...], count: int = 100) -> Operati
     return q_d, qd_d, qdd_d
 
 
+def _frame_path(model: RobotModel, qs: np.ndarray, frame: str) -> np.ndarray:
+    """The frame's path along ``qs``, compiled where the model allows it."""
+    if jit.ENABLED:
+        try:
+            return rigid_body.frame_path(model, qs, frame)
+        except rigid_body.UnsupportedModel:
+            pass
+    return model.frame_path(qs, frame)
+
+
+def _compiled_loop(plan: closed_loop.Plan, controller: Controller, recorder: Recorder,
+                   times: np.ndarray, table, substeps: int, error_bound: float,
+                   progress) -> tuple[int, str]:
+    """:func:`_closed_loop` as one compiled call (a hundred with ``progress``)."""
+    dt = controller.period
+    ticks = len(times)
+    ends = np.append(times[1:], times[-1] + dt)
+    q_rows, qd_rows, qdd_rows = (np.ascontiguousarray(t, dtype=float) for t in table)
+    records = closed_loop.records_of(recorder)
+    chunk = ticks if progress is None else max(1, ticks // 100)
+    done, status, worst = 0, closed_loop.FINISHED, 0.0
+    while done < ticks and status == closed_loop.FINISHED:
+        done, status, worst = closed_loop.run_ticks(
+            done, min(ticks, done + chunk), times, ends, q_rows, qd_rows, qdd_rows, substeps,
+            float(error_bound), plan, records)
+        if progress is not None:
+            progress(done / ticks)
+    count, reason = done, ""
+    if status == closed_loop.TORQUE_NOT_FINITE:
+        t = float(times[done])
+        reason = (f"the controller failed at t={t:.4f} s: "
+                  f"{controller._non_finite_message(t, recorder.tau_commanded[done])}")
+    elif status == closed_loop.ERROR_BOUND:
+        reason = (f"the position error reached {worst:.3g} rad > error_bound={error_bound:.3g} "
+                  f"at t={ends[done - 1]:.4f} s")
+    elif status == closed_loop.STATE_NOT_FINITE:
+        reason = f"the state became non-finite at t={ends[done - 1]:.4f} s"
+    if count:
+        last = count - 1
+        out = ControlOutput(recorder.tau[last].copy(), recorder.tau_commanded[last].copy(),
+                            recorder.s[last].copy(), bool(recorder.saturated[last]),
+                            float(recorder.weight_norm[last]))
+        clipped = np.flatnonzero(recorder.saturated[:count])
+        first = None
+        if len(clipped):
+            k = int(clipped[0])
+            first = (float(times[k]), recorder.tau_commanded[k].copy(), recorder.tau[k].copy())
+        controller._after_compiled_run(float(times[last]), out, len(clipped), first)
+    return count, reason
+
+
 def _closed_loop(plant, controller: Controller, integrator: RungeKutta4, recorder: Recorder,
-                 times: np.ndarray, table, substeps: int, disturbances, sensing: SensorModel,
+                 times: np.ndarray, table, substeps: int, disturbances, sensor: Sensor,
                  error_bound: float, progress) -> tuple[int, str]:
     """Run the ticks; returns ``(ticks recorded, reason it stopped early or "")``."""
     dt = controller.period
     q_rows, qd_rows, qdd_rows = (list(t) for t in table)  # a list lookup beats slicing
     ticks = len(q_rows)
     q, v = integrator.q, integrator.v  # views of the integrator's state, updated in place
-    measure = None if sensing.is_exact else sensing.sensor(controller.n).measure
+    measure = None if sensor.model.is_exact else sensor.measure
     # the end of each tick: the next tick's time (the nominal period after the last)
     ends = [*times[1:].tolist(), float(times[-1]) + dt]
     time_varying = not isinstance(plant, RobotModel)

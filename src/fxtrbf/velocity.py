@@ -30,11 +30,11 @@ as in the simulator (:class:`fxtrbf.sensing.SensorModel` builds them).
 from __future__ import annotations
 
 import math
-from abc import ABC, abstractmethod
 
 import numpy as np
 
 from .errors import InvalidParameter, InvalidState
+from .jit import jit
 from .validation import check_time, check_vector, finite_real
 
 #: Levant's parameters of the first-order differentiator (Levant 1998, 2003).
@@ -42,24 +42,79 @@ LEVANT_LAMBDA_1 = 1.5
 LEVANT_LAMBDA_0 = 1.1
 
 
-class VelocityEstimator(ABC):
+#: Estimator codes of :func:`estimator_start` and :func:`estimator_advance`.
+MEASURED, DIFFERENCE, LOW_PASS, LEVANT = range(4)
+
+
+@jit
+def estimator_start(previous, q):  # pragma: no cover - compiled
+    """The first sample: remember ``q`` (the previous sample, or Levant's ``z_0``)."""
+    for i in range(q.shape[0]):
+        previous[i] = q[i]
+
+
+@jit
+def estimator_advance(code, previous, estimate, q, dt, cutoff, lipschitz):  # pragma: no cover
+    """Advance an estimator over ``dt`` > 0 [s] to the sample ``q``, in place.
+
+    ``previous`` is the last sample (``DIFFERENCE``, ``LOW_PASS``) or Levant's ``z_0``;
+    ``estimate`` the velocity estimate [rad/s] (Levant's ``z_1``); ``cutoff`` [Hz] and
+    ``lipschitz`` (one L per joint) [rad/s^2] as in the module docstring.
+    """
+    if code == LEVANT:
+        for i in range(q.shape[0]):
+            error = previous[i] - q[i]
+            sign = 1.0 if error > 0 else (-1.0 if error < 0 else 0.0)
+            z1 = estimate[i]
+            previous[i] = previous[i] + dt * (
+                -LEVANT_LAMBDA_1 * math.sqrt(lipschitz[i]) * (math.sqrt(abs(error)) * sign) + z1)
+            estimate[i] = z1 - dt * LEVANT_LAMBDA_0 * lipschitz[i] * sign
+        return
+    alpha = 1.0 - math.exp(-2.0 * math.pi * cutoff * dt)
+    for i in range(q.shape[0]):
+        difference = (q[i] - previous[i]) / dt
+        previous[i] = q[i]
+        if code == LOW_PASS:
+            estimate[i] = estimate[i] + alpha * (difference - estimate[i])
+        else:
+            estimate[i] = difference
+
+
+def warm_up() -> None:
+    """Compile (or load from the cache) the estimator kernels."""
+    x = np.zeros(1)
+    estimator_start(x, x)
+    for code in (DIFFERENCE, LOW_PASS, LEVANT):
+        estimator_advance(code, np.zeros(1), np.zeros(1), np.ones(1), 1e-3, 100.0, np.ones(1))
+
+
+class VelocityEstimator:
     """Base class: velocity from positions sampled at increasing times.
 
     Args:
         n: Number of joints.
     """
 
+    #: The kernel code of :func:`estimator_advance`.
+    code = MEASURED
+
     def __init__(self, n: int) -> None:
+        if type(self).code == MEASURED:
+            raise TypeError("VelocityEstimator is a base class: use FiniteDifference, "
+                            "LowPassDifference or LevantDifferentiator")
         if isinstance(n, bool) or not (isinstance(n, int) and n >= 1):
             raise InvalidParameter(f"n must be a number of joints >= 1, got {n!r}")
         self.n = n
         self._last_time: float | None = None
         self._estimate = np.zeros(n)
+        self._previous = np.zeros(n)
+        self._cutoff = 0.0
+        self._lipschitz = np.zeros(n)
 
     def reset(self) -> None:
         """Forget the past: the next sample starts again from zero velocity."""
         self._last_time = None
-        self._estimate = np.zeros(self.n)
+        self._estimate[:] = 0.0
 
     def update(self, t: float, q: np.ndarray) -> np.ndarray:
         """The velocity estimate [rad/s] after the sample ``q`` [rad] at time ``t`` [s].
@@ -71,35 +126,27 @@ class VelocityEstimator(ABC):
         t = check_time(t)
         q = check_vector("q", q, self.n, owner=type(self).__name__)
         if self._last_time is None:
-            self._start(q)
+            estimator_start(self._previous, q)
         else:
             dt = t - self._last_time
             if dt < 0:
                 raise InvalidState(f"{type(self).__name__}: time went backward ({t} after "
                                    f"{self._last_time}); call reset() to restart")
             if dt > 0:
-                self._advance(dt, q)
+                estimator_advance(self.code, self._previous, self._estimate, q, dt,
+                                  self._cutoff, self._lipschitz)
         self._last_time = t
         return self._estimate.copy()
 
-    @abstractmethod
-    def _start(self, q: np.ndarray) -> None:
-        """Initialise on the first sample."""
-
-    @abstractmethod
-    def _advance(self, dt: float, q: np.ndarray) -> None:
-        """Update ``self._estimate`` over ``dt`` > 0 seconds to the sample ``q``."""
+    def settings(self) -> tuple[int, float, np.ndarray]:
+        """``(code, cutoff, lipschitz)``: the arguments of :func:`estimator_advance`."""
+        return self.code, self._cutoff, self._lipschitz
 
 
 class FiniteDifference(VelocityEstimator):
     """The backward difference ``(q_k - q_(k-1)) / dt``."""
 
-    def _start(self, q: np.ndarray) -> None:
-        self._previous = q.copy()
-
-    def _advance(self, dt: float, q: np.ndarray) -> None:
-        self._estimate = (q - self._previous) / dt
-        self._previous = q.copy()
+    code = DIFFERENCE
 
 
 class LowPassDifference(FiniteDifference):
@@ -110,25 +157,26 @@ class LowPassDifference(FiniteDifference):
         cutoff: Cutoff frequency ``f_c`` [Hz], > 0.
     """
 
+    code = LOW_PASS
+
     def __init__(self, n: int, cutoff: float) -> None:
         super().__init__(n)
         _check_positive("cutoff", cutoff, "Hz")
         self.cutoff = float(cutoff)
-
-    def _advance(self, dt: float, q: np.ndarray) -> None:
-        difference = (q - self._previous) / dt
-        self._previous = q.copy()
-        alpha = 1.0 - math.exp(-2.0 * math.pi * self.cutoff * dt)
-        self._estimate = self._estimate + alpha * (difference - self._estimate)
+        self._cutoff = self.cutoff
 
 
 class LevantDifferentiator(VelocityEstimator):
     """Levant's first-order robust exact differentiator (see the module docstring).
 
+    Its ``z_0`` is kept where the differences keep the previous sample.
+
     Args:
         n: Number of joints.
         lipschitz: ``L``, a bound on ``|q_ddot|`` [rad/s^2], > 0 (per joint or one for all).
     """
+
+    code = LEVANT
 
     def __init__(self, n: int, lipschitz: float | np.ndarray) -> None:
         super().__init__(n)
@@ -141,16 +189,7 @@ class LevantDifferentiator(VelocityEstimator):
                                    f"[rad/s^2], got {lipschitz!r}")
         bound = np.array(values, dtype=float)
         self.lipschitz = bound
-
-    def _start(self, q: np.ndarray) -> None:
-        self._z0 = q.copy()
-
-    def _advance(self, dt: float, q: np.ndarray) -> None:
-        error = self._z0 - q
-        root = np.sqrt(np.abs(error)) * np.sign(error)
-        z1 = self._estimate
-        self._z0 = self._z0 + dt * (-LEVANT_LAMBDA_1 * np.sqrt(self.lipschitz) * root + z1)
-        self._estimate = z1 - dt * LEVANT_LAMBDA_0 * self.lipschitz * np.sign(error)
+        self._lipschitz = bound
 
 
 def _check_positive(name: str, value: float, unit: str) -> None:

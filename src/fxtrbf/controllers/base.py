@@ -199,24 +199,54 @@ class Controller(ABC):
         applied = tau.copy()
         code = clip_in_place(applied, self._limit)
         if code < 0:
-            raise InvalidState(
-                f"{type(self).__name__} produced a non-finite torque {tau} at t={t}: the state or "
-                "the adaptive weights blew up (check the gains, the period and the inputs)"
-            )
+            raise InvalidState(self._non_finite_message(t, tau))
         saturated = code == 1
         if saturated and count:
             self.saturated_ticks += 1
-            if not self._warned:
-                self._warned = True
-                joints = [self.model.joint_names[i] for i in np.flatnonzero(applied != tau)]
-                warnings.warn(
-                    f"{type(self).__name__}: torque clipped at the effort limit on "
-                    f"{', '.join(joints)} at t={t:.3f} s (commanded {tau}); counted in "
-                    "saturated_ticks",
-                    TorqueSaturationWarning,
-                    stacklevel=4,
-                )
+            self._warn_saturation(t, tau, applied, stacklevel=5)
         return applied, saturated
+
+    def _non_finite_message(self, t: float, tau: np.ndarray) -> str:
+        return (f"{type(self).__name__} produced a non-finite torque {tau} at t={t}: the state or "
+                "the adaptive weights blew up (check the gains, the period and the inputs)")
+
+    def _warn_saturation(self, t: float, tau: np.ndarray, applied: np.ndarray, *,
+                         stacklevel: int) -> None:
+        """Warn once per reset that the torque ``tau`` [N m] was clipped to ``applied``."""
+        if self._warned:
+            return
+        self._warned = True
+        joints = [self.model.joint_names[i] for i in np.flatnonzero(applied != tau)]
+        warnings.warn(
+            f"{type(self).__name__}: torque clipped at the effort limit on "
+            f"{', '.join(joints)} at t={t:.3f} s (commanded {tau}); counted in saturated_ticks",
+            TorqueSaturationWarning,
+            stacklevel=stacklevel,
+        )
+
+    def compiled_law(self) -> Any:
+        """The law as one compiled kernel, for :mod:`fxtrbf.closed_loop` (None: none).
+
+        A :class:`~fxtrbf.controllers.compiled.CompiledLaw`; with None the simulator calls
+        :meth:`step` in its Python loop.
+        """
+        return None
+
+    def _after_compiled_run(self, t: float, out: ControlOutput, saturated_ticks: int,
+                            first_saturated: tuple[float, np.ndarray, np.ndarray] | None) -> None:
+        """Leave the clock, counters and warning as the ticks of a compiled run would have.
+
+        Args:
+            t: Time of the last tick [s].
+            out: The last tick's output.
+            saturated_ticks: Clipped ticks in the run.
+            first_saturated: ``(t, commanded, applied)`` of the first clipped tick, or None.
+        """
+        self._last_time = t
+        self.last_output = out
+        self.saturated_ticks += saturated_ticks
+        if first_saturated is not None:
+            self._warn_saturation(*first_saturated, stacklevel=4)
 
     def _check_time(self, t: Any) -> float:
         return check_time(t)

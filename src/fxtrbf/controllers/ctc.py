@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InvalidParameter
+from ..jit import jit
 from ..model import RobotModel
 from .base import (
     Controller,
@@ -23,6 +24,29 @@ from .base import (
     check_positive_gain,
     per_joint,
 )
+from .compiled import CTC, CompiledLaw, compiled_law
+
+
+@jit
+def ctc_tick(q, v, q_d, qd_d, qdd_d, gains, out):  # pragma: no cover - compiled
+    """One tick of computed-torque control, written into ``out``.
+
+    ``gains`` rows: kp, kd, friction. ``out`` rows: ``s = e_dot + (kp/kd) e``; the reference
+    acceleration ``qdd_d - kd e_dot - kp e``; ``friction * v``. The torque is then
+    ``rnea(q, v, out[1]) + out[2]``.
+    """
+    for i in range(q.shape[0]):
+        e = q[i] - q_d[i]
+        e_dot = v[i] - qd_d[i]
+        out[0, i] = e_dot + gains[0, i] / gains[1, i] * e
+        out[1, i] = qdd_d[i] - gains[1, i] * e_dot - gains[0, i] * e
+        out[2, i] = gains[2, i] * v[i]
+
+
+def warm_up() -> None:
+    """Compile (or load from the cache) :func:`ctc_tick`."""
+    one = np.zeros(1)
+    ctc_tick(one, one, one, one, one, np.ones((3, 1)), np.zeros((3, 1)))
 
 
 @dataclass(frozen=True)
@@ -61,6 +85,8 @@ class ComputedTorque(Controller):
         self._kp = per_joint("kp", g.kp, model.n)
         self._kd = per_joint("kd", g.kd, model.n)
         self.check_period(operating_points)
+        self._packed = np.vstack([self._kp, self._kd, model.friction])
+        self._out = np.zeros((3, model.n))
 
     def check_period(self, operating_points: OperatingPoints | None = None) -> None:
         """Refuse a period too long for the PD poles (the same at every configuration)."""
@@ -76,7 +102,15 @@ class ComputedTorque(Controller):
             )
 
     def _law(self, q, v, q_d, qd_d, qdd_d, elapsed):
-        e, e_dot = q - q_d, v - qd_d
-        s = e_dot + self._kp / self._kd * e
-        tau = self.model.unchecked.inverse_dynamics(q, v, qdd_d - self._kd * e_dot - self._kp * e)
-        return tau, s, 0.0
+        out = self._out
+        ctc_tick(q, v, q_d, qd_d, qdd_d, self._packed, out)
+        return self.model.unchecked.rigid_inverse_dynamics(q, v, out[1]) + out[2], out[0], 0.0
+
+    def _state_arrays(self) -> list[np.ndarray]:
+        return [self._out]
+
+    def compiled_law(self) -> CompiledLaw | None:
+        """:func:`ctc_tick` for the compiled closed loop (None for a subclass's own law)."""
+        if type(self)._law is not ComputedTorque._law:
+            return None
+        return compiled_law(CTC, True, gains=self._packed, out=self._out)

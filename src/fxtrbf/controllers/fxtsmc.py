@@ -38,6 +38,7 @@ from .base import (
     gain_scale,
     per_joint,
 )
+from .compiled import FIXED_TIME, CompiledLaw
 
 #: Entries of the ``scalars`` argument of :func:`fixed_time_tick`.
 (MU, KA, KB, DELTA, V1, V2, BOUNDARY_LAYER, SMOOTHING, LINEAR_FRACTIONAL, ROBUST_AS_ACCELERATION,
@@ -293,3 +294,14 @@ class FixedTimeSMC(Controller):
 
     def _state_arrays(self) -> list[np.ndarray]:
         return [self._out]
+
+    def compiled_law(self) -> CompiledLaw | None:
+        """:func:`fixed_time_tick` on this controller's own arrays, for the compiled closed loop.
+
+        None for a subclass that brings its own law (the loop then runs it in Python).
+        """
+        if type(self)._law is not FixedTimeSMC._law:
+            return None
+        if self._arguments is None:
+            self._arguments = self._pack()
+        return CompiledLaw(FIXED_TIME, self.uses_model, *self._arguments)

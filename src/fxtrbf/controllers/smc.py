@@ -30,6 +30,7 @@ from .base import (
     gain_scale,
     per_joint,
 )
+from .compiled import SMC, CompiledLaw, compiled_law
 
 
 @dataclass(frozen=True)
@@ -132,3 +133,13 @@ class SlidingModeControl(Controller):
         smc_tick(q, v, q_d, qd_d, qdd_d, self._packed, float(self.gains.boundary_layer),
                  self._through_mass, out)
         return self.model.unchecked.rigid_inverse_dynamics(q, v, out[1]) + out[2], out[0], 0.0
+
+    def _state_arrays(self) -> list[np.ndarray]:
+        return [self._out]
+
+    def compiled_law(self) -> CompiledLaw | None:
+        """:func:`smc_tick` for the compiled closed loop (None for a subclass's own law)."""
+        if type(self)._law is not SlidingModeControl._law:
+            return None
+        scalars = np.array([float(self.gains.boundary_layer), float(self._through_mass)])
+        return compiled_law(SMC, True, gains=self._packed, out=self._out, scalars=scalars)
