@@ -324,9 +324,8 @@ class Controller(ABC):
         """``|eig(A)|`` of the linearised sliding dynamics at each configuration [1/s]."""
         if self._robust_through_mass:
             return slope
-        rates = [np.abs(np.linalg.eigvals(np.linalg.solve(self.model.mass(q), np.diag(slope))))
-                 for q in configurations]
-        return np.concatenate(rates)
+        masses = np.array([self.model.mass(q) for q in configurations])
+        return np.abs(np.linalg.eigvals(np.linalg.solve(masses, np.diag(slope)))).ravel()
 
     def _robust_slope(self) -> np.ndarray | None:
         """The slope of the robust term at s = 0 per joint (scaled), or None if it has none."""

@@ -136,15 +136,18 @@ class FixedTimeSMCRBF(FixedTimeSMC):
         """The largest spectral radius of the sampled (s, w) loop over the operating points."""
         n, dt, net = self.n, self.period, self.network
         zero = np.zeros(n)
-        worst = 0.0
-        for q, qd, qdd in zip(*points):
-            phi = net.features(np.concatenate((zero, zero, q, qd, qdd)))
-            inverse_mass = np.linalg.inv(self.model.mass(q))
-            a = np.diag(slope) if self._robust_through_mass else inverse_mass @ np.diag(slope)
-            loop = np.block([[np.eye(n) - dt * a, dt * inverse_mass],
-                             [-dt * rate * float(phi @ phi) * np.diag(self.scale), np.eye(n)]])
-            worst = max(worst, float(np.max(np.abs(np.linalg.eigvals(loop)))))
-        return worst
+        inverse_mass = np.linalg.inv(np.array([self.model.mass(q) for q in points[0]]))
+        phi2 = np.array([float(phi @ phi) for phi in
+                         (net.features(np.concatenate((zero, zero, q, qd, qdd)))
+                          for q, qd, qdd in zip(*points))])
+        a = np.broadcast_to(np.diag(slope), inverse_mass.shape) if self._robust_through_mass \
+            else inverse_mass * slope  # M^-1 diag(slope)
+        loop = np.zeros((len(phi2), 2 * n, 2 * n))
+        loop[:, :n, :n] = np.eye(n) - dt * a
+        loop[:, :n, n:] = dt * inverse_mass
+        loop[:, n:, :n] = -dt * rate * phi2[:, None, None] * np.diag(self.scale)
+        loop[:, n:, n:] = np.eye(n)
+        return float(np.max(np.abs(np.linalg.eigvals(loop))))
 
     @property
     def uses_model(self) -> bool:

@@ -33,7 +33,7 @@ from ...rbf import RBFParameters
 from ...reference import JointSinusoid, QuinticMove, Reference, TwoLinkCircle
 from ...result import Result
 from ...sensing import MeasurementNoise, SensorModel
-from ...simulator import check_disturbances, simulate
+from ...simulator import Loop, check_disturbances, simulate
 from ...validation import finite_real
 
 
@@ -362,16 +362,18 @@ class Scenario:
         duration: float | None = None,
         progress: Callable[[float], None] | None = None,
         record_end_effector: bool = True,
+        loop: Loop = "auto",
     ) -> Result:
         """Simulate one controller of this scenario (optionally on another plant) and return it.
 
         ``record_end_effector=False`` skips the end-effector paths (NaN in the result), for runs
-        whose only use is a joint-error metric.
+        whose only use is a joint-error metric; ``loop`` is :func:`~fxtrbf.simulate`'s (the
+        compiled closed loop where it can run).
         """
         nominal = self.build_nominal()
         return self.run_on(nominal, self.build_reference(nominal), controller, plant=plant,
                            duration=duration, progress=progress,
-                           record_end_effector=record_end_effector)
+                           record_end_effector=record_end_effector, loop=loop)
 
     def run_on(
         self,
@@ -383,6 +385,7 @@ class Scenario:
         duration: float | None = None,
         progress: Callable[[float], None] | None = None,
         record_end_effector: bool = True,
+        loop: Loop = "auto",
     ) -> Result:
         """:meth:`run` with the nominal model and reference already built (campaigns reuse them)."""
         spec = self.controller(controller)
@@ -425,6 +428,7 @@ class Scenario:
             progress=progress,
             metadata=metadata,
             record_end_effector=record_end_effector,
+            loop=loop,
         )
 
     def table_cases(self) -> Iterator[tuple[TableRowSpec, float, PlantSpec]]:
