@@ -497,3 +497,32 @@ def test_the_compiled_and_uncompiled_ticks_agree():
     assert set(compiled) == set(plain) and len(compiled) == 29 * 4
     for key in compiled:
         np.testing.assert_allclose(compiled[key], plain[key], rtol=1e-10, atol=1e-9, err_msg=key)
+
+
+# ------------------------------------------------------------------ the docs page
+def _page_blocks(kind):
+    import re
+
+    return re.findall(rf"```{kind}\n(.*?)```", (TESTS.parent / "docs" / "compositions.md").read_text(),
+                      re.S)
+
+
+@pytest.mark.filterwarnings("ignore::fxtrbf.controllers.TorqueSaturationWarning")
+def test_the_compositions_page_runs_as_written(tmp_path, capsys):
+    (block,) = _page_blocks("python")
+    namespace: dict = {}
+    exec(compile(block, "docs/compositions.md", "exec"), namespace)
+    result = namespace["result"]
+    assert np.max(np.abs(result.q - result.q_d)[result.t > 1.8]) < 0.01  # it settles on the payload
+    assert "integral + super_twisting + nominal" in capsys.readouterr().out
+
+
+@pytest.mark.filterwarnings("ignore::fxtrbf.controllers.TorqueSaturationWarning")
+def test_the_compositions_page_scenario_tables_load_and_run(tmp_path):
+    from fxtrbf.app.scenario import load_scenario
+
+    (block,) = _page_blocks("toml")
+    scenario = load_scenario(_section5_with(tmp_path, block))
+    for name in ("integral_twisting", "paper_as_composition"):
+        result = scenario.run(name, duration=0.5)
+        assert np.all(np.isfinite(result.tau))

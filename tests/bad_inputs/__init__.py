@@ -17,6 +17,7 @@ ENTRY_POINTS = (
     ("urdf", "URDF loading: from_urdf, from_urdf_string, RobotModel.load"),
     ("model", "model queries: mass, bias, gravity, forward/inverse dynamics, frames"),
     ("controllers", "controller constructors, gains, update / preview / step, saved state"),
+    ("compositions", "SlidingMode, Composition, the parts of fxtrbf.sliding, sliding_mode tables"),
     ("references", "JointSinusoid, QuinticMove, TwoLinkCircle, Tabulated, sample, check_limits"),
     ("simulate", "simulate and every keyword"),
     ("sensing", "SensorModel, MeasurementNoise, velocity estimators"),
