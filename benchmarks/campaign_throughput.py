@@ -3,7 +3,8 @@
 A *sample* is one sampled plant with the campaign's four controllers (FxTSMC-RBF, FxTSMC, SMC,
 CTC), each a 10 s run at 1 kHz. Measured in one run, on the same samples:
 
-- a bare loop of ``simulate`` calls over the same runs (the floor: no campaign machinery);
+- a bare loop of ``simulate`` calls over the same runs (the floor: no campaign machinery), with
+  the compiled closed loop (as campaigns run) and with the Python one (as they ran before);
 - the campaign in this process (``workers=1``): its overhead per sample against the bare loop;
 - a local pool of 2 spawned processes, and a Dask LocalCluster of 2 worker processes: samples
   per minute and scaling efficiency ``rate(2) / (2 rate(1))``, start-up included.
@@ -25,15 +26,19 @@ from fxtrbf.app.campaign.run import preflight
 from fxtrbf.app.campaign.sampling import draw_samples
 
 
-def bare_loop(spec) -> float:
-    """Wall time of the same runs as plain ``Scenario.run_on`` calls (no storage, no chunks)."""
+def bare_loop(spec, loop: str = "auto") -> float:
+    """Wall time of the same runs as plain ``Scenario.run_on`` calls (no storage, no chunks).
+
+    ``loop="python"`` runs them in the Python closed loop (what campaigns ran before the
+    compiled one), ``"auto"`` as campaigns run them now.
+    """
     samples = draw_samples(spec)
     nominal, reference = nominal_and_reference(spec)
     started = time.perf_counter()
     for i, row in enumerate(samples):
         scenario = spec.scenario_for(dict(zip(spec.columns, map(float, row))), i)
         for controller in spec.controllers:
-            scenario.run_on(nominal, reference, controller, record_end_effector=False)
+            scenario.run_on(nominal, reference, controller, record_end_effector=False, loop=loop)
     return time.perf_counter() - started
 
 
@@ -52,7 +57,8 @@ def main() -> None:
     scratch = Path(tempfile.mkdtemp(prefix="fxtrbf-throughput-"))
     try:
         bare_loop(load_campaign("ur5_payload_campaign", samples=1))  # warm the compile cache
-        times = {"bare simulate loop": bare_loop(spec)}
+        times = {"bare simulate loop, Python closed loop": bare_loop(spec, "python"),
+                 "bare simulate loop": bare_loop(spec)}
         started = time.perf_counter()
         preflight(spec)
         fixed = time.perf_counter() - started
@@ -83,7 +89,12 @@ def main() -> None:
     for name, wall in times.items():
         lines.append(f"| {name} | {wall:.1f} | {60 * args.samples / wall:.1f} | {one / wall:.2f}x |")
     bare = times["bare simulate loop"]
+    python = times["bare simulate loop, Python closed loop"]
     lines += ["",
+              f"- The compiled closed loop against the Python one, same runs: "
+              f"{python / bare:.1f}x the samples per minute in one process; a campaign on 2 "
+              f"local workers does {python / times['campaign, 2 local workers']:.1f}x the "
+              "samples per minute of the Python loop in one process",
               f"- Overhead of the campaign against the bare loop, 1 worker: {100 * (one / bare - 1):+.1f} % "
               f"in all; of that, {fixed:.2f} s is paid once (building and checking each "
               f"controller before any worker starts), so per sample: "

@@ -1,6 +1,6 @@
-"""Speed of fxtrbf: controller steps against Pinocchio's floor, closed-loop runs, reproduce.
+"""Speed of fxtrbf: controller steps, compiled and Python closed loops against their floor, reproduce.
 
-    python benchmarks/run.py                 # everything (about two minutes)
+    python benchmarks/run.py                 # everything (about three minutes)
     python benchmarks/run.py --quick         # fewer repeats
     python benchmarks/run.py --out benchmarks/results
 
@@ -38,6 +38,7 @@ from fxtrbf import (
     RBFParameters,
     RobotModel,
     SlidingModeControl,
+    add_payload,
     load_scenario,
     simulate,
 )
@@ -124,39 +125,93 @@ def controller_steps(repeat: int) -> list[dict]:
     return rows
 
 
-def section51_runs(repeat: int) -> list[dict]:
-    scenario = load_scenario("section5")
-    rows = []
-    loops: dict = {spec.name: [] for spec in scenario.controllers}
+def bare_floor(robot: RobotModel, ticks: int) -> float:
+    """The floor of any Python-loop design [s]: ``ticks`` x (Pinocchio's ABA x4 + RNEA), nothing else.
 
-    def runner(name):
+    Four ABA calls are one RK4 step of the plant, the RNEA call is a model-based control law;
+    the states are fixed, so this is the cost of the calls and of the loop around them.
+    """
+    model = robot.pinocchio_model
+    data = model.createData()
+    q, v, tau = robot.neutral(), np.zeros(robot.n), np.zeros(robot.n)
+    aba, rnea = pin.aba, pin.rnea
+    start = time.perf_counter()
+    for _ in range(ticks):
+        aba(model, data, q, v, tau)
+        aba(model, data, q, v, tau)
+        aba(model, data, q, v, tau)
+        aba(model, data, q, v, tau)
+        rnea(model, data, q, v, tau)
+    return time.perf_counter() - start
+
+
+def section51_runs(repeat: int) -> list[dict]:
+    """The compiled loop, the Python loop and the bare floor, in alternating batches."""
+    scenario = load_scenario("section5")
+    robot = scenario.build_nominal()
+    ticks = round(scenario.duration / scenario.dt)
+    rows = []
+    loops: dict = {}
+
+    def runner(name, loop):
         def run():
-            loops[name].append(scenario.run(name).metadata["wall_time"])
+            loops.setdefault((name, loop), []).append(
+                scenario.run(name, loop=loop).metadata["wall_time"])
         return run
 
+    calls = {"floor": lambda: bare_floor(robot, ticks)}
     for spec in scenario.controllers:
         scenario.run(spec.name, duration=1.0)  # warm-up
-    times = interleaved({spec.name: runner(spec.name) for spec in scenario.controllers}, 1, repeat)
+        for loop in ("compiled", "python"):
+            calls[(spec.name, loop)] = runner(spec.name, loop)
+    times = interleaved(calls, 1, repeat)
     for spec in scenario.controllers:
         paper = PAPER_WALL_TIME.get(printed_kind(spec.kind, spec.mode) or "")
-        seconds = times[spec.name]
-        rows.append({"controller": spec.label, "run_s": seconds,
-                     "loop_s": statistics.median(loops[spec.name]), "paper_s": paper,
-                     "speedup": paper / seconds if paper else None,
+        compiled, python = times[(spec.name, "compiled")], times[(spec.name, "python")]
+        rows.append({"controller": spec.label, "run_s": compiled,
+                     "loop_s": statistics.median(loops[(spec.name, "compiled")]),
+                     "python_run_s": python,
+                     "python_loop_s": statistics.median(loops[(spec.name, "python")]),
+                     "floor_s": times["floor"], "of_floor": compiled / times["floor"],
+                     "paper_s": paper, "speedup": paper / compiled if paper else None,
                      "peak_mb": peak_python_memory(lambda: scenario.run(spec.name))})
     return rows
 
 
-def panda_second(repeat: int) -> dict:
-    robot = RobotModel.load("panda")
-    reference = default_sinusoid(robot)
+def one_second(repeat: int) -> list[dict]:
+    """One simulated second at 1 kHz with FxTSMC-RBF on 2, 6 and 7 joints: compiled, Python, floor."""
+    rows = []
+    for name in ("paper_arm", "ur5", "panda"):
+        robot = RobotModel.load(name)
+        reference = default_sinusoid(robot)
+        plant = add_payload(robot, robot.ee_frame, 1.0)
+        calls = {"floor": lambda: bare_floor(robot, 1000)}
+        for loop in ("compiled", "python"):
+            calls[loop] = (lambda loop: lambda: simulate(plant, FixedTimeSMCRBF(robot), reference,
+                                                         duration=1.0, loop=loop))(loop)
+        times = interleaved(calls, 1, repeat)
+        loop_wall = statistics.median(
+            simulate(plant, FixedTimeSMCRBF(robot), reference, duration=1.0).metadata["wall_time"]
+            for _ in range(repeat))
+        rows.append({"robot": name, "joints": robot.n, "compiled_s": times["compiled"],
+                     "compiled_loop_us_per_tick": loop_wall * 1e3,
+                     "python_s": times["python"], "floor_s": times["floor"],
+                     "speedup": times["python"] / times["compiled"],
+                     "peak_mb": peak_python_memory(calls["compiled"])})
+    return rows
 
-    def one_second():
-        return simulate(robot, FixedTimeSMCRBF(robot), reference, duration=1.0)
 
-    seconds = median_time(one_second, 1, repeat)
-    return {"robot": "panda", "simulated_s": 1.0, "wall_s": seconds,
-            "real_time_factor": 1.0 / seconds, "peak_mb": peak_python_memory(one_second)}
+def cold_start() -> dict:
+    """Seconds to compile every kernel in a fresh process with an empty numba cache, then cached."""
+    out = {}
+    with tempfile.TemporaryDirectory() as cache:
+        env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+        for key in ("cold_s", "cached_s"):
+            start = time.perf_counter()
+            subprocess.run([sys.executable, "-c", "import fxtrbf.jit as j; j.warm_up()"],
+                           check=True, env=env)
+            out[key] = time.perf_counter() - start
+    return out
 
 
 def reproduce_command(repeat: int) -> dict:
@@ -211,23 +266,37 @@ def markdown(results: dict) -> str:
                      f"{row['checked_call_us']:.2f} | {row['floor_us']:.2f} | {row['ratio']:.1f}x | "
                      f"{row['peak_mb']:.3f} |")
     lines += ["", "### One 25 s Section 5.1 run at 1 kHz (RK4, scenario section5)", "",
-              "| controller | run [s] | of which the loop [s] | paper [s] | speed-up | peak heap [MB] |",
-              "|---|---|---|---|---|---|"]
+              "Compiled: the compiled closed loop (`simulate`'s default); Python: the same run "
+              "with `loop=\"python\"`; floor: a bare Python loop of 25 000 x (Pinocchio ABA x4 + "
+              "RNEA), the least any Python-loop design costs. \"Run\" is the whole call "
+              "(reference, period checks, end-effector paths), \"loop\" the ticks alone.", "",
+              "| controller | compiled run [s] | compiled loop [s] | Python run [s] | "
+              "Python loop [s] | floor [s] | compiled / floor | paper [s] | speed-up on the paper "
+              "| peak heap [MB] |", "|---|---|---|---|---|---|---|---|---|---|"]
     for row in results["section51"]:
         paper = f"{row['paper_s']:.2f}" if row["paper_s"] else "—"
         speedup = f"{row['speedup']:.0f}x" if row["speedup"] else "—"
-        lines.append(f"| {row['controller']} | {row['run_s']:.3f} | {row['loop_s']:.3f} | {paper} | "
-                     f"{speedup} | {row['peak_mb']:.1f} |")
-    panda = results["panda"]
-    imports = results["imports"]
+        lines.append(f"| {row['controller']} | {row['run_s']:.3f} | {row['loop_s']:.3f} | "
+                     f"{row['python_run_s']:.3f} | {row['python_loop_s']:.3f} | "
+                     f"{row['floor_s']:.3f} | {row['of_floor']:.2f} | {paper} | {speedup} | "
+                     f"{row['peak_mb']:.1f} |")
+    lines += ["", "### One simulated second at 1 kHz, FxTSMC-RBF (residual), 1 kg payload", "",
+              "| robot | joints | compiled [s] | compiled loop per tick [us] | Python loop [s] | "
+              "floor [s] | compiled speed-up | peak heap [MB] |",
+              "|---|---|---|---|---|---|---|---|"]
+    for row in results["one_second"]:
+        lines.append(f"| {row['robot']} | {row['joints']} | {row['compiled_s']:.4f} | "
+                     f"{row['compiled_loop_us_per_tick']:.2f} | {row['python_s']:.3f} | "
+                     f"{row['floor_s']:.4f} | {row['speedup']:.0f}x | {row['peak_mb']:.1f} |")
+    imports, cold = results["imports"], results["cold_start"]
     lines += ["", "### Other", "",
               f"- Fresh process: `import fxtrbf` {imports['import_fxtrbf_s']:.3f} s, the first "
               f"FxTSMC-RBF tick on the paper's arm (numba and Pinocchio loaded, kernels from the "
               f"cache) {imports['first_controller_s']:.2f} s; `python -c pass` "
               f"{imports['python_s']:.3f} s.",
-              f"- One simulated second of Panda (7 DoF) at 1 kHz with FxTSMC-RBF: "
-              f"{panda['wall_s']:.3f} s ({panda['real_time_factor']:.1f}x real time), "
-              f"peak heap {panda['peak_mb']:.1f} MB."]
+              f"- Cold start: compiling every kernel (`fxtrbf.jit.warm_up()`) in a fresh process "
+              f"with an empty numba cache {cold['cold_s']:.1f} s; the same from the cache "
+              f"{cold['cached_s']:.1f} s."]
     if results.get("reproduce"):
         rep = results["reproduce"]
         lines.append(f"- `fxtrbf reproduce` ({rep['runs']} runs of 25 s, figures, tables, HTML "
@@ -252,8 +321,9 @@ def main() -> int:
         "date": time.strftime("%Y-%m-%d"),
         "steps": controller_steps(repeat),
         "section51": section51_runs(3 if args.quick else 5),
-        "panda": panda_second(repeat),
+        "one_second": one_second(repeat),
         "imports": import_times(repeat),
+        "cold_start": cold_start(),
         "reproduce": None if args.no_reproduce else reproduce_command(1 if args.quick else 3),
     }
     out = Path(args.out)

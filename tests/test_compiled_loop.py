@@ -195,3 +195,24 @@ def test_loop_is_checked(paper_arm):
     with pytest.raises(InvalidParameter, match="loop must be one of auto, compiled, python"):
         simulate(paper_arm, FixedTimeSMC(paper_arm), default_sinusoid(paper_arm), duration=0.1,
                  loop="fast")
+
+
+SURFACES = ("linear", "integral", "terminal", "nonsingular_terminal", "fast_terminal", "fixed_time")
+LAWS = ("constant_rate", "exponential", "power_rate", "fixed_time", "super_twisting")
+COMPOSITIONS = [(s, r, c) for s in SURFACES for r in LAWS for c in ("nominal", "rbf")
+                if not (r == "super_twisting" and s == "nonsingular_terminal")]
+COMPOSITIONS += [("integral", "super_twisting", "observer"), ("linear", "exponential", "none")]
+
+
+@pytest.mark.parametrize(("surface", "reaching", "compensator"), COMPOSITIONS)
+def test_every_composition(paper_arm, surface, reaching, compensator):
+    from fxtrbf import SlidingMode
+
+    scaling = "inertia" if compensator == "none" else "mass_matrix"
+    plant = scale_link_mass(paper_arm, paper_arm.link_names[-1], 1.2)
+    reference = default_sinusoid(paper_arm)
+    (python, _), (compiled, _) = both(
+        plant, lambda: SlidingMode(paper_arm, surface=surface, reaching=reaching,
+                                   compensator=compensator, scaling=scaling),
+        reference, duration=0.5, q0=reference.sample(0.0)[0] + 0.02)
+    assert_same(python, compiled)

@@ -13,7 +13,8 @@ Compiled are: a :class:`~fxtrbf.model.RobotModel` plant or a
 :class:`~fxtrbf.perturb.TimeVaryingMass` with a :class:`~fxtrbf.perturb.LinearRamp` (the
 paper's link-2 ramp); :class:`~fxtrbf.disturbances.SinusoidalDisturbance` and
 :class:`~fxtrbf.disturbances.StepDisturbance`; every :class:`~fxtrbf.sensing.SensorModel`; the
-controllers whose ``compiled_law()`` gives a kernel (FxTSMC, FxTSMC-RBF, SMC, CTC). Anything else
+controllers whose ``compiled_law()`` gives a kernel (FxTSMC, FxTSMC-RBF, SMC, CTC and every
+:class:`~fxtrbf.controllers.composed.SlidingMode` composition). Anything else
 (a disturbance or mass schedule of your own, a controller subclass with its own law) runs in
 the Python loop.
 """
@@ -26,7 +27,8 @@ from typing import NamedTuple
 import numpy as np
 
 from .controllers.base import Controller
-from .controllers.compiled import FIXED_TIME, SMC, CompiledLaw
+from .controllers.compiled import COMPOSED, FIXED_TIME, SMC, CompiledLaw
+from .controllers.composed import composed_tick
 from .controllers.ctc import ComputedTorque, ctc_tick
 from .controllers.fxtsmc import fixed_time_tick
 from .controllers.fxtsmc_rbf import FixedTimeSMCRBF
@@ -144,6 +146,10 @@ def law_tick(law, q, v, q_d, qd_d, qdd_d, elapsed):  # pragma: no cover - compil
         return fixed_time_tick(q, v, q_d, qd_d, qdd_d, elapsed, law.scalars, law.gains,
                                law.network_map, law.centres, law.inverse_two_b2, law.weights,
                                law.phi, law.out)
+    if law.code == COMPOSED:
+        return composed_tick(q, v, q_d, qd_d, qdd_d, elapsed, law.scalars, law.gains,
+                             law.network_map, law.centres, law.inverse_two_b2, law.weights,
+                             law.phi, law.out)
     if law.code == SMC:
         smc_tick(q, v, q_d, qd_d, qdd_d, law.gains, law.scalars[0], law.scalars[1] != 0.0,
                  law.out)

@@ -63,9 +63,10 @@ def warm_up() -> None:
     kernels run.
     """
     from . import integrator, rigid_body, sensing, velocity
-    from .controllers import ctc, fxtsmc, saturation, smc
+    from .controllers import composed, ctc, fxtsmc, saturation, smc
 
     fxtsmc.warm_up()
+    composed.warm_up()
     smc.warm_up()
     ctc.warm_up()
     saturation.warm_up()

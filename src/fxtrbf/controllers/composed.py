@@ -33,6 +33,7 @@ from ..sliding import reaching_laws as laws
 from ..sliding import surfaces as surf
 from ..sliding.composition import Composition
 from .base import Controller, OperatingPoints, gain_scale
+from .compiled import COMPOSED, CompiledLaw
 from .fxtsmc import (
     A_REF_OUT,
     ESTIMATE_OUT,
@@ -366,6 +367,17 @@ class SlidingMode(Controller):
             tau = self.model.unchecked.rigid_inverse_dynamics(q, v, self._a_ref) + self._partial
             return tau, self._s, weight_norm
         return self._partial.copy(), self._s, weight_norm
+
+    def compiled_law(self) -> CompiledLaw | None:
+        """:func:`composed_tick` on this controller's own arrays, for the compiled closed loop.
+
+        None for a subclass that brings its own law (the loop then runs it in Python).
+        """
+        if type(self)._law is not SlidingMode._law:
+            return None
+        if self._arguments is None:
+            self._arguments = self._pack()
+        return CompiledLaw(COMPOSED, self.uses_model, *self._arguments)
 
     def _state_arrays(self) -> list[np.ndarray]:
         arrays = [self._out, self._phi]
