@@ -404,8 +404,9 @@ def mass_matrix(bodies, mass_scale, q, work, out):  # pragma: no cover - compile
 def cholesky_solve(matrix, rhs):  # pragma: no cover - compiled
     """Solve ``matrix x = rhs`` in place (``x`` in ``rhs``) by Cholesky.
 
-    ``matrix`` must be symmetric positive definite; it is overwritten by its factor. Returns
-    False if it is not positive definite (then ``rhs`` is NaN).
+    ``matrix`` must be symmetric positive definite; its lower triangle is overwritten by the
+    factor ``L`` (``M = L L^T``), with ``1 / L_jj`` on the diagonal (one division per column).
+    Returns False if it is not positive definite (then ``rhs`` is NaN).
     """
     n = rhs.shape[0]
     for j in range(n):
@@ -416,23 +417,23 @@ def cholesky_solve(matrix, rhs):  # pragma: no cover - compiled
             for i in range(n):
                 rhs[i] = math.nan
             return False
-        d = math.sqrt(d)
-        matrix[j, j] = d
+        inverse = 1.0 / math.sqrt(d)
+        matrix[j, j] = inverse
         for i in range(j + 1, n):
             x = matrix[i, j]
             for k in range(j):
                 x -= matrix[i, k] * matrix[j, k]
-            matrix[i, j] = x / d
+            matrix[i, j] = x * inverse
     for i in range(n):
         x = rhs[i]
         for k in range(i):
             x -= matrix[i, k] * rhs[k]
-        rhs[i] = x / matrix[i, i]
+        rhs[i] = x * matrix[i, i]
     for i in range(n - 1, -1, -1):
         x = rhs[i]
         for k in range(i + 1, n):
             x -= matrix[k, i] * rhs[k]
-        rhs[i] = x / matrix[i, i]
+        rhs[i] = x * matrix[i, i]
     return True
 
 
