@@ -7,8 +7,8 @@ infeasible trials with their reason, and validates the best gains on held-out pl
 """
 
 from .run import run_tuning
-from .space import DEFAULT_RANGES, GainRange, SearchSpace
+from .space import DEFAULT_RANGES, PART_RANGES, GainRange, SearchSpace
 from .spec import TuneSpec, load_study, packaged_studies
 
-__all__ = ["DEFAULT_RANGES", "GainRange", "SearchSpace", "TuneSpec", "load_study",
+__all__ = ["DEFAULT_RANGES", "PART_RANGES", "GainRange", "SearchSpace", "TuneSpec", "load_study",
            "packaged_studies", "run_tuning"]

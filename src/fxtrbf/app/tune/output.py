@@ -17,6 +17,8 @@ from typing import Any
 import numpy as np
 
 from ...errors import CampaignDatabaseError
+from ...sliding import Composition
+from ...sliding.compensators import RBF
 from ..campaign import CampaignResults, run_campaign
 from ..campaign.run import check_resumable
 from ..campaign.statistics import quantiles, win_rate
@@ -46,18 +48,44 @@ def toml_value(value: Any) -> str:
 
 
 def controller_table(spec: ControllerSpec) -> str:
-    """``[controllers.NAME]`` with every gain written out (what a scenario file holds)."""
+    """``[controllers.NAME]`` with every gain written out (what a scenario file holds).
+
+    A composition (``sliding_mode``) is written as its ``scaling`` and one inline table per
+    part (``surface = { type = "integral", lam = ... }``; an RBF compensator with its ``mode``
+    and network settings), the format of docs/compositions.md.
+    """
     lines = [f"[controllers.{spec.name}]", f"type = {toml_value(spec.kind)}",
              f"label = {toml_value(spec.label)}"]
+    if isinstance(spec.gains, Composition):
+        lines.append(f"scaling = {toml_value(spec.gains.scaling)}")
+        for role in ("surface", "reaching", "compensator"):
+            lines.append(f"{role} = " + _inline_table(_part_fields(getattr(spec.gains, role))))
+        return "\n".join(lines) + "\n"
     if spec.adaptive:
         lines.append(f"mode = {toml_value(spec.mode)}")
     for key, params in (("gains", spec.gains), ("rbf", spec.rbf)):
         if params is None:
             continue
         fields = {k: v for k, v in (as_dict(params) or {}).items() if v is not None}
-        lines.append(f"{key} = {{ " + ", ".join(f"{k} = {toml_value(v)}" for k, v in fields.items())
-                     + " }")
+        lines.append(f"{key} = " + _inline_table(fields))
     return "\n".join(lines) + "\n"
+
+
+def _part_fields(part: Any) -> dict[str, Any]:
+    """A composition's part as its scenario table: ``type``, then its set fields."""
+    fields: dict[str, Any] = {"type": part.name}
+    if isinstance(part, RBF):
+        fields["mode"] = part.mode
+        values = as_dict(part.params) or {}
+    else:
+        values = {f.name: getattr(part, f.name) for f in dataclasses.fields(part)}
+    fields.update({k: v for k, v in values.items() if v is not None})
+    return fields
+
+
+def _inline_table(fields: dict[str, Any]) -> str:
+    """``{ key = value, ... }``."""
+    return "{ " + ", ".join(f"{k} = {toml_value(v)}" for k, v in fields.items()) + " }"
 
 
 def tuned_controller(spec: TuneSpec, values: dict[str, float]) -> ControllerSpec:

@@ -9,6 +9,12 @@ Two kinds of tuned quantities:
 - **Shapes** (exponents ``v1, v2, delta``, threshold ``mu``, ``boundary_layer`` [rad/s], RBF
   ``width`` and leakage ``sigma``) are searched as absolute values over their valid ranges.
 
+A ``sliding_mode`` controller (a :class:`~fxtrbf.sliding.Composition`) has the ranges of its
+parts (:data:`PART_RANGES`, by part type), named ``PART.GAIN``: ``surface.lam``,
+``reaching.k1``, ``compensator.adaptation_gain``; the same two kinds apply (the parts'
+magnitudes are factors, their exponents, guards and boundary layers absolute ranges inside the
+part's own valid range, so that no sampled point violates a part's checks).
+
 A tuning file may change any range (``low``, ``high``, ``log``) or fix a gain (``fixed``).
 :meth:`SearchSpace.controller` turns a trial's values into the controller spec it runs.
 """
@@ -25,6 +31,8 @@ import numpy as np
 
 from ...errors import InvalidParameter
 from ...rbf import DEFAULT_ADAPTATION_GAIN, RBFParameters
+from ...sliding import Composition
+from ...sliding.compensators import RBF
 from ..scenario import ControllerSpec
 
 
@@ -77,6 +85,48 @@ DEFAULT_RANGES: dict[str, tuple[tuple[str, float, float, bool, bool], ...]] = {
     "ctc": (("kp", 0.1, 10.0, True, True), ("kd", 0.1, 10.0, True, True)),
 }
 
+#: The parts of a composition, in the order of its gain names' prefixes.
+ROLES = ("surface", "reaching", "compensator")
+_LAYER = ("boundary_layer", 0.005, 5.0, True, False)  # [units of s], valid: >= 0
+_GUARD = ("guard", 1e-3, 0.1, True, False)  # [rad], valid: > 0
+_GAMMA = ("gamma", 0.1, 0.95, False, False)  # valid: (0, 1)
+
+
+def _factors(*names: str) -> tuple[tuple[str, float, float, bool, bool], ...]:
+    return tuple((name, 0.1, 10.0, True, True) for name in names)
+
+
+#: Default ranges of a ``sliding_mode`` composition's parts: role -> part type -> (gain, low,
+#: high, log, factor). Every absolute range lies inside the part's own valid range (its
+#: docstring in :mod:`fxtrbf.sliding`); ``smoothing``, ``linear_fractional``, the RBF mode and
+#: layout (``nodes``, scales, centres) and the ``scaling`` are choices, not searched.
+PART_RANGES: dict[str, dict[str, tuple[tuple[str, float, float, bool, bool], ...]]] = {
+    "surface": {
+        "linear": _factors("lam"),
+        "integral": _factors("lam"),
+        "terminal": _factors("beta") + (_GAMMA, _GUARD),
+        "nonsingular_terminal": _factors("beta") + (("rho", 1.05, 1.95, False, False),),
+        "fast_terminal": _factors("alpha", "beta") + (_GAMMA, _GUARD),
+        "fixed_time": _factors("c1", "c2") + (("mu", 0.01, 0.35, True, False),
+                                              ("delta", 1.1, 3.0, False, False)),
+    },
+    "reaching": {
+        "constant_rate": _factors("k") + (_LAYER,),
+        "exponential": _factors("k", "kd") + (_LAYER,),
+        "power_rate": _factors("k") + (("power", 0.1, 0.95, False, False), _LAYER),
+        "fixed_time": _factors("k1", "k2", "k3") + (("v1", 1.05, 3.0, False, False),
+                                                    ("v2", 0.1, 0.95, False, False), _LAYER),
+        "super_twisting": _factors("k1", "k2") + (_LAYER,),
+    },
+    "compensator": {
+        "none": (),
+        "nominal": (),
+        "rbf": (("width", 0.3, 5.0, True, False), ("adaptation_gain", 0.1, 4.0, True, True),
+                ("sigma", 1e-4, 1.0, True, False)),
+        "observer": _factors("gain"),
+    },
+}
+
 
 @dataclass(frozen=True)
 class SearchSpace:
@@ -95,29 +145,41 @@ class SearchSpace:
                 *, automatic_adaptation_gain: float | None = None) -> SearchSpace:
         """The default space of ``base``'s kind, with ``changes`` (name -> low/high/log/fixed).
 
-        ``rbf.sigma`` is searched only when the scenario's network has a leakage. An automatic
-        ``adaptation_gain`` (None) is replaced by ``automatic_adaptation_gain``, the value the
-        controller resolves on the nominal model at the study's period, so that the factor 1
-        reproduces the scenario's controller exactly.
+        ``rbf.sigma`` (``compensator.sigma``) is searched only when the scenario's network has a
+        leakage, ``rbf.width`` only without explicit widths. An automatic ``adaptation_gain``
+        (None) is replaced by ``automatic_adaptation_gain``, the value the controller resolves
+        on the nominal model at the study's period, so that the factor 1 reproduces the
+        scenario's controller exactly. A composition's magnitude that is 0 in the scenario
+        (``reaching.kd = 0``) is not searched: a factor on 0 stays 0.
 
         Raises:
             InvalidParameter: An unknown gain, or a change that leaves an invalid range.
         """
-        defaults = {name: GainRange(name, low, high, log, factor)
-                    for name, low, high, log, factor in DEFAULT_RANGES[base.kind]}
-        if base.kind == "fxtsmc_rbf" and base.rbf is None:  # a spec made in Python
-            base = dataclasses.replace(base, rbf=RBFParameters())
-        if base.rbf is not None and base.rbf.leakage == "none":
-            defaults.pop("rbf.sigma", None)
-        if base.rbf is not None and base.rbf.widths is not None:  # explicit widths: no width
-            defaults.pop("rbf.width", None)
+        if base.kind == "sliding_mode":
+            base = _resolved_composition(base, automatic_adaptation_gain)
+            defaults, refused = _composition_ranges(base)
+        else:
+            if base.kind not in DEFAULT_RANGES:
+                raise InvalidParameter(f"{base.name}: controllers of kind {base.kind!r} have no "
+                                       f"default search space; tunable kinds: "
+                                       f"{', '.join([*DEFAULT_RANGES, 'sliding_mode'])}")
+            defaults = {name: GainRange(name, low, high, log, factor)
+                        for name, low, high, log, factor in DEFAULT_RANGES[base.kind]}
+            refused = {}
+            if base.kind == "fxtsmc_rbf" and base.rbf is None:  # a spec made in Python
+                base = dataclasses.replace(base, rbf=RBFParameters())
+            if base.rbf is not None and base.rbf.leakage == "none":
+                defaults.pop("rbf.sigma", None)
+                if base.kind == "fxtsmc_rbf":
+                    refused["rbf.sigma"] = ("rbf.sigma is tuned only with a leakage: set "
+                                            "rbf.leakage in the scenario's controller")
+            if base.rbf is not None and base.rbf.widths is not None:  # explicit widths: no width
+                defaults.pop("rbf.width", None)
         for name, change in (changes or {}).items():
             if name not in defaults:
-                if name == "rbf.sigma" and base.kind == "fxtsmc_rbf":
-                    raise InvalidParameter("rbf.sigma is tuned only with a leakage: set rbf.leakage "
-                                           "in the scenario's controller")
-                raise InvalidParameter(f"{base.name} ({base.kind}) has no tunable gain {name!r}; "
-                                       f"valid: {', '.join(defaults)}")
+                if name in refused:
+                    raise InvalidParameter(refused[name])
+                raise InvalidParameter(_unknown_gain(base, name, defaults))
             unknown = set(change) - {"low", "high", "log", "fixed"}
             if unknown:
                 raise InvalidParameter(f"space.{name}: unknown key {sorted(unknown)[0]!r}; valid: "
@@ -148,26 +210,112 @@ class SearchSpace:
         """The controller spec of a trial (``values``: searched name -> value).
 
         Raises:
-            InvalidParameter: The gains' own checks refuse the combination.
+            InvalidParameter: The gains' own checks (a composition: its parts' and rules')
+                refuse the combination.
         """
-        gains: dict[str, Any] = {}
-        network: dict[str, Any] = {}
+        groups: dict[str, dict[str, Any]] = {}
         for r in self.ranges:
             value = r.fixed if r.fixed is not None else values[r.name]
             if r.factor:
                 value = _scaled(self._base_value(r.name), value)
-            key = r.name.removeprefix("rbf.")
-            (network if r.name.startswith("rbf.") else gains)[key] = value
+            group, _, key = r.name.rpartition(".")
+            groups.setdefault(group, {})[key] = value
         spec = self.base
-        new_gains = dataclasses.replace(spec.gains, **gains)
-        new_rbf = dataclasses.replace(spec.rbf, **network) if spec.rbf is not None else None
+        if spec.kind == "sliding_mode":
+            composition = spec.gains
+            parts = [_replaced(getattr(composition, role), groups.get(role, {})) for role in ROLES]
+            return dataclasses.replace(spec, name=name or spec.name,
+                                       gains=Composition(*parts, scaling=composition.scaling))
+        new_gains = dataclasses.replace(spec.gains, **groups.get("", {}))
+        new_rbf = dataclasses.replace(spec.rbf, **groups.get("rbf", {})) if spec.rbf is not None \
+            else None
         return dataclasses.replace(spec, name=name or spec.name, gains=new_gains, rbf=new_rbf)
 
     def _base_value(self, name: str) -> Any:
+        if self.base.kind == "sliding_mode":
+            role, _, key = name.partition(".")
+            return _part_value(getattr(self.base.gains, role), key)
         if name.startswith("rbf."):
             value = getattr(self.base.rbf or RBFParameters(), name[4:])
             return DEFAULT_ADAPTATION_GAIN if value is None and name == "rbf.adaptation_gain" else value
         return getattr(self.base.gains, name)
+
+
+def _resolved_composition(base: ControllerSpec, automatic: float | None) -> ControllerSpec:
+    """``base`` with its composition made explicit and an automatic ``F_W`` resolved."""
+    composition = base.gains if base.gains is not None else Composition()  # a spec made in Python
+    if not isinstance(composition, Composition):
+        raise InvalidParameter(f"{base.name} (sliding_mode) needs a fxtrbf.sliding.Composition as "
+                               f"its gains, got {type(composition).__name__}")
+    compensator = composition.compensator
+    if isinstance(compensator, RBF) and compensator.params.adaptation_gain is None \
+            and automatic is not None:
+        params = dataclasses.replace(compensator.params, adaptation_gain=float(automatic))
+        composition = dataclasses.replace(composition,
+                                          compensator=dataclasses.replace(compensator, params=params))
+    return dataclasses.replace(base, gains=composition)
+
+
+def _composition_ranges(base: ControllerSpec) -> tuple[dict[str, GainRange], dict[str, str]]:
+    """The default ranges of a composition's parts, and why the gains left out are."""
+    defaults: dict[str, GainRange] = {}
+    refused: dict[str, str] = {}
+    for role in ROLES:
+        part = getattr(base.gains, role)
+        table = PART_RANGES[role]
+        if part.name not in table:  # a part added to fxtrbf.sliding without its ranges here
+            raise InvalidParameter(f"{base.name}: the {role} {part.name!r} has no default search "
+                                   f"ranges; tunable {role} types: {', '.join(table)}")
+        for key, low, high, log, factor in table[part.name]:
+            name = f"{role}.{key}"
+            value = _part_value(part, key)
+            if isinstance(part, RBF) and key == "sigma" and part.params.leakage == "none":
+                refused[name] = (f"{name} is tuned only with a leakage: set leakage = \"sigma\" or "
+                                 f"\"e\" in the scenario's compensator table")
+            elif isinstance(part, RBF) and key == "width" and part.params.widths is not None:
+                refused[name] = (f"{name} is not tuned with explicit widths: remove widths from "
+                                 "the scenario's compensator table to tune one width")
+            elif factor and not np.any(np.asarray(value, dtype=float)):
+                refused[name] = (f"{name} is 0 in the scenario's controller, and the search "
+                                 f"scales it by a factor: give it a value > 0 to tune it")
+            else:
+                defaults[name] = GainRange(name, low, high, log, factor)
+    return defaults, refused
+
+
+def _unknown_gain(base: ControllerSpec, name: str, defaults: Mapping[str, GainRange]) -> str:
+    """The message for a gain the space does not have: the valid names, and a likely fix."""
+    kind = base.kind
+    if kind == "sliding_mode":
+        kind = f"sliding_mode: {base.gains.label}"
+    message = (f"{base.name} ({kind}) has no tunable gain {name!r}; valid: "
+               f"{', '.join(defaults) or '(none)'}")
+    if base.kind == "sliding_mode":
+        role = name.partition(".")[0]
+        guesses = [n for n in defaults if n.partition(".")[2] == name.rpartition(".")[2]]
+        if guesses and name not in guesses:
+            message += f" (did you mean {guesses[0]!r}?)"
+        elif role not in ROLES:
+            message += (" (a composition's gains are named PART.GAIN with PART one of "
+                        + ", ".join(ROLES) + ")")
+    return message
+
+
+def _part_value(part: Any, key: str) -> Any:
+    """A gain of a composition's part (an RBF compensator's: of its network's settings)."""
+    if isinstance(part, RBF):
+        value = getattr(part.params, key)
+        return DEFAULT_ADAPTATION_GAIN if value is None and key == "adaptation_gain" else value
+    return getattr(part, key)
+
+
+def _replaced(part: Any, changes: Mapping[str, Any]) -> Any:
+    """``part`` with ``changes`` (its own checks run again)."""
+    if not changes:
+        return part
+    if isinstance(part, RBF):
+        return dataclasses.replace(part, params=dataclasses.replace(part.params, **changes))
+    return dataclasses.replace(part, **changes)
 
 
 def _scaled(base: Any, factor: float) -> Any:

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from ...errors import FxtrbfError, InvalidScenario
+from ...sliding.compensators import RBF
 from ..campaign import CampaignSpec, load_campaign
 from ..scenario.load import file_name_part
 from ..scenario.reader import TableReader, find_file, packaged_files, read_toml
@@ -94,13 +95,29 @@ class TuneSpec:
 
 
 def _resolved_adaptation_gain(campaign: CampaignSpec, spec) -> float | None:
-    """The ``F_W`` the scenario's controller uses at the study's period (its automatic choice)."""
-    if spec.rbf is None or spec.rbf.adaptation_gain is not None:
+    """The ``F_W`` the scenario's controller uses at the study's period (its automatic choice).
+
+    None when the controller has no network or its network's ``adaptation_gain`` is given (an
+    RBF compensator of a composition counts as a network).
+    """
+    params = spec.rbf
+    compensator = getattr(spec.gains, "compensator", None) if spec.kind == "sliding_mode" else None
+    if isinstance(compensator, RBF):
+        params = compensator.params
+    if params is None or params.adaptation_gain is not None:
         return None
     sc = campaign.scenario
     nominal = sc.build_nominal()
     table = sc.build_reference(nominal).tabulate(np.linspace(0.0, sc.duration, 101))
     return float(spec.build(nominal, sc.dt, operating_points=table).adaptation_gain)
+
+
+def _read_change(item: TableReader) -> dict:
+    """One ``[space.NAME]`` table: the given ones of ``low``, ``high``, ``fixed``, ``log``."""
+    change = {key: item.number(key, None) for key in ("low", "high", "fixed")}
+    change["log"] = item.boolean("log", None)
+    item.done()
+    return {key: value for key, value in change.items() if value is not None}
 
 
 def packaged_studies() -> list[str]:
@@ -177,15 +194,23 @@ def load_study(name_or_path: str | Path, *, trials: int | None = None,
     if not any(w > 0 for _, w in weights):
         raise cost.error("rmse", "at least one cost weight must be > 0")
 
-    changes = {}
+    changes: dict[str, dict] = {}
     space_table = top.table("space")
     for gain in list(space_table.data):
-        item = space_table.table(gain)
-        change = {key: item.number(key, None) for key in ("low", "high", "fixed")}
-        change["log"] = item.boolean("log", None)
-        item.done()
-        change = {key: value for key, value in change.items() if value is not None}
-        changes[gain] = change
+        value = space_table.data[gain]
+        if isinstance(value, dict) and value and all(isinstance(v, dict) for v in value.values()):
+            # a group: [space.surface.lam] is [space.'surface.lam']
+            group = space_table.table(gain)
+            items = [(f"{gain}.{key}", group, key) for key in list(group.data)]
+        else:
+            group, items = None, [(gain, space_table, gain)]
+        for name, parent, key in items:
+            if name in changes:
+                raise parent.error(key, f"{name} is given twice in [space] (as [space.'{name}'] "
+                                        "and as a nested table): keep one")
+            changes[name] = _read_change(parent.table(key))
+        if group is not None:
+            group.done()
     space_table.done()
     spec = base.scenario.controller(controller)
     try:
