@@ -250,3 +250,35 @@ def test_nested_and_quoted_space_tables_are_the_same_and_fix_a_gain(tmp_path):
     assert spec.gains.surface.lam == 10.0  # fixed factor 2 on the scenario's 5.0
     k2 = next(r for r in nested.space.ranges if r.name == "reaching.k2")
     assert (k2.low, k2.high, k2.factor) == (0.5, 2.0, True)
+
+
+# ------------------------------------------------------------------ the docs section
+def _section_blocks():
+    import re
+
+    page = (Path(__file__).parent.parent / "docs" / "tuning.md").read_text()
+    section = page.split("### Tuning a composition", 1)[1].split("\n### ", 1)[0]
+    return re.findall(r"```toml\n(.*?)```", section, re.S)
+
+
+@pytest.mark.filterwarnings("ignore::fxtrbf.controllers.TorqueSaturationWarning")
+def test_the_tuning_page_composition_example_loads_and_its_output_runs(tmp_path):
+    scenario_table, study_file, output = _section_blocks()
+    text = (resources.files("fxtrbf") / "app" / "scenarios" / "section5.toml").read_text()
+    (tmp_path / "my_scenario.toml").write_text(
+        text.replace("[tables]", scenario_table + "\n" + output + "\n[tables]", 1))
+    (tmp_path / "my_campaign.toml").write_text(
+        CAMPAIGN.replace('"scenario.toml"', '"my_scenario.toml"'))
+    (tmp_path / "twisting_tune.toml").write_text(study_file)
+    spec = load_study(tmp_path / "twisting_tune.toml", trials=2)
+    assert [r.name for r in spec.space.searched] == ["surface.lam", "reaching.k1", "reaching.k2"]
+    lam = spec.space.ranges[0]
+    assert (lam.low, lam.high, lam.factor) == (0.5, 5.0, True)
+    fixed = spec.space.controller(spec.space.defaults())
+    assert fixed.gains.reaching.boundary_layer == 0.05
+    # the page's tuned table is what the study writes, and it runs
+    scenario = load_scenario(tmp_path / "my_scenario.toml")
+    tuned = scenario.controller("twisting_tuned")
+    assert spec.space.base.gains.surface.lam * lam.low <= tuned.gains.surface.lam \
+        <= spec.space.base.gains.surface.lam * lam.high
+    assert np.all(np.isfinite(scenario.run("twisting_tuned", duration=0.3).tau))
