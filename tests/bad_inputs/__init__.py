@@ -25,6 +25,7 @@ ENTRY_POINTS = (
     ("scenario", "scenario files: load_scenario, every table and key"),
     ("campaign", "campaign files: load_campaign, run_campaign"),
     ("tune", "tuning files: load_study"),
+    ("tune_compositions", "tuning files of a sliding_mode composition: its parts' [space] names"),
     ("result_files", "result files: Result.load, Result.save"),
     ("metrics", "fxtrbf.metrics on a run: windows, tolerances, bands, cutoffs"),
     ("cli", "the command line: fxtrbf.app.cli.main for every subcommand"),

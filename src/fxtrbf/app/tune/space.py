@@ -291,13 +291,15 @@ def _unknown_gain(base: ControllerSpec, name: str, defaults: Mapping[str, GainRa
     message = (f"{base.name} ({kind}) has no tunable gain {name!r}; valid: "
                f"{', '.join(defaults) or '(none)'}")
     if base.kind == "sliding_mode":
-        role = name.partition(".")[0]
+        hints = []
         guesses = [n for n in defaults if n.partition(".")[2] == name.rpartition(".")[2]]
-        if guesses and name not in guesses:
-            message += f" (did you mean {guesses[0]!r}?)"
-        elif role not in ROLES:
-            message += (" (a composition's gains are named PART.GAIN with PART one of "
-                        + ", ".join(ROLES) + ")")
+        if guesses:
+            hints.append(f"did you mean {guesses[0]!r}?")
+        if name.partition(".")[0] not in ROLES:
+            hints.append("a composition's gains are named PART.GAIN with PART one of "
+                         + ", ".join(ROLES))
+        if hints:
+            message += " (" + "; ".join(hints) + ")"
     return message
 
 
