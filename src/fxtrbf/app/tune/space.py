@@ -223,9 +223,10 @@ class SearchSpace:
         spec = self.base
         if spec.kind == "sliding_mode":
             composition = spec.gains
-            parts = [_replaced(getattr(composition, role), groups.get(role, {})) for role in ROLES]
-            return dataclasses.replace(spec, name=name or spec.name,
-                                       gains=Composition(*parts, scaling=composition.scaling))
+            surface, reaching, compensator = (_replaced(getattr(composition, role),
+                                                        groups.get(role, {})) for role in ROLES)
+            return dataclasses.replace(spec, name=name or spec.name, gains=Composition(
+                surface, reaching, compensator, scaling=composition.scaling))
         new_gains = dataclasses.replace(spec.gains, **groups.get("", {}))
         new_rbf = dataclasses.replace(spec.rbf, **groups.get("rbf", {})) if spec.rbf is not None \
             else None
