@@ -35,6 +35,16 @@ def test_readme_snippet_runs_as_written(tmp_path, monkeypatch):
     assert (tmp_path / "ur5_fxtsmc_rbf.png").is_file()
 
 
+def test_readme_composition_snippet_runs_as_written():
+    blocks = [block for block in readme_python_blocks() if "SlidingMode" in block]
+    assert len(blocks) == 1, "the README's composition example is missing"
+    namespace: dict = {}
+    exec(compile(blocks[0], "README.md", "exec"), namespace)
+    result = namespace["result"]
+    assert result.metadata["loop"] == "compiled"
+    assert result.metadata["controller_label"].startswith("sliding_mode")
+
+
 def test_readme_starts_with_the_two_commands():
     text = (ROOT / "README.md").read_text()
     commands = re.findall(r"```(?:bash|sh)\n(.*?)```", text, flags=re.S)
