@@ -298,6 +298,43 @@ def advance_weights(weights, phi, s, d_scale, rate, leak, dt):  # pragma: no cov
     return math.sqrt(norm2)
 
 
+#: Rows of a network map ``(N_MAP, 5n)``: the input offset, 1/scale, the input (30) itself.
+OFFSET, INVERSE_SCALE, INPUT, N_MAP = range(4)
+
+
+@jit
+def network_advance(weights, phi, s, d_scale, rate, leak_kind, sigma, elapsed):  # pragma: no cover
+    """The update (34) of a tick; returns the Frobenius norm of the new weights.
+
+    The weights advance over ``elapsed`` [s] with the ``phi`` and ``s`` of the previous tick
+    (still in the arrays), the leakage at that ``||s||``; a network of no nodes gives 0.
+    """
+    if weights.shape[0] == 0:
+        return 0.0
+    norm2 = 0.0
+    for i in range(s.shape[0]):
+        norm2 += s[i] * s[i]
+    leak = leak_rate(leak_kind, sigma, math.sqrt(norm2))
+    return advance_weights(weights, phi, s, d_scale, rate, leak, elapsed)
+
+
+@jit
+def network_estimate(q, v, q_d, qd_d, qdd_d, network_map, centres, inverse_two_b2, weights, phi,
+                     estimate):  # pragma: no cover - compiled
+    """``W^T phi(x)`` (28) at this tick into ``estimate`` (zeros without nodes).
+
+    ``phi`` (27) and the input row of ``network_map`` (30) are written on the way.
+    """
+    if centres.shape[0] == 0:
+        for i in range(q.shape[0]):
+            estimate[i] = 0.0
+        return
+    x = network_map[INPUT]
+    network_input(q, v, q_d, qd_d, qdd_d, x)
+    features(x, network_map[OFFSET], network_map[INVERSE_SCALE], centres, inverse_two_b2, phi)
+    network_output(weights, phi, estimate)
+
+
 def _real_array(name: str, value) -> np.ndarray:
     """``value`` as a float array, or :class:`InvalidParameter` (strings and ragged lists)."""
     if isinstance(value, (str, bytes)):

@@ -33,6 +33,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from .errors import ModelError
 from .jit import jit
 from .model import RobotModel
 
@@ -42,8 +43,8 @@ REVOLUTE, PRISMATIC = 0, 1
 _AXES = {"X": (1.0, 0.0, 0.0), "Y": (0.0, 1.0, 0.0), "Z": (0.0, 0.0, 1.0)}
 
 
-class UnsupportedModel(Exception):
-    """A model the compiled algorithms do not cover (the caller falls back to Pinocchio)."""
+class UnsupportedModel(ModelError):
+    """A model the compiled algorithms do not cover (the simulator then uses Pinocchio)."""
 
 
 class BodyArrays(NamedTuple):

@@ -35,6 +35,7 @@ paper's links); scaled gains do.
 
 from __future__ import annotations
 
+import json
 import math
 import warnings
 import zipfile
@@ -370,6 +371,33 @@ class Controller(ABC):
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}({self.model.name!r}, period={self.period:g} s)"
+
+
+def check_fingerprint(state: dict, ours: dict, fix: str) -> None:
+    """Refuse a saved state whose ``fingerprint`` differs from ``ours`` (the robot's name aside).
+
+    Args:
+        state: What :meth:`Controller.get_state` returned, perhaps for another controller.
+        ours: This controller's fingerprint.
+        fix: The end of the message: what to load it into instead.
+
+    Raises:
+        InvalidParameter: The fingerprint is not one fxtrbf writes, or differs (named).
+    """
+    if "fingerprint" not in state:
+        return
+    try:
+        theirs = json.loads(str(np.asarray(state["fingerprint"])))
+        if not isinstance(theirs, dict):
+            raise ValueError("not a JSON object")
+    except ValueError as error:
+        raise InvalidParameter(f"the state's fingerprint is not what get_state() writes "
+                               f"({error}): is the state from fxtrbf?") from error
+    differ = [f"{key}: saved {theirs.get(key)!r}, here {ours[key]!r}" for key in ours
+              if key != "robot" and theirs.get(key) != ours[key]]
+    if differ:
+        raise InvalidParameter(f"this state belongs to another controller ({'; '.join(differ)}): "
+                               f"{fix}")
 
 
 def per_joint(name: str, value, n: int, *, allow_zero: bool = False) -> np.ndarray:

@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import math
 from typing import Any
 
 import numpy as np
@@ -27,23 +26,20 @@ import numpy as np
 from ..errors import InvalidParameter
 from ..jit import jit
 from ..model import RobotModel
-from ..rbf import RBFNetwork, advance_weights, features, leak_rate, network_input, network_output
+from ..rbf import INVERSE_SCALE, N_MAP, OFFSET, RBFNetwork, network_advance, network_estimate
 from ..sliding import compensators as comp
 from ..sliding import reaching_laws as laws
 from ..sliding import surfaces as surf
 from ..sliding.composition import Composition
-from .base import Controller, OperatingPoints, gain_scale
+from .base import Controller, OperatingPoints, check_fingerprint, gain_scale
 from .compiled import COMPOSED, CompiledLaw
 from .fxtsmc import (
     A_REF_OUT,
     ESTIMATE_OUT,
-    INPUT,
-    INVERSE_SCALE,
-    N_MAP,
-    OFFSET,
     ROBUST_OUT,
     S_OUT,
     TORQUE_OUT,
+    torque_terms,
 )
 from .fxtsmc_rbf import FixedTimeSMCRBF
 
@@ -86,15 +82,8 @@ def composed_tick(
     surface_code, reaching_code = int(scalars[SURFACE]), int(scalars[REACHING])
     observer = int(scalars[COMPENSATOR]) == comp.DISTURBANCE_OBSERVER
     boundary_layer = scalars[BOUNDARY_LAYER]
-    nodes = centres.shape[0]
-
-    weight_norm = 0.0
-    if nodes > 0:
-        previous_norm2 = 0.0
-        for i in range(n):
-            previous_norm2 += s[i] * s[i]
-        leak = leak_rate(int(scalars[LEAK_KIND]), scalars[SIGMA], math.sqrt(previous_norm2))
-        weight_norm = advance_weights(weights, phi, s, d_scale, scalars[RATE], leak, elapsed)
+    weight_norm = network_advance(weights, phi, s, d_scale, scalars[RATE], int(scalars[LEAK_KIND]),
+                                  scalars[SIGMA], elapsed)
     if surface_code == surf.INTEGRAL:
         for i in range(n):
             integral[i] += elapsed * error[i]
@@ -115,24 +104,13 @@ def composed_tick(
                         scalars[V1], scalars[V2], boundary_layer, int(scalars[SMOOTHING]),
                         scalars[LINEAR_FRACTIONAL] != 0.0, scalars[POWER], robust)
 
-    if nodes > 0:
-        x = network_map[INPUT]
-        network_input(q, v, q_d, qd_d, qdd_d, x)
-        features(x, network_map[OFFSET], network_map[INVERSE_SCALE], centres, inverse_two_b2, phi)
-        network_output(weights, phi, estimate)
-    else:
-        for i in range(n):
-            estimate[i] = 0.0
-
+    network_estimate(q, v, q_d, qd_d, qdd_d, network_map, centres, inverse_two_b2, weights, phi,
+                     estimate)
     through_mass = scalars[ROBUST_AS_ACCELERATION] != 0.0
-    for i in range(n):
-        if through_mass:
-            a_ref[i] -= robust[i]
-            if observer:
-                a_ref[i] -= disturbance[i]
-            torque[i] = friction[i] * v[i] - estimate[i]
-        else:
-            torque[i] = friction[i] * v[i] - robust[i] - estimate[i]
+    torque_terms(v, friction, robust, estimate, through_mass, a_ref, torque)
+    if observer and through_mass:  # the observer's estimate, an acceleration like the robust term
+        for i in range(n):
+            a_ref[i] -= disturbance[i]
     return weight_norm
 
 
@@ -448,21 +426,8 @@ class SlidingMode(Controller):
         if not expected:
             super().set_state(state)
             return
-        if "fingerprint" in state:
-            try:
-                theirs = json.loads(str(np.asarray(state["fingerprint"])))
-                if not isinstance(theirs, dict):
-                    raise ValueError("not a JSON object")
-            except ValueError as error:
-                raise InvalidParameter(f"the state's fingerprint is not what get_state() writes "
-                                       f"({error}): is the state from fxtrbf?") from error
-            ours = self.fingerprint()
-            differ = [f"{key}: saved {theirs.get(key)!r}, here {ours[key]!r}" for key in ours
-                      if key != "robot" and theirs.get(key) != ours[key]]
-            if differ:
-                raise InvalidParameter(
-                    "this state belongs to another controller (" + "; ".join(differ)
-                    + "): load it into a composition of the same parts, joints and RBF layout")
+        check_fingerprint(state, self.fingerprint(),
+                          "load it into a composition of the same parts, joints and RBF layout")
         keys = set(state) - {"fingerprint"}
         if keys != set(expected):
             raise InvalidParameter(f"state must hold {', '.join(sorted(expected))} (what "

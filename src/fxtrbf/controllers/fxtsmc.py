@@ -24,7 +24,7 @@ import numpy as np
 from ..errors import InvalidParameter
 from ..jit import jit
 from ..model import RobotModel
-from ..rbf import advance_weights, features, leak_rate, network_input, network_output
+from ..rbf import N_MAP, network_advance, network_estimate
 from ..reaching import Smoothing, reaching_law, smoothing_code
 from ..surface import FixedTimeSurface, check_mu, surface_joint
 from .base import (
@@ -45,8 +45,6 @@ from .compiled import FIXED_TIME, CompiledLaw
  RATE, LEAK_KIND, SIGMA, N_SCALARS) = range(14)
 #: Rows of the ``gains`` argument (one column per joint).
 C1, C2, K1, K2, K3, D_SCALE, FRICTION, N_GAINS = range(8)
-#: Rows of the ``network_map`` argument (``5n`` columns): input offset, 1/scale, the input (30).
-OFFSET, INVERSE_SCALE, INPUT, N_MAP = range(4)
 #: Rows of the ``out`` argument (one column per joint).
 S_OUT, A_REF_OUT, TORQUE_OUT, ESTIMATE_OUT, ROBUST_OUT, N_OUT = range(6)
 
@@ -75,15 +73,8 @@ def fixed_time_tick(
     s, a_ref, torque = out[S_OUT], out[A_REF_OUT], out[TORQUE_OUT]
     estimate, robust = out[ESTIMATE_OUT], out[ROBUST_OUT]
     d_scale, friction = gains[D_SCALE], gains[FRICTION]
-    nodes = centres.shape[0]
-
-    weight_norm = 0.0
-    if nodes > 0:
-        previous_norm2 = 0.0
-        for i in range(n):
-            previous_norm2 += s[i] * s[i]
-        leak = leak_rate(int(scalars[LEAK_KIND]), scalars[SIGMA], math.sqrt(previous_norm2))
-        weight_norm = advance_weights(weights, phi, s, d_scale, scalars[RATE], leak, elapsed)
+    weight_norm = network_advance(weights, phi, s, d_scale, scalars[RATE], int(scalars[LEAK_KIND]),
+                                  scalars[SIGMA], elapsed)
 
     mu, ka, kb, delta = scalars[MU], scalars[KA], scalars[KB], scalars[DELTA]
     for i in range(n):
@@ -94,23 +85,27 @@ def fixed_time_tick(
                  scalars[BOUNDARY_LAYER], int(scalars[SMOOTHING]),
                  scalars[LINEAR_FRACTIONAL] != 0.0, robust)
 
-    if nodes > 0:
-        x = network_map[INPUT]
-        network_input(q, v, q_d, qd_d, qdd_d, x)
-        features(x, network_map[OFFSET], network_map[INVERSE_SCALE], centres, inverse_two_b2, phi)
-        network_output(weights, phi, estimate)
-    else:
-        for i in range(n):
-            estimate[i] = 0.0
+    network_estimate(q, v, q_d, qd_d, qdd_d, network_map, centres, inverse_two_b2, weights, phi,
+                     estimate)
+    torque_terms(v, friction, robust, estimate, scalars[ROBUST_AS_ACCELERATION] != 0.0, a_ref,
+                 torque)
+    return weight_norm
 
-    through_mass = scalars[ROBUST_AS_ACCELERATION] != 0.0
-    for i in range(n):
+
+@jit
+def torque_terms(v, friction, robust, estimate, through_mass, a_ref, torque):  # pragma: no cover
+    """The law's torque terms besides the model's: ``torque = F_v v - robust - estimate``.
+
+    With ``through_mass`` the robust term is an acceleration instead: ``a_ref -= robust`` (it
+    reaches the torque through the nominal ``rnea(q, v, a_ref)``, i.e. through M(q)) and
+    ``torque = F_v v - estimate``.
+    """
+    for i in range(v.shape[0]):
         if through_mass:
             a_ref[i] -= robust[i]
             torque[i] = friction[i] * v[i] - estimate[i]
         else:
             torque[i] = friction[i] * v[i] - robust[i] - estimate[i]
-    return weight_norm
 
 
 def warm_up() -> None:

@@ -25,9 +25,9 @@ import numpy as np
 
 from ..errors import InvalidParameter
 from ..model import RobotModel
-from ..rbf import DEFAULT_ADAPTATION_GAIN, RBFNetwork, RBFParameters
-from .base import OperatingPoints, check_gains_type
-from .fxtsmc import INVERSE_SCALE, N_MAP, OFFSET, FixedTimeGains, FixedTimeSMC
+from ..rbf import DEFAULT_ADAPTATION_GAIN, INVERSE_SCALE, N_MAP, OFFSET, RBFNetwork, RBFParameters
+from .base import OperatingPoints, check_fingerprint, check_gains_type
+from .fxtsmc import FixedTimeGains, FixedTimeSMC
 
 Mode = Literal["residual", "paper"]
 
@@ -205,21 +205,8 @@ class FixedTimeSMCRBF(FixedTimeSMC):
         if not isinstance(state, dict):
             raise InvalidParameter(f"state must be the dict get_state() returns, got "
                                    f"{type(state).__name__}")
-        if "fingerprint" in state:
-            try:
-                theirs = json.loads(str(np.asarray(state["fingerprint"])))
-                if not isinstance(theirs, dict):
-                    raise ValueError("not a JSON object")
-            except ValueError as error:
-                raise InvalidParameter(f"the state's fingerprint is not what get_state() writes "
-                                       f"({error}): is the state from fxtrbf?") from error
-            ours = self.fingerprint()
-            differ = [f"{key}: saved {theirs.get(key)!r}, here {ours[key]!r}" for key in ours
-                      if key != "robot" and theirs.get(key) != ours[key]]
-            if differ:
-                raise InvalidParameter(
-                    "this adaptive state belongs to another controller (" + "; ".join(differ)
-                    + "): load it into a controller of the same mode, joints and RBF layout")
+        check_fingerprint(state, self.fingerprint(),
+                          "load it into a controller of the same mode, joints and RBF layout")
         expected = self.network.weights.shape
         try:
             weights = np.asarray(state.get("weights"), dtype=float)
