@@ -89,6 +89,16 @@ def _cases() -> list[Case]:
                         ("string", "2"), ("ten_million", 10**7), ("huge_int", 10**400)):
         cases.append(bad(ENTRY, f"substeps_{name}", _run(substeps=value), InvalidParameter,
                          "substeps"))
+    for name, value in (("unknown", "fast"), ("none", None), ("bool", True), ("number", 1),
+                        ("upper_case", "COMPILED")):
+        cases.append(bad(ENTRY, f"loop_{name}", _run(loop=value), InvalidParameter, "loop must"))
+    cases += [
+        bad(ENTRY, "loop_compiled_with_a_python_disturbance",
+            _run(loop="compiled", disturbances=[lambda t: np.zeros(2)]), InvalidParameter,
+            "loop='compiled'.*disturbance"),
+        valid(ENTRY, "valid_loop_python", _run(loop="python")),
+        valid(ENTRY, "valid_loop_compiled", _run(loop="compiled")),
+    ]
     for key in ("q0", "v0"):
         for name, value, match in (("short", [0.3], "shape"), ("nan", [NAN, 0.0], "NaN"),
                                    ("strings", ["0.3", "0.6"], "real numbers"),
