@@ -9,11 +9,13 @@ drawn over the actual ones, and deviation panels are scaled to the steady part o
 
 from __future__ import annotations
 
+import io
 from collections.abc import Callable, Mapping
 from pathlib import Path
 
 import numpy as np
 
+from .jit import jit
 from .result import Result
 
 #: The reference: a thin black line drawn over the actual ones, so that it is never hidden.
@@ -48,9 +50,16 @@ def save(figure, path: str | Path) -> Path:
     """Write ``figure`` as a PNG file and close it."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    figure.savefig(path, dpi=110, bbox_inches="tight")
-    _pyplot().close(figure)
+    path.write_bytes(png(figure))
     return path
+
+
+def png(figure) -> bytes:
+    """``figure`` as the bytes of a PNG file; the figure is closed."""
+    buffer = io.BytesIO()
+    figure.savefig(buffer, format="png", dpi=110, bbox_inches="tight")
+    _pyplot().close(figure)
+    return buffer.getvalue()
 
 
 def _thin(count: int, limit: int = 5000) -> slice:
@@ -128,30 +137,42 @@ def _scale_to_steady(ax, series, title: str) -> None:
     ax.set_title(title, fontsize=9)
 
 
-def path_deviation(points: np.ndarray, path: np.ndarray, *, chunk: int = 200) -> np.ndarray:
+def path_deviation(points: np.ndarray, path: np.ndarray) -> np.ndarray:
     """Distance of each point to a polyline: how far off the path, whatever the timing.
 
     Args:
         points: ``(N, 3)`` positions [m].
         path: ``(M, 3)`` vertices of the polyline [m]; repeated vertices (a hold) are allowed.
-        chunk: Points handled at once (memory: ``chunk * M`` vectors).
 
     Returns:
         ``(N,)`` distances [m].
     """
-    points, path = np.asarray(points, float), np.asarray(path, float)
+    points, path = np.ascontiguousarray(points, float), np.asarray(path, float)
     path = path[np.r_[True, np.any(np.diff(path, axis=0) != 0, axis=1)]]
     if len(path) == 1:
         return np.linalg.norm(points - path[0], axis=1)
-    start, step = path[:-1], np.diff(path, axis=0)
-    length2 = np.einsum("mj,mj->m", step, step)
+    start, step = np.ascontiguousarray(path[:-1]), np.ascontiguousarray(np.diff(path, axis=0))
     out = np.empty(len(points))
-    for i in range(0, len(points), chunk):
-        offset = points[i:i + chunk, None, :] - start[None]
-        along = np.clip(np.einsum("cmj,mj->cm", offset, step) / length2, 0.0, 1.0)
-        gap = offset - along[..., None] * step
-        out[i:i + chunk] = np.sqrt(np.einsum("cmj,cmj->cm", gap, gap).min(axis=1))
+    _distances_to_segments(points, start, step, np.einsum("mj,mj->m", step, step), out)
     return out
+
+
+@jit
+def _distances_to_segments(points, start, step, length2, out):  # pragma: no cover - compiled
+    """``out_i = min_m |p_i - (start_m + clip(t, 0, 1) step_m)|``, ``t`` the projection."""
+    for i in range(points.shape[0]):
+        best = np.inf
+        for m in range(start.shape[0]):
+            o0 = points[i, 0] - start[m, 0]
+            o1 = points[i, 1] - start[m, 1]
+            o2 = points[i, 2] - start[m, 2]
+            along = (o0 * step[m, 0] + o1 * step[m, 1] + o2 * step[m, 2]) / length2[m]
+            along = min(max(along, 0.0), 1.0)
+            g0 = o0 - along * step[m, 0]
+            g1 = o1 - along * step[m, 1]
+            g2 = o2 - along * step[m, 2]
+            best = min(best, g0 * g0 + g1 * g1 + g2 * g2)
+        out[i] = np.sqrt(best)
 
 
 def _decimated(points: np.ndarray, limit: int) -> np.ndarray:
