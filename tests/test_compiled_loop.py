@@ -76,6 +76,7 @@ def test_every_controller_on_six_and_seven_joints_under_a_payload(kind, name, ur
 
 SENSORS = {
     "noise": SensorModel(position_noise=1e-4, velocity_noise=1e-3, seed=3),
+    "velocity_noise_only": SensorModel(velocity_noise=2e-3, seed=6),
     "encoder_difference": SensorModel(counts_per_revolution=2**16, velocity="difference"),
     "low_pass_delay": SensorModel(position_noise=5e-5, velocity="low_pass", cutoff=80.0,
                                   delay=2, seed=4),

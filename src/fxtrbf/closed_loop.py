@@ -233,9 +233,12 @@ def run_ticks(first, last, times, ends, q_rows, qd_rows, qdd_rows, substeps, err
     ticks = q_rows.shape[0]
     ramp_body = int(ramp[0])
     has_disturbances = disturbances.kind.shape[0] > 0
+    # a noise that is off has one row of draws, never read
+    last_position, last_velocity = z_position.shape[0] - 1, z_velocity.shape[0] - 1
     for k in range(first, last):
         t = times[k]
-        sense(t, q, v, z_position[k], z_velocity[k], sensor, q_meas, v_meas)
+        sense(t, q, v, z_position[min(k, last_position)], z_velocity[min(k, last_velocity)],
+              sensor, q_meas, v_meas)
         elapsed = 0.0 if k == 0 else t - times[k - 1]
         weight_norm = law_tick(law, q_meas, v_meas, q_rows[k], qd_rows[k], qdd_rows[k], elapsed)
         commanded = records.commanded[k]

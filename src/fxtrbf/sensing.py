@@ -239,9 +239,9 @@ class Sensor:
     def split(self, draws: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(position, velocity)`` draws of one or more rows of :meth:`normals`.
 
-        Zeros where that noise is off (:func:`sense` then reads nothing of them).
+        Where that noise is off, a single row of zeros (:func:`sense` then reads nothing of it).
         """
-        zeros = np.zeros(draws.shape[:-1] + (self.n,))
+        zeros = np.zeros((1,) * (draws.ndim - 1) + (self.n,))  # one row: never read
         position = draws[..., :self._position_draws] if self._position_draws else zeros
         velocity = draws[..., self._position_draws:] if self._velocity_draws else zeros
         return position, velocity
