@@ -128,3 +128,30 @@ def test_models_without_a_compiled_form_are_named():
     robot = type("Fake", (), {"pinocchio_model": model, "name": "humanoid"})()
     with pytest.raises(rigid_body.UnsupportedModel, match="humanoid"):
         rigid_body.body_arrays(robot)
+
+
+#: The other arms of the survey (examples/survey_arms.py): grippers, limited variants, 2- and
+#: 3-joint arms, and the arms of humanoids and mobile manipulators as base/tip chains.
+SURVEY_ARMS = [("ur3_gripper", None, None), ("ur5_limited", None, None), ("ur10_limited", None, None),
+               ("bravo7_no_ee", None, None), ("bravo7_gripper", None, None),
+               ("finger_edu", None, None), ("asr_twodof", None, None),
+               ("double_pendulum", None, None), ("double_pendulum_continuous", None, None),
+               ("so101", "base_link", "gripper_link"), ("talos", "torso_2_link", "arm_left_7_link"),
+               ("tiago", "torso_lift_link", "arm_7_link"), ("baxter", "torso", "left_wrist"),
+               ("b1_z1", "base", "link06"), ("anymal_kinova", "base", "j2s6s200_link_6")]
+
+
+@pytest.mark.parametrize(("name", "base", "tip"), SURVEY_ARMS)
+def test_every_arm_of_the_survey_matches_pinocchio(name, base, tip):
+    robot = RobotModel.load(name, base=base, tip=tip)
+    bodies, work, ones = rigid_body.body_arrays(robot), rigid_body.workspace(robot.n), np.ones(robot.n)
+    model, data = robot.pinocchio_model, robot.pinocchio_model.createData()
+    for q, v, a in random_states(robot, 3, seed=5):
+        tau, mass, acceleration = np.empty(robot.n), np.empty((robot.n, robot.n)), np.empty(robot.n)
+        rigid_body.rnea(bodies, ones, q, v, a, work, tau)
+        assert relative(tau, pin.rnea(model, data, q, v, a)) < 1e-10
+        rigid_body.mass_matrix(bodies, ones, q, work, mass)
+        expected = pin.crba(model, data, q)
+        assert relative(mass, np.triu(expected) + np.triu(expected, 1).T) < 1e-10
+        rigid_body.forward_dynamics(bodies, ones, q, v, tau, work, acceleration)
+        assert relative(acceleration, pin.aba(model, data, q, v, tau)) < 1e-10
