@@ -10,7 +10,7 @@ from fxtrbf.perturb import scale_link_mass
 
 from .conftest import random_states
 
-#: The arms of docs/arms.md: the paper's, UR3/5/10, Panda, Z1, Kinova, xArm7, a Baxter arm.
+#: The arms of docs/arms.md: the paper's (both conventions), UR3/5/10, Panda, Z1, Kinova, xArm7.
 ARMS = ["paper_arm", "paper_arm_paper_convention", "ur3", "ur5", "ur10", "panda", "z1",
         "kinova", "xarm7"]
 
