@@ -22,7 +22,7 @@ import multiprocessing
 import sys
 import time
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import Future, ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -532,7 +532,7 @@ class _SideWork:
     def __init__(self, parallel: bool) -> None:
         self._parallel = parallel
         self._pool: ProcessPoolExecutor | None = None
-        self._future = None
+        self._future: Future[tuple[dict, str | None]] | None = None
         self._made: tuple[dict, str | None] = ({}, None)
 
     def start(self, sc: Scenario, section51, figures, replay: Result | None) -> None:

@@ -46,7 +46,9 @@ class CompiledLaw(NamedTuple):
 
 
 def compiled_law(code: int, uses_model: bool, *, gains: np.ndarray, out: np.ndarray,
-                 scalars: np.ndarray | None = None, network: tuple | None = None) -> CompiledLaw:
+                 scalars: np.ndarray | None = None,
+                 network: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]
+                 | None = None) -> CompiledLaw:
     """A :class:`CompiledLaw` (an empty network when ``network`` is omitted).
 
     ``network`` is ``(network_map, centres, inverse_two_b2, weights, phi)``.
@@ -55,5 +57,6 @@ def compiled_law(code: int, uses_model: bool, *, gains: np.ndarray, out: np.ndar
     if network is None:
         network = (np.zeros((3, 5 * n)), np.zeros((0, 5 * n)), np.ones(0), np.zeros((0, n)),
                    np.zeros(0))
+    network_map, centres, inverse_two_b2, weights, phi = network
     return CompiledLaw(code, uses_model, np.zeros(1) if scalars is None else scalars, gains,
-                       *network, out)
+                       network_map, centres, inverse_two_b2, weights, phi, out)
