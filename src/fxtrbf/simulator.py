@@ -9,6 +9,11 @@ time-varying plant is sampled as ``plant.at(t)`` at the start of each substep: i
 change over seconds, a tick lasts a millisecond. The simulator knows nothing of which controller
 it runs: it calls :meth:`~fxtrbf.controllers.Controller.step` and records the
 :class:`~fxtrbf.controllers.ControlOutput`.
+
+That is the Python loop (``loop="python"``). By default the same run goes through the compiled
+closed loop of :mod:`fxtrbf.closed_loop` (one numba call, the same kernels, the plant's dynamics
+from :mod:`fxtrbf.rigid_body`) whenever every part has a compiled form; the result's metadata
+says which loop ran and why.
 """
 
 from __future__ import annotations
