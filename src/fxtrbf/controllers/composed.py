@@ -31,7 +31,7 @@ from ..sliding import compensators as comp
 from ..sliding import reaching_laws as laws
 from ..sliding import surfaces as surf
 from ..sliding.composition import Composition
-from .base import Controller, OperatingPoints, check_fingerprint, gain_scale
+from .base import Controller, OperatingPoints, Scaling, check_fingerprint, gain_scale
 from .compiled import COMPOSED, CompiledLaw
 from .fxtsmc import (
     A_REF_OUT,
@@ -165,7 +165,7 @@ class SlidingMode(Controller):
         compensator: Any = "nominal",
         period: float = 1e-3,
         *,
-        scaling: str | None = None,
+        scaling: Scaling | None = None,
         saturate: bool = True,
         operating_points: OperatingPoints | None = None,
     ) -> None:
@@ -218,17 +218,17 @@ class SlidingMode(Controller):
     @property
     def surface(self) -> surf.Surface:
         """The surface part."""
-        return self.composition.surface  # type: ignore[return-value]
+        return self.composition.surface
 
     @property
     def reaching(self) -> laws.ReachingLaw:
         """The reaching-law part."""
-        return self.composition.reaching  # type: ignore[return-value]
+        return self.composition.reaching
 
     @property
     def compensator(self) -> comp.Compensator:
         """The compensator part."""
-        return self.composition.compensator  # type: ignore[return-value]
+        return self.composition.compensator
 
     @property
     def uses_model(self) -> bool:
@@ -384,9 +384,10 @@ class SlidingMode(Controller):
 
     def fingerprint(self) -> dict:
         """What a saved state belongs to: the parts, the robot's joints, the network layout."""
-        found = {"kind": self.kind, "surface": self.surface.name, "reaching": self.reaching.name,
-                 "compensator": self.compensator.label, "robot": self.model.name,
-                 "joint_names": self.model.joint_names}
+        found: dict[str, Any] = {
+            "kind": self.kind, "surface": self.surface.name, "reaching": self.reaching.name,
+            "compensator": self.compensator.label, "robot": self.model.name,
+            "joint_names": self.model.joint_names}
         net = self.network
         if net is not None:
             layout = hashlib.sha256()
@@ -420,7 +421,7 @@ class SlidingMode(Controller):
         if not isinstance(state, dict):
             raise InvalidParameter(f"state must be the dict get_state() returns, got "
                                    f"{type(state).__name__}")
-        expected = {name: (self.n,) for name in self._state_rows()}
+        expected: dict[str, tuple[int, ...]] = {name: (self.n,) for name in self._state_rows()}
         if self.network is not None:
             expected["weights"] = self.network.weights.shape
         if not expected:

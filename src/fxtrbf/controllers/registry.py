@@ -8,7 +8,7 @@ one entry here.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, cast
 
 from ..errors import InvalidParameter
 from ..model import RobotModel
@@ -77,8 +77,11 @@ class ControllerKind:
                 raise InvalidParameter(
                     f"{self.name} takes its RBF settings in its compensator: "
                     "Composition(compensator=compensators.RBF(mode, params=RBFParameters(...)))")
-            return SlidingMode.from_composition(model, gains if gains is not None else Composition(),
-                                                period, operating_points=operating_points)
+            # gains passed the isinstance check against self.gains, Composition for this kind
+            # (and from_composition checks it again)
+            composition = cast(Composition, gains) if gains is not None else Composition()
+            return SlidingMode.from_composition(model, composition, period,
+                                                operating_points=operating_points)
         if self.adaptive:
             if mode not in MODES:
                 raise InvalidParameter(f"mode must be one of {', '.join(MODES)}, got {mode!r}")

@@ -27,7 +27,7 @@ Rules (each refused with :class:`~fxtrbf.errors.InvalidParameter` naming the fix
 from __future__ import annotations
 
 from dataclasses import dataclass, fields
-from typing import Any
+from typing import TYPE_CHECKING, Any, TypeVar
 
 from ..controllers.base import SCALINGS, Scaling, check_scaling
 from ..errors import InvalidParameter
@@ -35,8 +35,15 @@ from .compensators import COMPENSATORS, Compensator, DisturbanceObserver
 from .reaching_laws import REACHING_LAWS, ReachingLaw
 from .surfaces import SURFACES, Surface
 
+if TYPE_CHECKING:
+    from ..controllers.fxtsmc_rbf import Mode
 
-def _part(what: str, value: Any, base: type, table: dict[str, type]) -> Any:
+
+#: A part type: a surface, a reaching law or a compensator.
+Part = TypeVar("Part", Surface, ReachingLaw, Compensator)
+
+
+def _part(what: str, value: Part | str, base: type[Part], table: dict[str, type[Part]]) -> Part:
     """A part object from an object or a name (the part's default gains)."""
     if isinstance(value, base):
         return value
@@ -49,7 +56,7 @@ def _part(what: str, value: Any, base: type, table: dict[str, type]) -> Any:
                            f"fxtrbf.sliding, got {type(value).__name__}: {value!r}")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, init=False)
 class Composition:
     """A surface, a reaching law, a compensator and a gain scaling, checked together.
 
@@ -59,26 +66,32 @@ class Composition:
         compensator: A :class:`~fxtrbf.sliding.compensators.Compensator` or its name.
         scaling: ``"mass_matrix"``, ``"inertia"`` or ``"none"``; None (default):
             ``"mass_matrix"`` with a model, ``"inertia"`` without.
+
+    A name is resolved to its part object and a None scaling to the default, so the attributes
+    always hold the parts and the scaling in use.
     """
 
-    surface: Surface | str = "fixed_time"
-    reaching: ReachingLaw | str = "fixed_time"
-    compensator: Compensator | str = "nominal"
-    scaling: Scaling | None = None
+    surface: Surface
+    reaching: ReachingLaw
+    compensator: Compensator
+    scaling: Scaling
 
-    def __post_init__(self) -> None:
-        surface = _part("surface", self.surface, Surface, SURFACES)
-        reaching = _part("reaching law", self.reaching, ReachingLaw, REACHING_LAWS)
-        compensator = _part("compensator", self.compensator, Compensator, COMPENSATORS)
+    def __init__(self, surface: Surface | str = "fixed_time",
+                 reaching: ReachingLaw | str = "fixed_time",
+                 compensator: Compensator | str = "nominal",
+                 scaling: Scaling | None = None) -> None:
+        surface = _part("surface", surface, Surface, SURFACES)
+        reaching = _part("reaching law", reaching, ReachingLaw, REACHING_LAWS)
+        compensator = _part("compensator", compensator, Compensator, COMPENSATORS)
+        if scaling is None:
+            scaling = "mass_matrix" if compensator.uses_model else "inertia"
+        if not isinstance(scaling, str) or scaling not in SCALINGS:
+            check_scaling(scaling)  # raises with the valid names
+        # Frozen: each attribute is set once, here, as a generated __init__ would.
         object.__setattr__(self, "surface", surface)
         object.__setattr__(self, "reaching", reaching)
         object.__setattr__(self, "compensator", compensator)
-        scaling = self.scaling
-        if scaling is None:
-            scaling = "mass_matrix" if compensator.uses_model else "inertia"
-            object.__setattr__(self, "scaling", scaling)
-        if not isinstance(scaling, str) or scaling not in SCALINGS:
-            check_scaling(scaling)  # raises with the valid names
+        object.__setattr__(self, "scaling", scaling)
         if reaching.needs_unit_input_gain and not surface.unit_input_gain:
             valid = ", ".join(name for name, cls in SURFACES.items() if cls.unit_input_gain)
             raise InvalidParameter(
@@ -129,7 +142,7 @@ def fxtsmc(gains: Any = None) -> Composition:
     return Composition(_fixed_time_surface(g), _fixed_time_law(g), "nominal", g.scaling)
 
 
-def fxtsmc_rbf(gains: Any = None, rbf: Any = None, mode: str = "residual") -> Composition:
+def fxtsmc_rbf(gains: Any = None, rbf: Any = None, mode: Mode = "residual") -> Composition:
     """The paper's FxTSMC-RBF (:class:`~fxtrbf.controllers.FixedTimeSMCRBF`) as a composition.
 
     Same gains, network and mode; in ``paper`` mode the default gains use ``scaling="inertia"``

@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 
@@ -149,7 +149,13 @@ class ReachingLaw:
     has_state: ClassVar[bool] = False
     needs_unit_input_gain: ClassVar[bool] = False
 
-    # Each law declares ``boundary_layer`` (``phi`` [units of s]) after its gains, with its default.
+    if TYPE_CHECKING:
+        # Each law declares ``boundary_layer`` as a dataclass field after its gains, with its
+        # default; declared here for the type checker only, so that it stays out of the base's
+        # fields (which would come first in every law's positional arguments).
+        @property
+        def boundary_layer(self) -> float:
+            """``phi`` [units of s], >= 0."""
 
     def rows(self, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The unscaled per-joint gains ``(ka, kb, kc)`` of :func:`reaching_value`."""

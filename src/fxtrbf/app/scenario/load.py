@@ -12,9 +12,11 @@ from __future__ import annotations
 import math
 import re
 from pathlib import Path
+from typing import Any, cast
 
 from ...controllers import CONTROLLERS
-from ...controllers.base import SCALINGS
+from ...controllers.base import SCALINGS, Scaling
+from ...controllers.fxtsmc_rbf import Mode
 from ...controllers.registry import MODES
 from ...disturbances import Disturbance, SinusoidalDisturbance, StepDisturbance
 from ...errors import FxtrbfError, InvalidScenario
@@ -288,7 +290,7 @@ def _read_composition(sub: TableReader) -> Composition:
     part's gains; an ``rbf`` compensator takes ``mode`` and the keys of ``RBFParameters``) and
     ``scaling`` (docs/compositions.md).
     """
-    parts = []
+    parts: list[Any] = []  # TableReader.dataclass's objects; Composition checks their types
     for key, table, default in (("surface", SURFACES, "fixed_time"),
                                 ("reaching", REACHING_LAWS, "fixed_time"),
                                 ("compensator", COMPENSATORS, "nominal")):
@@ -298,15 +300,16 @@ def _read_composition(sub: TableReader) -> Composition:
         values = {k: v for k, v in part.data.items() if k not in ("type", "mode")}
         values_reader = TableReader({key: values}, sub.where, sub.file)
         if name == "rbf":
-            mode = part.string("mode", "residual", choices=MODES)
+            mode = cast(Mode, part.string("mode", "residual", choices=MODES))  # one of MODES
             parts.append(RBF(mode, values_reader.dataclass(key, RBFParameters)))
         else:
             if part.has("mode"):
                 raise part.error("mode", f"applies only with type = \"rbf\", not {name!r}")
             parts.append(values_reader.dataclass(key, table[name]))
-    scaling = sub.string("scaling", None, choices=SCALINGS)
+    scaling = cast("Scaling | None", sub.string("scaling", None, choices=SCALINGS))  # or absent
+    surface, reaching, compensator = parts
     try:
-        return Composition(*parts, scaling=scaling)
+        return Composition(surface, reaching, compensator, scaling=scaling)
     except FxtrbfError as error:
         raise InvalidScenario(f"{sub.file}: {sub.where}: {error}") from error
 
