@@ -1,5 +1,8 @@
 """The command line: reproduce (smoke), run, plot, info, scenarios, and refusals to overwrite."""
 
+import csv
+import json
+
 import pytest
 
 from fxtrbf.app.cli import main
@@ -14,6 +17,9 @@ def test_reproduce_smoke_writes_its_files_and_refuses_to_overwrite(tmp_path, cap
         assert (out / name).is_file(), name
     summary = (out / "summary.md").read_text()
     assert "of 10 cells" in summary and "Smoke run" in summary
+    rows = list(csv.DictReader((out / "metrics.csv").open()))
+    assert [row["run"] for row in rows] == ["fxtsmc_rbf", "fxtsmc_rbf_residual", "fxtsmc", "smc"]
+    assert json.loads((out / "metrics.json").read_text())["runs"]["smc"]["iae"]
     assert "0.53†" in (out / "table2.md").read_text()
     assert main(["reproduce", "--out", str(out), "--duration", "0.3", "--quiet", "--no-html"]) == 2
     assert "holds an earlier, complete fxtrbf reproduce output" in capsys.readouterr().err
@@ -32,6 +38,10 @@ def test_run_then_plot(tmp_path, capsys):
                  "--out", str(tmp_path)]) == 0
     result = tmp_path / "section5_fxtsmc.npz"
     assert result.is_file() and result.with_suffix(".json").is_file()
+    row, = csv.DictReader((tmp_path / "metrics.csv").open())
+    assert row["controller"] == "FxTSMC" and float(row["iae"]) > 0 and row["window"] == "whole run"
+    per_joint = json.loads((tmp_path / "metrics.json").read_text())["runs"]["fxtsmc"]
+    assert len(per_joint["mae"]) == 2 and per_joint["window"] is None
     assert main(["plot", str(result)]) == 0
     assert result.with_suffix(".png").is_file()
     assert main(["plot", str(result)]) == 2  # the PNG exists: not overwritten

@@ -66,3 +66,26 @@ def test_summary_holds_the_whole_suite_per_joint():
     for key in ("rmse", "mae", "ise", "iae", "itae", "overshoot", "steady_state_error",
                 "reaching_time", "rms_torque", "control_effort", "total_variation_rate"):
         assert len(summary[key]) == 2, key
+
+
+def test_the_table_reduces_every_metric_as_its_column_says(paper_arm):
+    from fxtrbf import FixedTimeSMC, simulate
+    from fxtrbf.reference import default_sinusoid
+
+    runs = {name: simulate(paper_arm, FixedTimeSMC(paper_arm, period=period),
+                           default_sinusoid(paper_arm), duration=1.0)
+            for name, period in (("fast", 1e-3), ("slow", 4e-3))}
+    rows = metrics.table(runs, window=(0.5, 1.0))
+    assert [row["run"] for row in rows] == ["fast", "slow"]
+    for row, result in zip(rows, runs.values()):
+        found = metrics.summary(result, (0.5, 1.0))
+        assert set(row) == {"run", "controller"} | {m for m, _, _ in metrics.TABLE_COLUMNS}
+        assert row["rmse"] == pytest.approx(np.sqrt(np.mean(np.square(found["rmse"]))))
+        assert row["iae"] == pytest.approx(sum(found["iae"]))
+        assert row["mae"] == pytest.approx(np.mean(found["mae"]))
+        assert row["max_error"] == pytest.approx(max(found["max_error"]))
+        assert row["control_effort"] == pytest.approx(sum(found["control_effort"]))
+    assert rows[0]["rmse"] != rows[1]["rmse"]  # the rows are each run's own
+    for bad in ([runs["fast"]], {"a": "not a result"}, None):
+        with pytest.raises(InvalidParameter, match="dict of run name to Result"):
+            metrics.table(bad)

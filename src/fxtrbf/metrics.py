@@ -377,3 +377,50 @@ def summary(result: Result, window: Window = None, tolerance: float = 1e-2) -> d
         "high_frequency_power_fraction": hf_fraction,
         "time_saturated": time_saturated(result, window),
     }
+
+
+#: The columns of :func:`table`: metric of :func:`summary`, how its joints are reduced to one
+#: number, and the unit.
+TABLE_COLUMNS: tuple[tuple[str, str, str], ...] = (
+    ("rmse", "rms", "rad"), ("mae", "mean", "rad"), ("max_error", "max", "rad"),
+    ("ise", "sum", "rad^2 s"), ("iae", "sum", "rad s"), ("itae", "sum", "rad s^2"),
+    ("overshoot", "max", "rad"), ("steady_state_error", "max", "rad"),
+    ("settling_time", "max", "s"), ("reaching_time", "max", "s"),
+    ("rms_torque", "rms", "N m"), ("control_effort", "sum", "N^2 m^2 s"),
+    ("torque_change_per_tick", "mean", "N m"), ("total_variation_rate", "mean", "N m/s"),
+    ("high_frequency_power_fraction", "mean", "-"), ("time_saturated", "max", "s"),
+)
+
+
+def table(results: Any, window: Window = None, tolerance: float = 1e-2) -> list[dict[str, Any]]:
+    """Every metric of every run, one row per run: the metric suite as a table.
+
+    Each row holds ``run`` (the key in ``results``), ``controller`` (its label) and one number
+    per column of :data:`TABLE_COLUMNS`: the metric of :func:`summary`, reduced over the joints
+    as the column says (``rms``: the root mean square, e.g. the RMSE over all joints; ``sum``;
+    ``mean``; ``max``; a joint that never settles or reaches gives ``inf``). The per-joint values
+    are in :func:`summary`.
+
+    Args:
+        results: Run name to :class:`~fxtrbf.result.Result` (a dict).
+        window: ``(t_start, t_end)`` [s] for every windowed metric; None: the whole run.
+        tolerance: As in :func:`summary`.
+
+    Raises:
+        InvalidParameter: ``results`` is not a dict of Results, or a window or tolerance is bad.
+    """
+    if not isinstance(results, dict) or not all(isinstance(r, Result) for r in results.values()):
+        raise InvalidParameter("results must be a dict of run name to Result (what simulate "
+                               f"returns), got {type(results).__name__}")
+    reduce = {"rms": lambda x: float(np.sqrt(np.mean(np.square(x)))), "mean": np.mean,
+              "sum": np.sum, "max": np.max}
+    rows = []
+    for name, result in results.items():
+        found = summary(result, window, tolerance)
+        row: dict[str, Any] = {"run": str(name),
+                               "controller": str(result.metadata.get("controller_label", name))}
+        for metric, how, _ in TABLE_COLUMNS:
+            value = found[metric]
+            row[metric] = None if value is None else float(reduce[how](np.asarray(value, float)))
+        rows.append(row)
+    return rows

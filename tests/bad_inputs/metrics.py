@@ -57,6 +57,19 @@ def _cases() -> list[Case]:
         cases.append(bad(ENTRY, f"steady_state_error_fraction_{label}",
                          lambda d, v=value: metrics.steady_state_error(_result(), fraction=v),
                          InvalidParameter, "fraction"))
+    for label, window in BAD_WINDOWS:
+        cases.append(bad(ENTRY, f"table_window_{label}",
+                         lambda d, w=window: metrics.table({"run": _result()}, w),
+                         InvalidParameter, "window"))
+    for label, make in (("a_list", lambda: [_result()]), ("a_result", _result),
+                        ("a_path_inside", lambda: {"a": "run.npz"}), ("none", lambda: None)):
+        cases.append(bad(ENTRY, f"table_results_{label}",
+                         lambda d, m=make: metrics.table(m()), InvalidParameter,
+                         "dict of run name to Result"))
+    cases += [valid(ENTRY, "table_valid", lambda d: metrics.table({"a": _result(), "b": _result()})),
+              valid(ENTRY, "table_valid_window",
+                    lambda d: metrics.table({"a": _result()}, (0.01, 0.04))),
+              valid(ENTRY, "table_valid_empty", lambda d: metrics.table({}))]
     return cases
 
 

@@ -91,8 +91,18 @@ def _run(args: argparse.Namespace) -> int:
     window = scenario.metric_window if args.duration is None else None
     print(metrics_table(results, window))
     where = f"t = {window[0]:g}..{window[1]:g} s" if window else "the whole run"
-    print(f"(metrics over {where})")
+    print(f"(metrics over {where}; every metric in {folder.root / 'metrics.csv'})")
+    _write_metrics(folder, results, window)
     return _finish(folder, results)
+
+
+def _write_metrics(folder: OutputFolder, results: dict[str, Result], window) -> None:
+    """``metrics.csv`` and ``metrics.json``: the whole metric suite of the runs."""
+    from .track import metrics_files
+
+    table, summaries = metrics_files(results, window)
+    folder.write_text("metrics.csv", table)
+    folder.write_text("metrics.json", summaries)
 
 
 def _save(folder: OutputFolder, stem: str, result: Result) -> None:
@@ -194,6 +204,7 @@ def _track(args: argparse.Namespace) -> int:
     if folder is not None:
         for name, result in results.items():
             _save(folder, f"{robot.name}_{name}", result)
+        _write_metrics(folder, results, window)
     return _finish(folder, results)
 
 

@@ -3,8 +3,9 @@
 It runs every controller of a scenario file (``section5`` by default) on the Section 5.1 plant
 and on the plants of Tables 2-3 (every row at every factor of the file), in parallel processes,
 and writes into one folder: PNG figures, one table per factor as Markdown and CSV beside the
-paper's printed values (:mod:`.paper_tables`), ``summary.md``, and the Section 5.1 results
-(``.npz`` + ``.json``) for ``fxtrbf plot`` and ``fxtrbf play``.
+paper's printed values (:mod:`.paper_tables`), ``summary.md``, the metric suite of the Section
+5.1 runs (``metrics.csv``, ``metrics.json``), and the Section 5.1 results (``.npz`` +
+``.json``) for ``fxtrbf plot`` and ``fxtrbf play``.
 
 The folder is an :class:`~.output.OutputFolder`: checked (and an earlier reproduction replaced
 whole with ``force``) before the first run, every file written under a temporary name and
@@ -181,6 +182,8 @@ def reproduce(
         bar.show("drawing Figs. 4-13 and the replay ...")
         section51.update({o.request.controller: o for o in outcomes})
         files.extend(_write_results(folder, section51))
+        files.extend(_write_metrics(folder, section51, sc.metric_window if duration is None
+                                    else None))
         side.start(sc, section51, SECTION51_FIGURES[1::2],
                    _replay_result(sc, section51) if html else None)
         files.extend(_write_section51_figures(folder, sc, section51, SECTION51_FIGURES[::2]))
@@ -257,6 +260,15 @@ def _run_all(path: str, requests: list[RunRequest], duration: float | None, jobs
 
 
 # ---------------------------------------------------------------------- outputs
+def _write_metrics(folder: OutputFolder, section51: dict[str, RunOutcome], window) -> list[Path]:
+    """``metrics.csv`` and ``metrics.json``: the whole metric suite of the Section 5.1 runs."""
+    from .track import metrics_files
+
+    table, summaries = metrics_files(
+        {name: o.result for name, o in section51.items() if o.result is not None}, window)
+    return [folder.write_text("metrics.csv", table), folder.write_text("metrics.json", summaries)]
+
+
 def _labels(sc: Scenario) -> dict[str, str]:
     return {c.name: c.label for c in sc.controllers}
 

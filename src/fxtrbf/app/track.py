@@ -13,6 +13,9 @@ user can compare controllers on their own arm in a few lines::
 
 from __future__ import annotations
 
+import csv
+import io
+import json
 from collections.abc import Sequence
 from typing import Any
 
@@ -66,6 +69,48 @@ def compare(
         except SimulationDiverged as error:
             results[kind] = error.result
     return results
+
+
+def metrics_files(results: dict[str, Result],
+                  window: tuple[float, float] | None = None) -> tuple[str, str]:
+    """The metric suite of ``results`` as ``(metrics.csv, metrics.json)`` texts.
+
+    The CSV is :func:`fxtrbf.metrics.table` (one row per run, every metric reduced over the
+    joints; ``inf`` where a joint never settles or reaches); the JSON holds
+    :func:`fxtrbf.metrics.summary` per run (every metric per joint, null for ``inf``) with the
+    units, and the window each run was taken over: ``window`` [s], or the whole record for a run
+    that stopped before it.
+    """
+    rows, summaries = [], {}
+    for name, result in results.items():
+        try:
+            row, = metrics.table({name: result}, window)
+            used = window
+        except InvalidParameter:  # a run that stopped before the window: the whole record
+            row, = metrics.table({name: result})
+            used = None
+        row["window"] = "whole run" if used is None else f"{used[0]:g}..{used[1]:g} s"
+        rows.append(row)
+        summaries[name] = {"window": list(used) if used else None,
+                           **metrics.summary(result, used)}
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, fieldnames=list(rows[0]) if rows else ["run"])
+    writer.writeheader()
+    writer.writerows(rows)
+    units = {metric: unit for metric, _, unit in metrics.TABLE_COLUMNS}
+    text = json.dumps(_finite({"units": units, "runs": summaries}), indent=2, allow_nan=False)
+    return buffer.getvalue(), text + "\n"
+
+
+def _finite(value: Any) -> Any:
+    """``value`` with every infinite or NaN number as None (JSON has neither)."""
+    if isinstance(value, dict):
+        return {key: _finite(item) for key, item in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_finite(item) for item in value]
+    if isinstance(value, float) and not np.isfinite(value):
+        return None
+    return value
 
 
 def metrics_table(results: dict[str, Result], window: tuple[float, float] | None = None) -> str:
