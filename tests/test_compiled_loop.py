@@ -154,6 +154,26 @@ def test_a_diverging_run_stops_at_the_same_tick_with_the_same_reason(paper_arm):
     assert np.max(np.abs(python.result.q - compiled.result.q)) < 1e-8
 
 
+def test_noise_drawn_chunk_by_chunk_is_the_noise_drawn_tick_by_tick(ur5):
+    sensing = SensorModel(position_noise=1e-4, velocity_noise=1e-3, seed=8)
+    plant = add_payload(ur5, "tool0", 1.0)
+    (python, _), (compiled, _) = both(plant, lambda: FixedTimeSMCRBF(ur5), default_sinusoid(ur5),
+                                      duration=0.5, sensing=sensing, progress=lambda f: None)
+    assert_same(python, compiled)  # 100 chunks of 5 ticks, each with its own draws
+
+
+def test_a_run_stopped_between_chunks_leaves_the_controller_as_its_ticks_did(ur5):
+    controller = FixedTimeSMC(ur5)
+
+    def stop(fraction):
+        if fraction >= 0.5:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        simulate(ur5, controller, default_sinusoid(ur5), duration=1.0, progress=stop)
+    assert controller.last_output is not None and 0.45 <= controller._last_time < 0.55
+
+
 def test_progress_is_reported_from_the_compiled_loop(ur5):
     seen = []
     result = simulate(ur5, FixedTimeSMC(ur5), default_sinusoid(ur5), duration=0.5,
@@ -170,10 +190,19 @@ class OwnLaw(FixedTimeSMC):
         return 0.5 * tau, s, norm
 
 
+class OwnStep(FixedTimeSMC):
+    """A subclass that changes the tick around the law: the compiled loop would skip it."""
+
+    def step(self, t, q, v, q_d, qd_d, qdd_d):
+        out = super().step(t, q, v, q_d, qd_d, qdd_d)
+        return out._replace(torque=out.torque + 5.0)
+
+
 def test_what_has_no_compiled_form_runs_in_python_and_says_why(paper_arm, ur5):
     reference = default_sinusoid(paper_arm)
     cases = {
         "OwnLaw": dict(controller=OwnLaw(paper_arm)),
+        "own step": dict(controller=OwnStep(paper_arm)),
         "disturbance": dict(disturbances=[lambda t: np.array([0.1, 0.0])]),
         "plant": dict(plant=TimeVaryingMass(paper_arm, paper_arm.link_names[-1],
                                             lambda t: 1.0 + 0.1 * t)),

@@ -292,8 +292,8 @@ def test_track_out_is_complete_and_refused_again_without_force(tmp_path, capsys)
     out = tmp_path / "runs"
     command = ["track", "paper_arm", "--duration", "0.3", "--controller", "fxtsmc", "--out", str(out)]
     assert main(command) == 0
-    assert [f["name"] for f in check_complete(out)["files"]] == ["paper_arm_fxtsmc.json",
-                                                                 "paper_arm_fxtsmc.npz"]
+    assert [f["name"] for f in check_complete(out)["files"]] == [
+        "metrics.csv", "metrics.json", "paper_arm_fxtsmc.json", "paper_arm_fxtsmc.npz"]
     assert main(command) == 2
     assert "pass --force to replace it whole" in capsys.readouterr().err
     assert main([*command, "--force"]) == 0
@@ -348,7 +348,8 @@ def test_a_plot_beside_a_result_is_replaced_with_its_folder(tmp_path, monkeypatc
     assert main(["play", str(out / "section5_smc.npz"), "--html", str(out / "r" / "replay.html")]) == 0
     check_complete(out)  # the manifest still holds: it lists what run wrote
     assert main([*command, "--force"]) == 0  # the plot and the replay are fxtrbf's: replaced too
-    assert files_in(out) == [LEDGER, MANIFEST, "section5_smc.json", "section5_smc.npz"]
+    assert files_in(out) == [LEDGER, MANIFEST, "metrics.csv", "metrics.json", "section5_smc.json",
+                             "section5_smc.npz"]
 
 
 def test_two_commands_into_one_folder_are_refused_while_the_first_runs(tmp_path):

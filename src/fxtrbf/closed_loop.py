@@ -65,6 +65,9 @@ from .rigid_body import (
 )
 from .sensing import Sensor, SensorState, sense
 
+#: The methods of a controller's tick the compiled loop stands in for; a subclass that brings its
+#: own runs in the Python loop.
+TICK_METHODS = ("step", "_elapsed", "_saturate", "_warn_saturation", "_after_compiled_run")
 #: Kinds of rows of :attr:`Disturbances.kind`.
 SINUSOID, STEP = 0, 1
 #: Why the loop stopped (:func:`run_ticks`' status).
@@ -134,7 +137,7 @@ class Plan(NamedTuple):
     plant: PlantArrays
     nominal: Nominal
     sensor: SensorState
-    z_position: np.ndarray
+    z_position: np.ndarray  # the standard normal draws of the chunk's ticks, (ticks or 1, n)
     z_velocity: np.ndarray
     disturbances: Disturbances
 
@@ -233,12 +236,12 @@ def run_ticks(first, last, times, ends, q_rows, qd_rows, qdd_rows, substeps, err
     ticks = q_rows.shape[0]
     ramp_body = int(ramp[0])
     has_disturbances = disturbances.kind.shape[0] > 0
-    # a noise that is off has one row of draws, never read
+    # the draws of ticks first.. (a noise that is off has one row, never read)
     last_position, last_velocity = z_position.shape[0] - 1, z_velocity.shape[0] - 1
     for k in range(first, last):
         t = times[k]
-        sense(t, q, v, z_position[min(k, last_position)], z_velocity[min(k, last_velocity)],
-              sensor, q_meas, v_meas)
+        sense(t, q, v, z_position[min(k - first, last_position)],
+              z_velocity[min(k - first, last_velocity)], sensor, q_meas, v_meas)
         elapsed = 0.0 if k == 0 else t - times[k - 1]
         weight_norm = law_tick(law, q_meas, v_meas, q_rows[k], qd_rows[k], qdd_rows[k], elapsed)
         commanded = records.commanded[k]
@@ -288,8 +291,11 @@ class Unsupported(Exception):
 
 
 def plan(plant, controller: Controller, sensor: Sensor, disturbances, q0: np.ndarray,
-         v0: np.ndarray, ticks: int) -> Plan:
+         v0: np.ndarray) -> Plan:
     """The compiled form of a simulation's parts, with its state at ``q0``, ``v0``.
+
+    The sensor noise is not drawn here: the caller draws each chunk's into the plan
+    (``Plan._replace(z_position=..., z_velocity=...)``, rows of :meth:`Sensor.split`).
 
     Raises:
         Unsupported: A part without one (the message names it); the simulator then runs its
@@ -297,6 +303,11 @@ def plan(plant, controller: Controller, sensor: Sensor, disturbances, q0: np.nda
     """
     if not ENABLED:
         raise Unsupported("the compiler is off (FXTRBF_DISABLE_JIT)")
+    own = [name for name in TICK_METHODS
+           if getattr(type(controller), name) is not getattr(Controller, name)]
+    if own:
+        raise Unsupported(f"the controller {type(controller).__name__} has its own "
+                          f"{', '.join(own)} (the compiled loop runs Controller's)")
     law = controller.compiled_law()
     if law is None:
         raise Unsupported(f"the controller {type(controller).__name__} has no compiled law")
@@ -322,9 +333,8 @@ def plan(plant, controller: Controller, sensor: Sensor, disturbances, q0: np.nda
                                workspace(n))
     nominal = Nominal(law, nominal_bodies, np.ones(n), controller._limit, workspace(n),
                       np.zeros((2, n)), np.zeros((3, n)))
-    z_position, z_velocity = sensor.split(sensor.normals(ticks))
-    return Plan(plant_arrays, nominal, sensor.state, np.ascontiguousarray(z_position),
-                np.ascontiguousarray(z_velocity), compiled_disturbances)
+    no_draws = np.zeros((1, n))
+    return Plan(plant_arrays, nominal, sensor.state, no_draws, no_draws, compiled_disturbances)
 
 
 def _disturbances(disturbances, n: int) -> Disturbances:

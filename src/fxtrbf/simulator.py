@@ -44,6 +44,8 @@ MAX_TICKS = 100_000_000
 MAX_STEPS = 1_000_000_000
 #: Most RK4 steps per control period (a plant stiffer than that needs a shorter period).
 MAX_SUBSTEPS = 1000
+#: Most ticks of one compiled call (Python, and so Ctrl-C, runs between two calls).
+CHUNK = 20_000
 #: Which closed loop :func:`simulate` runs (its ``loop`` argument).
 Loop = Literal["auto", "compiled", "python"]
 LOOPS = ("auto", "compiled", "python")
@@ -228,7 +230,7 @@ def simulate(
     compiled, fallback = None, "asked for (loop='python')"
     if loop != "python":
         try:
-            compiled = closed_loop.plan(plant, controller, sensor, disturbances, q, v, ticks)
+            compiled = closed_loop.plan(plant, controller, sensor, disturbances, q, v)
         except closed_loop.Unsupported as why:
             if loop == "compiled":
                 raise InvalidParameter(f"loop='compiled' cannot run this simulation: {why}; "
@@ -236,8 +238,8 @@ def simulate(
             fallback = str(why)
     started = time.perf_counter()
     if compiled is not None:
-        count, reason = _compiled_loop(compiled, controller, recorder, times, table, substeps,
-                                       error_bound, progress)
+        count, reason = _compiled_loop(compiled, controller, recorder, sensor, times, table,
+                                       substeps, error_bound, progress)
     else:
         integrator = RungeKutta4(n, dt / substeps, q, v)
         count, reason = _closed_loop(plant, controller, integrator, recorder, times, table,
@@ -330,23 +332,35 @@ def _frame_path(model: RobotModel, qs: np.ndarray, frame: str) -> np.ndarray:
 
 
 def _compiled_loop(plan: closed_loop.Plan, controller: Controller, recorder: Recorder,
-                   times: np.ndarray, table, substeps: int, error_bound: float,
+                   sensor: Sensor, times: np.ndarray, table, substeps: int, error_bound: float,
                    progress) -> tuple[int, str]:
-    """:func:`_closed_loop` as one compiled call (a hundred with ``progress``)."""
+    """:func:`_closed_loop` as compiled calls of at most :data:`CHUNK` ticks each.
+
+    Between two calls Python runs: Ctrl-C stops the run there, ``progress`` is called (then
+    every hundredth of the run), and the next chunk's sensor noise is drawn (the same numbers
+    as tick by tick). However the run ends, the controller is left as its ticks leave it.
+    """
     dt = controller.period
     ticks = len(times)
     ends = np.append(times[1:], times[-1] + dt)
     q_rows, qd_rows, qdd_rows = (np.ascontiguousarray(t, dtype=float) for t in table)
     records = closed_loop.records_of(recorder)
-    chunk = ticks if progress is None else max(1, ticks // 100)
+    chunk = CHUNK if progress is None else min(CHUNK, max(1, ticks // 100))
     done, status, worst = 0, closed_loop.FINISHED, 0.0
-    while done < ticks and status == closed_loop.FINISHED:
-        done, status, worst = closed_loop.run_ticks(
-            done, min(ticks, done + chunk), times, ends, q_rows, qd_rows, qdd_rows, substeps,
-            float(error_bound), plan, records)
-        if progress is not None:
-            progress(done / ticks)
-    count, reason = done, ""
+    try:
+        while done < ticks and status == closed_loop.FINISHED:
+            last = min(ticks, done + chunk)
+            z_position, z_velocity = sensor.split(sensor.normals(last - done))
+            plan = plan._replace(z_position=np.ascontiguousarray(z_position),
+                                 z_velocity=np.ascontiguousarray(z_velocity))
+            done, status, worst = closed_loop.run_ticks(
+                done, last, times, ends, q_rows, qd_rows, qdd_rows, substeps, float(error_bound),
+                plan, records)
+            if progress is not None:
+                progress(done / ticks)
+    finally:
+        _leave_controller(controller, recorder, times, done)
+    reason = ""
     if status == closed_loop.TORQUE_NOT_FINITE:
         t = float(times[done])
         reason = (f"the controller failed at t={t:.4f} s: "
@@ -356,18 +370,25 @@ def _compiled_loop(plan: closed_loop.Plan, controller: Controller, recorder: Rec
                   f"at t={ends[done - 1]:.4f} s")
     elif status == closed_loop.STATE_NOT_FINITE:
         reason = f"the state became non-finite at t={ends[done - 1]:.4f} s"
-    if count:
-        last = count - 1
-        out = ControlOutput(recorder.tau[last].copy(), recorder.tau_commanded[last].copy(),
-                            recorder.s[last].copy(), bool(recorder.saturated[last]),
-                            float(recorder.weight_norm[last]))
-        clipped = np.flatnonzero(recorder.saturated[:count])
-        first = None
-        if len(clipped):
-            k = int(clipped[0])
-            first = (float(times[k]), recorder.tau_commanded[k].copy(), recorder.tau[k].copy())
-        controller._after_compiled_run(float(times[last]), out, len(clipped), first)
-    return count, reason
+    return done, reason
+
+
+def _leave_controller(controller: Controller, recorder: Recorder, times: np.ndarray,
+                      count: int) -> None:
+    """The controller's clock, last output and saturation count after ``count`` compiled ticks."""
+    if not count:
+        return
+    last = count - 1
+    out = ControlOutput(recorder.tau[last].copy(), recorder.tau_commanded[last].copy(),
+                        recorder.s[last].copy(), bool(recorder.saturated[last]),
+                        float(recorder.weight_norm[last]))
+    saturated = recorder.saturated[:count]
+    clipped = int(saturated.sum())
+    first = None
+    if clipped:
+        k = int(np.argmax(saturated))
+        first = (float(times[k]), recorder.tau_commanded[k].copy(), recorder.tau[k].copy())
+    controller._after_compiled_run(float(times[last]), out, clipped, first)
 
 
 def _closed_loop(plant, controller: Controller, integrator: RungeKutta4, recorder: Recorder,

@@ -23,7 +23,7 @@ import multiprocessing
 import sys
 import time
 from collections.abc import Callable
-from concurrent.futures import Future, ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -174,35 +174,25 @@ def reproduce(
     files: list[Path] = []
     section51: dict[str, RunOutcome] = {}
 
-    side = _SideWork(jobs > 1)
-
     def section51_done(outcomes: list[RunOutcome]) -> None:
-        # drawn while the workers run the table cases: half the figures here, the other half
-        # and the replay in a second process
+        # drawn while the workers run the table cases
         bar.show("drawing Figs. 4-13 and the replay ...")
         section51.update({o.request.controller: o for o in outcomes})
         files.extend(_write_results(folder, section51))
         files.extend(_write_metrics(folder, section51, sc.metric_window if duration is None
                                     else None))
-        side.start(sc, section51, SECTION51_FIGURES[1::2],
-                   _replay_result(sc, section51) if html else None)
-        files.extend(_write_section51_figures(folder, sc, section51, SECTION51_FIGURES[::2]))
+        files.extend(_write_section51_figures(folder, sc, section51))
+        if html:
+            files.extend(_write_replay(folder, sc, section51))
 
-    try:
-        outcomes = _run_all(str(sc.path), requests, duration, jobs, bar, len(sc.controllers),
-                            section51_done)
-        tables: dict[tuple[str | None, float | None, str], RunOutcome] = {
-            (o.request.row, o.request.factor, o.request.controller): o
-            for o in outcomes if o.request.row is not None}
-        if progress:
-            sys.stderr.write("writing the tables, Figs. 14-17 and the summary ...\n")
-        files += _write_table_figures(folder, sc, tables)
-        pngs, page = side.made()
-    finally:
-        side.close()
-    files += _write_pngs(folder, pngs)
-    if page is not None:
-        files.append(folder.write_text("replay.html", page))
+    outcomes = _run_all(str(sc.path), requests, duration, jobs, bar, len(sc.controllers),
+                        section51_done)
+    tables: dict[tuple[str | None, float | None, str], RunOutcome] = {
+        (o.request.row, o.request.factor, o.request.controller): o
+        for o in outcomes if o.request.row is not None}
+    if progress:
+        sys.stderr.write("writing the tables, Figs. 14-17 and the summary ...\n")
+    files += _write_table_figures(folder, sc, tables)
     wins, rows = _claim(sc, tables)
     if sc.tables is not None:
         files += _write_tables(folder, sc, tables)
@@ -291,69 +281,35 @@ def _save_figure(folder: OutputFolder, figure, name: str) -> Path:
     return folder.path(f"figures/{name}.png")
 
 
-#: Figs. 4-13 of the paper, in order (Fig. 4 only when the scenario ramps a mass).
-SECTION51_FIGURES = ("fig04_mass_variation", "fig05_end_effector_path", "fig06_x_position",
-                     "fig07_y_position", "fig08_q1", "fig09_q2", "fig10_v1", "fig11_v2",
-                     "fig12_torque", "fig13_sliding_surface")
-_PANELS = {"fig06_x_position": ("ee", 0, "X-axis position of the end effector"),
-           "fig07_y_position": ("ee", 1, "Y-axis position of the end effector"),
-           "fig08_q1": ("q", 0, "First arm - angular position"),
-           "fig09_q2": ("q", 1, "Second arm - angular position"),
-           "fig10_v1": ("v", 0, "First arm - angular velocity"),
-           "fig11_v2": ("v", 1, "Second arm - angular velocity")}
-
-
-def _section51_figure(name: str, sc: Scenario, section51):
-    """The figure ``name`` of :data:`SECTION51_FIGURES` from the Section 5.1 runs (or None)."""
+def _write_section51_figures(folder: OutputFolder, sc: Scenario, section51) -> list[Path]:
+    """Figs. 4-13 from the Section 5.1 runs."""
     from .. import plots
 
     labels = _labels(sc)
+    files = []
     runs = {labels[n]: o.result for n, o in section51.items() if o.result is not None}
     rbf = [n for n in section51 if sc.controller(n).kind == "fxtsmc_rbf"]
     main = section51[rbf[0]].result if rbf else next(iter(runs.values()))
     learned = {labels[n]: section51[n].result for n in rbf} or runs
+    ramp = sc.plant.mass_ramp
+    if ramp:
+        files.append(_save_figure(folder, plots.mass_variation(main.t, ramp.factor(), ramp.link),
+                                  "fig04_mass_variation"))
+    files.append(_save_figure(folder, plots.end_effector_path(learned), "fig05_end_effector_path"))
+    panels = [("fig06_x_position", "ee", 0, "X-axis position of the end effector"),
+              ("fig07_y_position", "ee", 1, "Y-axis position of the end effector"),
+              ("fig08_q1", "q", 0, "First arm - angular position"),
+              ("fig09_q2", "q", 1, "Second arm - angular position"),
+              ("fig10_v1", "v", 0, "First arm - angular velocity"),
+              ("fig11_v2", "v", 1, "Second arm - angular velocity")]
+    for name, quantity, index, title in panels:
+        files.append(_save_figure(folder, plots.time_series(learned, quantity, index, title=title),
+                                  name))
     main_label = main.metadata.get("controller_label", "")
-    if name == "fig04_mass_variation":
-        ramp = sc.plant.mass_ramp
-        return plots.mass_variation(main.t, ramp.factor(), ramp.link) if ramp else None
-    if name == "fig05_end_effector_path":
-        return plots.end_effector_path(learned)
-    if name in _PANELS:
-        quantity, index, title = _PANELS[name]
-        return plots.time_series(learned, quantity, index, title=title)
-    if name == "fig12_torque":
-        return plots.torques(main, title=f"Control signal, {main_label}")
-    return plots.sliding_surface(main, title=main_label)
-
-
-def _section51_pngs(sc: Scenario, section51, names) -> dict[str, bytes]:
-    """PNG files of the figures ``names`` (run in a second process while the parent draws)."""
-    from .. import plots
-
-    pngs = {}
-    for name in names:
-        figure = _section51_figure(name, sc, section51)
-        if figure is not None:
-            pngs[name] = plots.png(figure)
-    return pngs
-
-
-def _write_section51_figures(folder: OutputFolder, sc: Scenario, section51, names) -> list[Path]:
-    """Figs. ``names`` (of :data:`SECTION51_FIGURES`) from the Section 5.1 runs."""
-    files = []
-    for name in names:
-        figure = _section51_figure(name, sc, section51)
-        if figure is not None:
-            files.append(_save_figure(folder, figure, name))
-    return files
-
-
-def _write_pngs(folder: OutputFolder, pngs: dict[str, bytes]) -> list[Path]:
-    files = []
-    for name, data in pngs.items():
-        with folder.atomic(f"figures/{name}.png") as temporary:
-            temporary.write_bytes(data)
-        files.append(folder.path(f"figures/{name}.png"))
+    files.append(_save_figure(folder, plots.torques(main, title=f"Control signal, {main_label}"),
+                              "fig12_torque"))
+    files.append(_save_figure(folder, plots.sliding_surface(main, title=main_label),
+                              "fig13_sliding_surface"))
     return files
 
 
@@ -518,51 +474,16 @@ def _write_tables(folder: OutputFolder, sc: Scenario, tables) -> list[Path]:
     return files
 
 
-def _replay_result(sc: Scenario, section51) -> Result | None:
-    """The Section 5.1 run the replay shows: the first FxTSMC-RBF one, if it finished."""
+def _write_replay(folder: OutputFolder, sc: Scenario, section51) -> list[Path]:
     rbf = [n for n in section51
            if sc.controller(n).kind == "fxtsmc_rbf" and section51[n].result is not None]
-    return section51[rbf[0]].result if rbf else None
-
-
-def _side_work(sc: Scenario, section51, figures, replay: Result | None) -> tuple[dict, str | None]:
-    """What the second process makes: the PNGs of ``figures`` and the replay page."""
-    pngs = _section51_pngs(sc, section51, figures)
-    if replay is None:
-        return pngs, None
-    from ..playback import replay_html
-
-    return pngs, replay_html(replay)
-
-
-class _SideWork:
-    """Half the Section 5.1 figures and the HTML replay, made in a second process.
-
-    The parent draws the other half meanwhile; with ``parallel`` off all is made here.
-    """
-
-    def __init__(self, parallel: bool) -> None:
-        self._parallel = parallel
-        self._pool: ProcessPoolExecutor | None = None
-        self._future: Future[tuple[dict, str | None]] | None = None
-        self._made: tuple[dict, str | None] = ({}, None)
-
-    def start(self, sc: Scenario, section51, figures, replay: Result | None) -> None:
-        if not self._parallel:
-            self._made = _side_work(sc, section51, figures, replay)
-            return
-        # spawned, not forked: the parent runs threads of the run pool by now
-        self._pool = ProcessPoolExecutor(max_workers=1,
-                                         mp_context=multiprocessing.get_context("spawn"))
-        self._future = self._pool.submit(_side_work, sc, section51, figures, replay)
-
-    def made(self) -> tuple[dict, str | None]:
-        """``(PNGs by figure name, the replay page or None)``, waiting for the process."""
-        return self._future.result() if self._future is not None else self._made
-
-    def close(self) -> None:
-        if self._pool is not None:
-            self._pool.shutdown(wait=False, cancel_futures=True)
+    if not rbf:
+        return []
+    try:
+        from ..playback import replay_html
+    except ImportError:  # pragma: no cover - meshcat is a dependency
+        return []
+    return [folder.write_text("replay.html", replay_html(section51[rbf[0]].result))]
 
 
 def _fmt(value: float) -> str:
