@@ -6,6 +6,7 @@ Windows are ``(t_start, t_end)`` in seconds, inclusive of the start and exclusiv
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -412,8 +413,9 @@ def table(results: Any, window: Window = None, tolerance: float = 1e-2) -> list[
     if not isinstance(results, dict) or not all(isinstance(r, Result) for r in results.values()):
         raise InvalidParameter("results must be a dict of run name to Result (what simulate "
                                f"returns), got {type(results).__name__}")
-    reduce = {"rms": lambda x: float(np.sqrt(np.mean(np.square(x)))), "mean": np.mean,
-              "sum": np.sum, "max": np.max}
+    reduce: dict[str, Callable[[np.ndarray], Any]] = {
+        "rms": lambda x: np.sqrt(np.mean(np.square(x))), "mean": np.mean, "sum": np.sum,
+        "max": np.max}
     rows = []
     for name, result in results.items():
         found = summary(result, window, tolerance)
