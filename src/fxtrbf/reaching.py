@@ -44,6 +44,43 @@ def smoothing_code(smoothing: str) -> int:
     return SMOOTHINGS[smoothing]
 
 
+def check_settings(v1: float, v2: float, boundary_layer: float, smoothing: str,
+                   linear_fractional: bool) -> None:
+    """Refuse settings of the law (25) out of range.
+
+    They are ``v1 > 1``, ``0 < v2 < 1``, a finite boundary layer ``phi >= 0``, a known
+    smoothing, and ``linear_fractional`` true or false.
+
+    Raises:
+        InvalidParameter: Naming the setting and its range.
+    """
+    for name, value, low, high in (("v1", v1, 1.0, math.inf), ("v2", v2, 0.0, 1.0)):
+        if isinstance(value, bool) or not (isinstance(value, (int, float)) and low < value < high):
+            bound = f"be > {low:g}" if high == math.inf else f"lie in ({low:g}, {high:g})"
+            raise InvalidParameter(f"{name} must {bound}, got {value!r}")
+    if isinstance(boundary_layer, bool) or not (isinstance(boundary_layer, (int, float))
+                                                and math.isfinite(boundary_layer)
+                                                and boundary_layer >= 0):
+        raise InvalidParameter(f"boundary_layer must be >= 0 [rad/s], got {boundary_layer!r}")
+    smoothing_code(smoothing)
+    if not isinstance(linear_fractional, bool):
+        raise InvalidParameter(f"linear_fractional must be true or false, got {linear_fractional!r}")
+
+
+def slope_at_zero(k2, k3, v2: float, boundary_layer: float, linear_fractional: bool):
+    """The slope of (25) at ``s = 0`` per joint, or None without a boundary layer.
+
+    ``k3 / phi + k2 phi^(v2 - 1)``, the second term only with ``linear_fractional``; without a
+    boundary layer the law has no finite slope.
+    """
+    if boundary_layer <= 0:
+        return None
+    slope = k3 / boundary_layer
+    if linear_fractional:
+        slope = slope + k2 * boundary_layer ** (v2 - 1.0)
+    return slope
+
+
 @jit
 def unit_denominator(norm, boundary_layer, smoothing):  # pragma: no cover - compiled
     """The denominator of the unit term: ``max(||s||, phi)`` (code 0) or ``||s|| + phi`` (1)."""

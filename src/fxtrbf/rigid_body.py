@@ -199,6 +199,21 @@ def _times(rotation, x0, x1, x2):  # pragma: no cover - compiled
 
 
 @jit(inline=True, reassociate=True)
+def _inertia_times(mass, h0, h1, h2, scale, inertia, w0, w1, w2, u0, u1, u2):  # pragma: no cover
+    """A body inertia ``(mass, h, scale I_o)`` times a motion ``(w, u)``.
+
+    The force ``(m u + w x h, scale I_o w + h x u)``: linear, then the moment about the frame's
+    origin.
+    """
+    t0, t1, t2 = _cross(w0, w1, w2, h0, h1, h2)
+    c0, c1, c2 = _cross(h0, h1, h2, u0, u1, u2)
+    return (mass * u0 + t0, mass * u1 + t1, mass * u2 + t2,
+            scale * (inertia[0, 0] * w0 + inertia[0, 1] * w1 + inertia[0, 2] * w2) + c0,
+            scale * (inertia[1, 0] * w0 + inertia[1, 1] * w1 + inertia[1, 2] * w2) + c1,
+            scale * (inertia[2, 0] * w0 + inertia[2, 1] * w1 + inertia[2, 2] * w2) + c2)
+
+
+@jit(inline=True, reassociate=True)
 def rnea_at(bodies, mass_scale, rotation, translation, v, a, gravity_on, work, tau):  # pragma: no cover
     """RNEA with the joint transforms already in ``rotation``, ``translation``; writes ``tau``.
 
@@ -264,20 +279,10 @@ def rnea_at(bodies, mass_scale, rotation, translation, v, a, gravity_on, work, t
         h0, h1, h2 = (scale * bodies.first_moment[i, 0], scale * bodies.first_moment[i, 1],
                       scale * bodies.first_moment[i, 2])
         inertia = bodies.inertia[i]
-        # momentum: linear m u + w x h, angular I_o w + h x u
-        t0, t1, t2 = _cross(w0, w1, w2, h0, h1, h2)
-        l0, l1, l2 = mass * u0 + t0, mass * u1 + t1, mass * u2 + t2
-        t0, t1, t2 = _cross(h0, h1, h2, u0, u1, u2)
-        k0 = scale * (inertia[0, 0] * w0 + inertia[0, 1] * w1 + inertia[0, 2] * w2) + t0
-        k1 = scale * (inertia[1, 0] * w0 + inertia[1, 1] * w1 + inertia[1, 2] * w2) + t1
-        k2 = scale * (inertia[2, 0] * w0 + inertia[2, 1] * w1 + inertia[2, 2] * w2) + t2
-        # I a: linear m du + dw x h, angular I_o dw + h x du
-        t0, t1, t2 = _cross(dw0, dw1, dw2, h0, h1, h2)
-        f0, f1, f2 = mass * du0 + t0, mass * du1 + t1, mass * du2 + t2
-        t0, t1, t2 = _cross(h0, h1, h2, du0, du1, du2)
-        n0 = scale * (inertia[0, 0] * dw0 + inertia[0, 1] * dw1 + inertia[0, 2] * dw2) + t0
-        n1 = scale * (inertia[1, 0] * dw0 + inertia[1, 1] * dw1 + inertia[1, 2] * dw2) + t1
-        n2 = scale * (inertia[2, 0] * dw0 + inertia[2, 1] * dw1 + inertia[2, 2] * dw2) + t2
+        l0, l1, l2, k0, k1, k2 = _inertia_times(mass, h0, h1, h2, scale, inertia,
+                                                w0, w1, w2, u0, u1, u2)  # momentum I v
+        f0, f1, f2, n0, n1, n2 = _inertia_times(mass, h0, h1, h2, scale, inertia,
+                                                dw0, dw1, dw2, du0, du1, du2)  # I a
         # v x* (l, k): linear w x l, angular w x k + u x l
         t0, t1, t2 = _cross(w0, w1, w2, l0, l1, l2)
         f0, f1, f2 = f0 + t0, f1 + t1, f2 + t2

@@ -219,7 +219,7 @@ class Sensor:
         code, cutoff, lipschitz = MEASURED, model.cutoff, np.full(n, float(model.lipschitz))
         estimator = model.estimator(n)
         if estimator is not None:
-            code, _, _ = estimator.settings()
+            code = estimator.code
         quantum = 2.0 * math.pi / model.counts_per_revolution if model.counts_per_revolution else 0.0
         settings = np.array([model.position_noise, model.velocity_noise, quantum, code, cutoff,
                              model.delay], dtype=float)

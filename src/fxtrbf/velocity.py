@@ -138,9 +138,6 @@ class VelocityEstimator:
         self._last_time = t
         return self._estimate.copy()
 
-    def settings(self) -> tuple[int, float, np.ndarray]:
-        """``(code, cutoff, lipschitz)``: the arguments of :func:`estimator_advance`."""
-        return self.code, self._cutoff, self._lipschitz
 
 
 class FiniteDifference(VelocityEstimator):
@@ -162,8 +159,12 @@ class LowPassDifference(FiniteDifference):
     def __init__(self, n: int, cutoff: float) -> None:
         super().__init__(n)
         _check_positive("cutoff", cutoff, "Hz")
-        self.cutoff = float(cutoff)
-        self._cutoff = self.cutoff
+        self._cutoff = float(cutoff)
+
+    @property
+    def cutoff(self) -> float:
+        """Cutoff frequency ``f_c`` [Hz]."""
+        return self._cutoff
 
 
 class LevantDifferentiator(VelocityEstimator):
@@ -188,8 +189,12 @@ class LevantDifferentiator(VelocityEstimator):
             raise InvalidParameter(f"lipschitz (L) must be one number or {n} numbers > 0 "
                                    f"[rad/s^2], got {lipschitz!r}")
         bound = np.array(values, dtype=float)
-        self.lipschitz = bound
         self._lipschitz = bound
+
+    @property
+    def lipschitz(self) -> np.ndarray:
+        """``L`` per joint [rad/s^2]."""
+        return self._lipschitz.copy()
 
 
 def _check_positive(name: str, value: float, unit: str) -> None:

@@ -25,7 +25,7 @@ from ..errors import InvalidParameter
 from ..jit import jit
 from ..model import RobotModel
 from ..rbf import N_MAP, network_advance, network_estimate
-from ..reaching import Smoothing, reaching_law, smoothing_code
+from ..reaching import Smoothing, check_settings, reaching_law, slope_at_zero, smoothing_code
 from ..surface import FixedTimeSurface, check_mu, surface_joint
 from .base import (
     Controller,
@@ -164,20 +164,11 @@ class FixedTimeGains:
 
     def __post_init__(self) -> None:
         check_mu(self.mu)
-        for name, low, high in (("delta", 1.0, math.inf), ("v1", 1.0, math.inf), ("v2", 0.0, 1.0)):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not (isinstance(value, (int, float))
-                                               and low < value < high):
-                bound = f"be > {low:g}" if high == math.inf else f"lie in ({low:g}, {high:g})"
-                raise InvalidParameter(f"{name} must {bound}, got {value!r}")
-        if isinstance(self.boundary_layer, bool) or not (
-                isinstance(self.boundary_layer, (int, float))
-                and math.isfinite(self.boundary_layer) and self.boundary_layer >= 0):
-            raise InvalidParameter(f"boundary_layer must be >= 0 [rad/s], got {self.boundary_layer!r}")
-        smoothing_code(self.smoothing)
-        if not isinstance(self.linear_fractional, bool):
-            raise InvalidParameter(
-                f"linear_fractional must be true or false, got {self.linear_fractional!r}")
+        if isinstance(self.delta, bool) or not (isinstance(self.delta, (int, float))
+                                                and 1.0 < self.delta < math.inf):
+            raise InvalidParameter(f"delta must be > 1, got {self.delta!r}")
+        check_settings(self.v1, self.v2, self.boundary_layer, self.smoothing,
+                       self.linear_fractional)
         check_scaling(self.scaling)
         for name in ("c1", "c2", "k1", "k2", "k3"):
             check_positive_gain(name, getattr(self, name))
@@ -226,15 +217,9 @@ class FixedTimeSMC(Controller):
             self.check_period(operating_points)
 
     def _robust_slope(self) -> np.ndarray | None:
-        """``k3 / phi + k2 phi^(v2 - 1)`` (the second only with ``linear_fractional``)."""
+        """The slope of (25) at s = 0 (:func:`~fxtrbf.reaching.slope_at_zero`)."""
         g = self.gains
-        phi = g.boundary_layer
-        if phi <= 0:
-            return None
-        slope = self._k3 / phi
-        if g.linear_fractional:
-            slope = slope + self._k2 * phi ** (g.v2 - 1.0)
-        return slope
+        return slope_at_zero(self._k2, self._k3, g.v2, g.boundary_layer, g.linear_fractional)
 
     def _bind_rows(self) -> None:
         """Views of the tick's output rows, and the packed arguments (built on first use)."""

@@ -41,7 +41,14 @@ import numpy as np
 from ..controllers.base import Gain, check_positive_gain, per_joint
 from ..errors import InvalidParameter
 from ..jit import jit
-from ..reaching import Smoothing, fractional_power, reaching_law, smoothing_code
+from ..reaching import (
+    Smoothing,
+    check_settings,
+    fractional_power,
+    reaching_law,
+    slope_at_zero,
+    smoothing_code,
+)
 from ..surface import sign_of
 
 #: Codes of the reaching laws in the compiled tick.
@@ -315,17 +322,8 @@ class FixedTime(ReachingLaw):
     def __post_init__(self) -> None:
         for name in ("k1", "k2", "k3"):
             check_positive_gain(name, getattr(self, name))
-        if isinstance(self.v1, bool) or not (isinstance(self.v1, (int, float))
-                                             and 1.0 < self.v1 < math.inf):
-            raise InvalidParameter(f"v1 must be > 1, got {self.v1!r}")
-        if isinstance(self.v2, bool) or not (isinstance(self.v2, (int, float))
-                                             and 0.0 < self.v2 < 1.0):
-            raise InvalidParameter(f"v2 must lie in (0, 1), got {self.v2!r}")
-        _layer(self.boundary_layer)
-        smoothing_code(self.smoothing)
-        if not isinstance(self.linear_fractional, bool):
-            raise InvalidParameter(
-                f"linear_fractional must be true or false, got {self.linear_fractional!r}")
+        check_settings(self.v1, self.v2, self.boundary_layer, self.smoothing,
+                       self.linear_fractional)
 
     def rows(self, n):
         """``(k1, k2, k3)``."""
@@ -338,14 +336,8 @@ class FixedTime(ReachingLaw):
                 "linear_fractional": self.linear_fractional}
 
     def slope(self, ka, kb, kc):
-        """``k3 / phi + k2 phi^(v2 - 1)`` (the second only with ``linear_fractional``)."""
-        phi = self.boundary_layer
-        if phi <= 0:
-            return None
-        slope = kc / phi
-        if self.linear_fractional:
-            slope = slope + kb * phi ** (self.v2 - 1.0)
-        return slope
+        """The slope of (25) at s = 0 (:func:`~fxtrbf.reaching.slope_at_zero`)."""
+        return slope_at_zero(kb, kc, self.v2, self.boundary_layer, self.linear_fractional)
 
 
 @dataclass(frozen=True)

@@ -244,9 +244,7 @@ class Integral(Surface):
     def __post_init__(self) -> None:
         check_positive_gain("lam", self.lam)
 
-    def rows(self, n: int) -> tuple[np.ndarray, np.ndarray]:
-        """``(lam, 0)``."""
-        return per_joint("lam", self.lam, n), np.zeros(n)
+    rows = Linear.rows  # (lam, 0), as the linear surface
 
 
 @dataclass(frozen=True)
