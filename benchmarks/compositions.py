@@ -42,9 +42,9 @@ import numpy as np
 
 from fxtrbf import metrics
 from fxtrbf.app.scenario import ControllerSpec, load_scenario
+from fxtrbf.control.sliding import REACHING_LAWS, SURFACES, Composition, compensators
 from fxtrbf.errors import FxtrbfError, SimulationDiverged
-from fxtrbf.sensing import SensorModel
-from fxtrbf.sliding import REACHING_LAWS, SURFACES, Composition, compensators
+from fxtrbf.sim.sensing import SensorModel
 
 ROOT = Path(__file__).resolve().parent
 #: Per arm: scenario, sensing, duration [s], boundary layer of every law, initial offset [rad],

@@ -13,7 +13,7 @@ with it disabled (:func:`gc.disable` around the measured loop only). The two are
 alternating chunks, so that a slow spell of this shared machine hits both alike. Reported:
 p50, p99, p99.9 and the maximum [us], and the number of collections the collector ran.
 
-The inputs are realistic and precomputed: the reference is :func:`fxtrbf.reference.default_sinusoid`
+The inputs are realistic and precomputed: the reference is :func:`fxtrbf.sim.reference.default_sinusoid`
 tabulated at 1 kHz over two of its periods (after its fade-in); the measured state is the
 reference plus seeded noise (0.01 rad, 0.05 rad/s), mirrored in the second period so that the
 open-loop state does not bias the adaptation; each row is its own float array, so the loop
@@ -27,7 +27,7 @@ loop), with the collector enabled and disabled:
   the target is 0;
 * *transient per tick*: the peak of the traced heap within one tick above its level before the
   tick (median over the ticks, the cost of the script's own bookkeeping subtracted): the
-  :class:`~fxtrbf.controllers.base.ControlOutput` each tick returns is a new small object with
+  :class:`~fxtrbf.control.base.ControlOutput` each tick returns is a new small object with
   fresh arrays, replacing the previous one, so this is expected to be a few hundred bytes;
 * *loop peak*: the peak of the traced heap over the whole loop above its start [B];
 * *objects kept per tick*: Python objects a tick leaves alive while its output is held (the
@@ -56,8 +56,8 @@ import numpy as np
 import pinocchio as pin
 
 from fxtrbf import ComputedTorque, FixedTimeSMC, FixedTimeSMCRBF, RobotModel
-from fxtrbf.jit import warm_up
-from fxtrbf.reference import default_sinusoid
+from fxtrbf.sim.kernels import warm_up
+from fxtrbf.sim.reference import default_sinusoid
 
 COMMAND = "python benchmarks/latency.py"
 #: Control period [s]: the time of tick k is ``T0 + k * PERIOD``.

@@ -43,8 +43,8 @@ from fxtrbf import (
     simulate,
 )
 from fxtrbf.app.paper_tables import PAPER_WALL_TIME, printed_kind
-from fxtrbf.jit import warm_up
-from fxtrbf.reference import default_sinusoid, joint_centre
+from fxtrbf.sim.kernels import warm_up
+from fxtrbf.sim.reference import default_sinusoid, joint_centre
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from tests.numpy_laws import NumpyFixedTime  # noqa: E402  (the laws restated in numpy)
@@ -208,7 +208,7 @@ def cold_start() -> dict:
         env = {**os.environ, "NUMBA_CACHE_DIR": cache}
         for key in ("cold_s", "cached_s"):
             start = time.perf_counter()
-            subprocess.run([sys.executable, "-c", "import fxtrbf.jit as j; j.warm_up()"],
+            subprocess.run([sys.executable, "-c", "import fxtrbf.sim.kernels as k; k.warm_up()"],
                            check=True, env=env)
             out[key] = time.perf_counter() - start
     return out
@@ -294,7 +294,7 @@ def markdown(results: dict) -> str:
               f"FxTSMC-RBF tick on the paper's arm (numba and Pinocchio loaded, kernels from the "
               f"cache) {imports['first_controller_s']:.2f} s; `python -c pass` "
               f"{imports['python_s']:.3f} s.",
-              f"- Cold start: compiling every kernel (`fxtrbf.jit.warm_up()`) in a fresh process "
+              f"- Cold start: compiling every kernel (`fxtrbf.sim.kernels.warm_up()`) in a fresh process "
               f"with an empty numba cache {cold['cold_s']:.1f} s; the same from the cache "
               f"{cold['cached_s']:.1f} s."]
     if results.get("reproduce"):

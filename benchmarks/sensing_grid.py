@@ -27,11 +27,11 @@ from pathlib import Path
 import numpy as np
 
 from fxtrbf import FixedTimeGains, RBFParameters, RobotModel, SimulationDiverged, metrics, simulate
-from fxtrbf.controllers import build_controller
+from fxtrbf.control import build_controller
 from fxtrbf.errors import InvalidParameter
-from fxtrbf.perturb import payload_plant
-from fxtrbf.reference import default_sinusoid
-from fxtrbf.sensing import SensorModel
+from fxtrbf.robot.perturb import payload_plant
+from fxtrbf.sim.reference import default_sinusoid
+from fxtrbf.sim.sensing import SensorModel
 
 PLANTS = {"ur5": 2.0, "panda": 1.0}
 POSITION_NOISE = 1e-4  # rad

@@ -14,9 +14,9 @@ import numpy as np
 
 from fxtrbf import InvalidParameter, RBFParameters, RobotModel, SimulationDiverged, simulate
 from fxtrbf.app.track import compare, metrics_table
-from fxtrbf.controllers import FixedTimeGains, FixedTimeSMCRBF
-from fxtrbf.perturb import payload_plant
-from fxtrbf.reference import default_sinusoid
+from fxtrbf.control import FixedTimeGains, FixedTimeSMCRBF
+from fxtrbf.robot.perturb import payload_plant
+from fxtrbf.sim.reference import default_sinusoid
 
 parser = argparse.ArgumentParser()
 parser.add_argument("--duration", type=float, default=10.0, help="simulated time per run [s]")

@@ -8,8 +8,8 @@ from pathlib import Path
 
 from fxtrbf import RobotModel
 from fxtrbf.app.track import compare, metrics_table
-from fxtrbf.perturb import payload_plant
-from fxtrbf.reference import default_sinusoid
+from fxtrbf.robot.perturb import payload_plant
+from fxtrbf.sim.reference import default_sinusoid
 
 parser = argparse.ArgumentParser()
 parser.add_argument("--duration", type=float, default=8.0, help="simulated time [s]")

@@ -9,7 +9,7 @@ import warnings
 import numpy as np
 
 from fxtrbf import FixedTimeGains, FixedTimeSMC, QuinticMove, RobotModel, simulate
-from fxtrbf.bounds import reaching_time_bound, settling_time_bound, sliding_time_bound
+from fxtrbf.control.bounds import reaching_time_bound, settling_time_bound, sliding_time_bound
 
 parser = argparse.ArgumentParser()
 parser.add_argument("--duration", type=float, default=10.0, help="simulated time per run [s]")

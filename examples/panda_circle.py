@@ -9,7 +9,7 @@ import argparse
 import numpy as np
 
 from fxtrbf import FixedTimeSMCRBF, RobotModel, add_payload, metrics, simulate
-from fxtrbf.reference import CartesianCircle, joint_centre
+from fxtrbf.sim.reference import CartesianCircle, joint_centre
 
 parser = argparse.ArgumentParser()
 parser.add_argument("--duration", type=float, default=10.0, help="simulated time [s]")

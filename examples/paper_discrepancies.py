@@ -7,8 +7,9 @@ import argparse
 
 import numpy as np
 
-from fxtrbf import closed_form
-from fxtrbf.paper_arm import TwoLinkParameters, paper_arm
+from fxtrbf import RobotModel
+from fxtrbf.robot import closed_form
+from fxtrbf.robot.paper_arm import TwoLinkParameters
 
 parser = argparse.ArgumentParser()
 parser.add_argument("--duration", type=float, default=None, help="unused (uniform CLI for CI)")
@@ -16,7 +17,7 @@ parser.add_argument("--states", type=int, default=1000)
 args = parser.parse_args()
 
 p = TwoLinkParameters()
-rigid, printed = paper_arm(convention="rigid"), paper_arm(convention="paper")
+rigid, printed = RobotModel.paper_arm(convention="rigid"), RobotModel.paper_arm(convention="paper")
 rng = np.random.default_rng(0)
 worst = {"rigid vs closed form": 0.0, "paper convention vs (10)-(12)": 0.0,
          "(10) vs rigid M [kg m^2]": 0.0, "(5) vs (11) [N m]": 0.0, "(11) entries vs Pinocchio C": 0.0}

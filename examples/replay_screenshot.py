@@ -12,8 +12,8 @@ import warnings
 from pathlib import Path
 
 from fxtrbf import FixedTimeSMCRBF, RobotModel, load_scenario, simulate
-from fxtrbf.playback import export_html
-from fxtrbf.reference import default_sinusoid
+from fxtrbf.analysis.playback import export_html
+from fxtrbf.sim.reference import default_sinusoid
 
 parser = argparse.ArgumentParser()
 parser.add_argument("--duration", type=float, default=25.0, help="simulated time per run [s]")

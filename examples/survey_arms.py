@@ -16,8 +16,8 @@ from pathlib import Path
 import numpy as np
 
 from fxtrbf import FxtrbfError, RobotModel, SimulationDiverged, default_sinusoid, metrics, simulate
-from fxtrbf.controllers import build_controller
-from fxtrbf.perturb import payload_plant
+from fxtrbf.control import build_controller
+from fxtrbf.robot.perturb import payload_plant
 
 #: (label, robot name, base link, tip link, RK4 substeps)
 ARMS = [

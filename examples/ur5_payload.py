@@ -7,7 +7,7 @@ import argparse
 
 from fxtrbf import RobotModel, add_payload
 from fxtrbf.app.track import compare, metrics_table
-from fxtrbf.reference import default_sinusoid
+from fxtrbf.sim.reference import default_sinusoid
 
 parser = argparse.ArgumentParser()
 parser.add_argument("--duration", type=float, default=10.0, help="simulated time [s]")

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from fxtrbf.model import RobotModel
+from fxtrbf.robot.model import RobotModel
 
 
 @pytest.fixture(scope="session")

@@ -1,9 +1,10 @@
 """The control laws restated with vectorised numpy, independently of fxtrbf's compiled equations.
 
-fxtrbf writes each equation once, as a compiled scalar loop (fxtrbf.surface, fxtrbf.reaching,
-fxtrbf.rbf, the controllers' ticks). This module is the independent check: the same laws,
-from the paper's equations and the public gain dataclasses, in array form. Only the network's
-layout (offset, scale, centres, widths: set-up, not an equation) is taken from fxtrbf.
+fxtrbf writes each equation once, as a compiled scalar loop (fxtrbf.control.sliding.surface,
+fxtrbf.control.sliding.reaching, fxtrbf.control.sliding.rbf, the controllers' ticks). This module
+is the independent check: the same laws, from the paper's equations and the public gain
+dataclasses, in array form. Only the network's layout (offset, scale, centres, widths: set-up,
+not an equation) is taken from fxtrbf.
 """
 
 from __future__ import annotations
@@ -12,8 +13,8 @@ import math
 
 import numpy as np
 
-from fxtrbf.controllers import Controller, FixedTimeGains, SMCGains
-from fxtrbf.rbf import RBFNetwork, RBFParameters
+from fxtrbf.control import Controller, FixedTimeGains, SMCGains
+from fxtrbf.control.sliding.rbf import RBFNetwork, RBFParameters
 
 
 def sig(x, power):

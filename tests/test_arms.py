@@ -7,12 +7,12 @@ import pytest
 
 from fxtrbf import metrics
 from fxtrbf.app.track import compare, metrics_table
-from fxtrbf.controllers import build_controller
+from fxtrbf.control import build_controller
 from fxtrbf.errors import InvalidParameter, LinkNotFound
-from fxtrbf.model import RobotModel
-from fxtrbf.perturb import payload_plant
-from fxtrbf.reference import ReferenceAdjusted, default_sinusoid
-from fxtrbf.simulator import simulate
+from fxtrbf.robot.model import RobotModel
+from fxtrbf.robot.perturb import payload_plant
+from fxtrbf.sim.reference import ReferenceAdjusted, default_sinusoid
+from fxtrbf.sim.simulator import simulate
 
 
 @pytest.mark.parametrize("name", ["ur5", "panda", "z1"])
@@ -40,7 +40,7 @@ def test_default_sinusoid_respects_the_limits_and_says_when_it_shrinks(panda):
 
 
 def test_reference_outside_the_limits_is_refused_by_simulate(ur5):
-    from fxtrbf.reference import JointSinusoid
+    from fxtrbf.sim.reference import JointSinusoid
 
     reference = JointSinusoid(ur5.neutral(), 7.0, 0.1)
     with pytest.raises(InvalidParameter, match="position limit"):

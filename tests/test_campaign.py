@@ -29,7 +29,7 @@ from fxtrbf.errors import (
     InvalidScenario,
     OutputExists,
 )
-from fxtrbf.result import Result
+from fxtrbf.sim.result import Result
 
 CAMPAIGN = """
 name = "tiny"
@@ -139,9 +139,9 @@ def test_sensor_noise_differs_between_samples_but_not_between_controllers(tmp_pa
 
 
 def test_the_spec_and_every_model_kind_survive_a_pickle(tmp_path, paper_arm):
-    from fxtrbf.model import RobotModel
-    from fxtrbf.paper_arm import paper_arm_urdf
-    from fxtrbf.perturb import LinearRamp, TimeVaryingMass, add_payload, scale_link_com
+    from fxtrbf.robot.model import RobotModel
+    from fxtrbf.robot.paper_arm import paper_arm_urdf
+    from fxtrbf.robot.perturb import LinearRamp, TimeVaryingMass, add_payload, scale_link_com
 
     spec = load_campaign(write_campaign(tmp_path))
     assert pickle.loads(pickle.dumps(spec)) == spec

@@ -113,3 +113,20 @@ def test_run_and_track_print_the_same_table(tmp_path, capsys):
     assert header(run_out) and header(run_out) == header(track_out)
     rows = [line for line in track_out.splitlines() if line.startswith("| ")]
     assert len({len(line) for line in rows}) == 1  # aligned columns
+
+
+def test_version_prints_the_package_version(capsys):
+    from pathlib import Path
+
+    import tomllib
+
+    from fxtrbf import __version__
+
+    with pytest.raises(SystemExit) as exit_info:
+        main(["--version"])
+    assert exit_info.value.code == 0
+    assert capsys.readouterr().out.strip() == f"fxtrbf {__version__}"
+    citation = (Path(__file__).resolve().parents[1] / "CITATION.cff").read_text()
+    assert f'version: "{__version__}"' in citation
+    project = tomllib.loads((Path(__file__).resolve().parents[1] / "pyproject.toml").read_text())
+    assert project["tool"]["setuptools"]["dynamic"]["version"]["attr"] == "fxtrbf.version.__version__"

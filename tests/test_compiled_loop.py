@@ -12,12 +12,12 @@ from fxtrbf import (
     SlidingModeControl,
     simulate,
 )
-from fxtrbf.controllers.base import TorqueSaturationWarning
-from fxtrbf.disturbances import SinusoidalDisturbance, StepDisturbance
+from fxtrbf.control.base import TorqueSaturationWarning
 from fxtrbf.errors import InvalidParameter, SimulationDiverged
-from fxtrbf.perturb import LinearRamp, TimeVaryingMass, add_payload, scale_link_mass
-from fxtrbf.reference import default_sinusoid
-from fxtrbf.sensing import SensorModel
+from fxtrbf.robot.perturb import LinearRamp, TimeVaryingMass, add_payload, scale_link_mass
+from fxtrbf.sim.disturbances import SinusoidalDisturbance, StepDisturbance
+from fxtrbf.sim.reference import default_sinusoid
+from fxtrbf.sim.sensing import SensorModel
 
 CONTROLLERS = {
     "fxtsmc_rbf": lambda robot: FixedTimeSMCRBF(robot),

@@ -1,4 +1,4 @@
-"""Compositions (fxtrbf.sliding, fxtrbf.controllers.SlidingMode): today's controllers as
+"""Compositions (fxtrbf.control.sliding, fxtrbf.control.SlidingMode): today's controllers as
 compositions, each part's equation, properties, the validity rules, state, pickling, files, and
 the compiled and uncompiled paths.
 """
@@ -26,10 +26,10 @@ from fxtrbf import (
     build_controller,
     simulate,
 )
+from fxtrbf.control.sliding import NAMED, compensators, reaching_laws, surfaces
 from fxtrbf.errors import InvalidParameter, InvalidScenario
-from fxtrbf.perturb import add_payload, scale_link_mass
-from fxtrbf.reference import QuinticMove, default_sinusoid
-from fxtrbf.sliding import NAMED, compensators, reaching_laws, surfaces
+from fxtrbf.robot.perturb import add_payload, scale_link_mass
+from fxtrbf.sim.reference import QuinticMove, default_sinusoid
 
 TESTS = Path(__file__).parent
 SURFACE_NAMES = tuple(surfaces.SURFACES)
@@ -64,7 +64,7 @@ CASES = {
 }
 
 
-@pytest.mark.filterwarnings("ignore::fxtrbf.controllers.TorqueSaturationWarning")
+@pytest.mark.filterwarnings("ignore::fxtrbf.control.TorqueSaturationWarning")
 @pytest.mark.parametrize("case", CASES)
 @pytest.mark.parametrize("robot", ["paper_arm", "ur5"])
 def test_a_composed_run_equals_todays_controller(case, robot, request):
@@ -239,9 +239,9 @@ def test_super_twisting_reaches_s_zero_in_finite_time_on_a_double_integrator():
     assert np.max(linear[-20000:]) > 0.01  # a linear law keeps s ~ delta / kd
 
 
-@pytest.mark.filterwarnings("ignore::fxtrbf.controllers.TorqueSaturationWarning")
+@pytest.mark.filterwarnings("ignore::fxtrbf.control.TorqueSaturationWarning")
 def test_the_integral_surface_removes_a_constant_disturbance_steady_error(paper_arm):
-    from fxtrbf.disturbances import StepDisturbance
+    from fxtrbf.sim.disturbances import StepDisturbance
 
     hold = QuinticMove([0.3, 0.6], [0.3, 0.6], 0.0, 1.0)
     push = [StepDisturbance([20.0, 5.0], t0=0.2)]
@@ -254,9 +254,9 @@ def test_the_integral_surface_removes_a_constant_disturbance_steady_error(paper_
     assert errors["integral"] < 1e-3 * errors["linear"]
 
 
-@pytest.mark.filterwarnings("ignore::fxtrbf.controllers.TorqueSaturationWarning")
+@pytest.mark.filterwarnings("ignore::fxtrbf.control.TorqueSaturationWarning")
 def test_the_observer_learns_a_constant_disturbance(paper_arm):
-    from fxtrbf.disturbances import StepDisturbance
+    from fxtrbf.sim.disturbances import StepDisturbance
 
     hold = QuinticMove([0.3, 0.6], [0.3, 0.6], 0.0, 1.0)
     torque = np.array([20.0, 5.0])
@@ -273,7 +273,7 @@ def test_the_observer_learns_a_constant_disturbance(paper_arm):
         np.abs(plain.q - plain.q_d)[-500:])
 
 
-@pytest.mark.filterwarnings("ignore::fxtrbf.controllers.TorqueSaturationWarning")
+@pytest.mark.filterwarnings("ignore::fxtrbf.control.TorqueSaturationWarning")
 @pytest.mark.parametrize("surface, reaching", valid_pairs())
 def test_every_valid_pair_tracks_on_the_paper_arm(paper_arm, surface, reaching):
     controller = SlidingMode(paper_arm, surface, reaching, "nominal")
@@ -424,7 +424,7 @@ def _section5_with(tmp_path, extra):
     return path
 
 
-@pytest.mark.filterwarnings("ignore::fxtrbf.controllers.TorqueSaturationWarning")
+@pytest.mark.filterwarnings("ignore::fxtrbf.control.TorqueSaturationWarning")
 def test_a_scenario_file_runs_a_composition_equal_to_fxtsmc_rbf(tmp_path):
     from fxtrbf.app.scenario import load_scenario
 
@@ -460,7 +460,7 @@ PROBE = """
 import json, numpy as np, warnings
 warnings.simplefilter("ignore")
 from fxtrbf import RobotModel, SlidingMode, RBFParameters
-from fxtrbf.sliding import compensators, surfaces, reaching_laws
+from fxtrbf.control.sliding import compensators, surfaces, reaching_laws
 robot = RobotModel.load("paper_arm")
 out = {}
 for s in surfaces.SURFACES:
@@ -507,7 +507,7 @@ def _page_blocks(kind):
                       re.S)
 
 
-@pytest.mark.filterwarnings("ignore::fxtrbf.controllers.TorqueSaturationWarning")
+@pytest.mark.filterwarnings("ignore::fxtrbf.control.TorqueSaturationWarning")
 def test_the_compositions_page_runs_as_written(tmp_path, capsys):
     (block,) = _page_blocks("python")
     namespace: dict = {}
@@ -517,7 +517,7 @@ def test_the_compositions_page_runs_as_written(tmp_path, capsys):
     assert "integral + super_twisting + nominal" in capsys.readouterr().out
 
 
-@pytest.mark.filterwarnings("ignore::fxtrbf.controllers.TorqueSaturationWarning")
+@pytest.mark.filterwarnings("ignore::fxtrbf.control.TorqueSaturationWarning")
 def test_the_compositions_page_scenario_tables_load_and_run(tmp_path):
     from fxtrbf.app.scenario import load_scenario
 

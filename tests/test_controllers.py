@@ -5,8 +5,7 @@ import warnings
 import numpy as np
 import pytest
 
-from fxtrbf.bounds import reaching_time_bound, settling_time_bound, sliding_time_bound
-from fxtrbf.controllers import (
+from fxtrbf.control import (
     ComputedTorque,
     FixedTimeGains,
     FixedTimeSMC,
@@ -14,12 +13,13 @@ from fxtrbf.controllers import (
     SlidingModeControl,
     TorqueSaturationWarning,
 )
+from fxtrbf.control.bounds import reaching_time_bound, settling_time_bound, sliding_time_bound
+from fxtrbf.control.sliding.rbf import RBFParameters
+from fxtrbf.control.sliding.reaching import unit_direction
 from fxtrbf.errors import InvalidParameter, InvalidState, SimulationDiverged
-from fxtrbf.model import RobotModel
-from fxtrbf.rbf import RBFParameters
-from fxtrbf.reaching import unit_direction
-from fxtrbf.reference import QuinticMove
-from fxtrbf.simulator import simulate
+from fxtrbf.robot.model import RobotModel
+from fxtrbf.sim.reference import QuinticMove
+from fxtrbf.sim.simulator import simulate
 
 Q_HOLD = np.array([0.3, 0.6])
 

@@ -10,7 +10,7 @@ import warnings
 import numpy as np
 import pytest
 
-from fxtrbf.controllers import (
+from fxtrbf.control import (
     FixedTimeGains,
     FixedTimeSMC,
     FixedTimeSMCRBF,
@@ -18,10 +18,10 @@ from fxtrbf.controllers import (
     SMCGains,
     TorqueSaturationWarning,
 )
-from fxtrbf.perturb import scale_link_mass
-from fxtrbf.rbf import RBFParameters
-from fxtrbf.reference import JointSinusoid
-from fxtrbf.simulator import simulate
+from fxtrbf.control.sliding.rbf import RBFParameters
+from fxtrbf.robot.perturb import scale_link_mass
+from fxtrbf.sim.reference import JointSinusoid
+from fxtrbf.sim.simulator import simulate
 
 from .numpy_laws import NumpyFixedTime, NumpySMC
 
@@ -63,7 +63,7 @@ def _tick_by_tick(ours, theirs, model, seed=5, count=150):
         assert a.weight_norm == pytest.approx(b.weight_norm, rel=1e-10, abs=1e-12)
 
 
-@pytest.mark.filterwarnings("ignore::fxtrbf.controllers.TorqueSaturationWarning")
+@pytest.mark.filterwarnings("ignore::fxtrbf.control.TorqueSaturationWarning")
 @pytest.mark.parametrize("variant", GAIN_VARIANTS)
 @pytest.mark.parametrize("scaling", ["mass_matrix", "inertia", "none"])
 def test_fxtsmc_tick_equals_the_numpy_laws(paper_arm, variant, scaling):
@@ -71,7 +71,7 @@ def test_fxtsmc_tick_equals_the_numpy_laws(paper_arm, variant, scaling):
     _tick_by_tick(FixedTimeSMC(paper_arm, gains), NumpyFixedTime(paper_arm, gains), paper_arm)
 
 
-@pytest.mark.filterwarnings("ignore::fxtrbf.controllers.TorqueSaturationWarning")
+@pytest.mark.filterwarnings("ignore::fxtrbf.control.TorqueSaturationWarning")
 @pytest.mark.parametrize("rbf", RBF_VARIANTS)
 @pytest.mark.parametrize("mode, scaling", [("paper", "inertia"), ("paper", "none"),
                                            ("residual", "mass_matrix"), ("residual", "inertia")])
@@ -83,7 +83,7 @@ def test_fxtsmc_rbf_tick_equals_the_numpy_laws(paper_arm, rbf, mode, scaling, va
                   NumpyFixedTime(paper_arm, gains, params, mode), paper_arm)
 
 
-@pytest.mark.filterwarnings("ignore::fxtrbf.controllers.TorqueSaturationWarning")
+@pytest.mark.filterwarnings("ignore::fxtrbf.control.TorqueSaturationWarning")
 @pytest.mark.parametrize("scaling", ["mass_matrix", "inertia", "none"])
 def test_smc_tick_equals_the_numpy_law(panda, scaling):
     gains = SMCGains(scaling=scaling, kd=20.0 if scaling != "none" else 2.0,

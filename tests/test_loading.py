@@ -8,9 +8,9 @@ import pytest
 
 from fxtrbf import FixedTimeSMCRBF, RobotModel, simulate
 from fxtrbf.errors import LinkNotFound, ModelError
-from fxtrbf.loading import continuous_joints, revolute_twin
-from fxtrbf.paper_arm import paper_arm_urdf
-from fxtrbf.reference import QuinticMove
+from fxtrbf.robot.loading import continuous_joints, revolute_twin
+from fxtrbf.robot.paper_arm import paper_arm_urdf
+from fxtrbf.sim.reference import QuinticMove
 
 
 def _configuration(model, angles):

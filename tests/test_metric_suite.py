@@ -5,7 +5,7 @@ import pytest
 
 from fxtrbf import metrics
 from fxtrbf.errors import InvalidParameter
-from fxtrbf.result import Result
+from fxtrbf.sim.result import Result
 
 
 def run(q, q_d=None, tau=None, s=None, dt=0.5):
@@ -70,7 +70,7 @@ def test_summary_holds_the_whole_suite_per_joint():
 
 def test_the_table_reduces_every_metric_as_its_column_says(paper_arm):
     from fxtrbf import FixedTimeSMC, simulate
-    from fxtrbf.reference import default_sinusoid
+    from fxtrbf.sim.reference import default_sinusoid
 
     runs = {name: simulate(paper_arm, FixedTimeSMC(paper_arm, period=period),
                            default_sinusoid(paper_arm), duration=1.0)

@@ -7,7 +7,7 @@ import pytest
 
 from fxtrbf import metrics
 from fxtrbf.errors import InvalidParameter
-from fxtrbf.result import Result
+from fxtrbf.sim.result import Result
 
 
 def synthetic(e, tau, saturated=None, dt=0.1):

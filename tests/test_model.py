@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 import yourdfpy
 
-from fxtrbf import closed_form
 from fxtrbf.errors import InvalidState, LinkNotFound, ModelError, RobotNotFound
-from fxtrbf.model import RobotModel
-from fxtrbf.paper_arm import TwoLinkParameters, paper_arm, paper_arm_urdf, write_paper_arm_urdf
+from fxtrbf.robot import closed_form
+from fxtrbf.robot.model import RobotModel
+from fxtrbf.robot.paper_arm import TwoLinkParameters, paper_arm_urdf, write_paper_arm_urdf
 
 from .conftest import random_states
 
@@ -41,7 +41,7 @@ def test_urdf_file_loads_like_the_named_robot():
 
 @pytest.mark.parametrize("convention", ["rigid", "paper"])
 def test_pinocchio_equals_closed_form_at_1000_random_states(convention):
-    robot = paper_arm(convention=convention)
+    robot = RobotModel.paper_arm(convention=convention)
     worst = np.zeros(3)
     for q, v, _ in random_states(robot, 1000, seed=1):
         m_error = np.abs(robot.mass(q) - closed_form.mass_matrix(TABLE1, q, convention)).max()
@@ -53,7 +53,7 @@ def test_pinocchio_equals_closed_form_at_1000_random_states(convention):
 
 
 def test_paper_equation_11_gives_the_right_c_qdot_including_friction():
-    robot = paper_arm(convention="paper")
+    robot = RobotModel.paper_arm(convention="paper")
     for q, v, _ in random_states(robot, 200, seed=2):
         c11_v = closed_form.coriolis_matrix_paper(TABLE1, q, v) @ v
         pinocchio_cv = robot.bias(q, v) - robot.gravity(q) + robot.friction_torque(v)
@@ -61,8 +61,8 @@ def test_paper_equation_11_gives_the_right_c_qdot_including_friction():
 
 
 def test_the_paper_disagrees_with_itself_where_docs_say():
-    robot_paper = paper_arm(convention="paper")
-    robot_rigid = paper_arm(convention="rigid")
+    robot_paper = RobotModel.paper_arm(convention="paper")
+    robot_rigid = RobotModel.paper_arm(convention="rigid")
     q, v, a = np.array([0.4, 0.9]), np.array([1.3, -0.7]), np.zeros(2)
     # (10) vs rigid body: +I2 in M11 and M12, nothing in M22.
     delta = robot_rigid.mass(q) - robot_paper.mass(q)

@@ -19,7 +19,7 @@ from fxtrbf.app.reproduce import reproduce
 from fxtrbf.app.scenario import Scenario, scenario_path
 from fxtrbf.errors import IncompleteOutput, OutputExists, OutputNotWritable, SimulationDiverged
 from fxtrbf.files import atomic_path, is_partial
-from fxtrbf.result import Result
+from fxtrbf.sim.result import Result
 
 SHORT = 0.2  # s per run: every run here is a smoke run
 
@@ -301,7 +301,7 @@ def test_track_out_is_complete_and_refused_again_without_force(tmp_path, capsys)
 
 
 def test_plot_and_play_html_write_one_file_atomically(tmp_path, monkeypatch, capsys):
-    from fxtrbf import playback
+    from fxtrbf.analysis import playback
 
     assert main(["run", "section5", "--controller", "smc", "--duration", "0.2",
                  "--out", str(tmp_path / "runs")]) == 0
@@ -338,7 +338,7 @@ def test_plot_and_play_html_write_one_file_atomically(tmp_path, monkeypatch, cap
 
 
 def test_a_plot_beside_a_result_is_replaced_with_its_folder(tmp_path, monkeypatch):
-    from fxtrbf import playback
+    from fxtrbf.analysis import playback
 
     out = tmp_path / "runs"
     command = ["run", "section5", "--controller", "smc", "--duration", "0.2", "--out", str(out)]

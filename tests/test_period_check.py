@@ -16,7 +16,7 @@ from fxtrbf import (
     simulate,
 )
 from fxtrbf.errors import InvalidParameter
-from fxtrbf.reference import QuinticMove
+from fxtrbf.sim.reference import QuinticMove
 
 Q = np.array([0.3, 0.6])
 MOVE = QuinticMove(Q, Q + 0.3, 0.5, 2.0)

@@ -3,10 +3,11 @@
 import numpy as np
 import pytest
 
-from fxtrbf import closed_form
+from fxtrbf import RobotModel
 from fxtrbf.errors import InvalidParameter, LinkNotFound
-from fxtrbf.paper_arm import TwoLinkParameters, paper_arm
-from fxtrbf.perturb import (
+from fxtrbf.robot import closed_form
+from fxtrbf.robot.paper_arm import TwoLinkParameters
+from fxtrbf.robot.perturb import (
     LinearRamp,
     TimeVaryingMass,
     add_payload,
@@ -81,7 +82,7 @@ def test_time_varying_mass_follows_the_ramp(paper_arm):
 
 
 def test_paper_convention_is_kept_by_perturbations():
-    robot = paper_arm(convention="paper")
+    robot = RobotModel.paper_arm(convention="paper")
     plant = scale_link_mass(robot, "link1", 1.0)
     np.testing.assert_allclose(plant.mass(Q), robot.mass(Q), atol=1e-14)
 

@@ -10,13 +10,13 @@ import tempfile
 import numpy as np
 import pytest
 
-from fxtrbf import playback
-from fxtrbf.controllers import FixedTimeSMC
+from fxtrbf.analysis import playback
+from fxtrbf.control import FixedTimeSMC
 from fxtrbf.errors import OutputExists, ResultFileError
-from fxtrbf.model import RobotModel
-from fxtrbf.reference import JointSinusoid, TwoLinkCircle
-from fxtrbf.result import Result
-from fxtrbf.simulator import simulate
+from fxtrbf.robot.model import RobotModel
+from fxtrbf.sim.reference import JointSinusoid, TwoLinkCircle
+from fxtrbf.sim.result import Result
+from fxtrbf.sim.simulator import simulate
 
 CHROMIUM = shutil.which("chromium")
 needs_chromium = pytest.mark.skipif(CHROMIUM is None, reason="Debian's chromium is not installed")

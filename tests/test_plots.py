@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from fxtrbf import plots
-from fxtrbf.result import Result
+from fxtrbf.sim.result import Result
 
 CENTRE, RADIUS = np.array([0.5, 0.5]), 0.2
 

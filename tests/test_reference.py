@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from fxtrbf.errors import InvalidParameter
-from fxtrbf.model import RobotModel
-from fxtrbf.reference import JointSinusoid, QuinticMove, TwoLinkCircle
+from fxtrbf.robot.model import RobotModel
+from fxtrbf.sim.reference import JointSinusoid, QuinticMove, TwoLinkCircle
 
 REFERENCES = {
     "circle": lambda: TwoLinkCircle(hold=1.0, duration=4.0),

@@ -19,8 +19,8 @@ import math
 import numpy as np
 import pytest
 
-from fxtrbf.model import RobotModel
-from fxtrbf.reference import (
+from fxtrbf.robot.model import RobotModel
+from fxtrbf.sim.reference import (
     CartesianCircle,
     JointSinusoid,
     QuinticMove,

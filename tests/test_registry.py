@@ -6,9 +6,9 @@ import sys
 import numpy as np
 import pytest
 
-from fxtrbf.controllers import CONTROLLERS, build_controller, controller_kind
+from fxtrbf.control import CONTROLLERS, build_controller, controller_kind
+from fxtrbf.control.sliding.rbf import RBFParameters
 from fxtrbf.errors import InvalidParameter
-from fxtrbf.rbf import RBFParameters
 
 
 @pytest.mark.parametrize("kind", list(CONTROLLERS))
@@ -54,10 +54,13 @@ def test_import_fxtrbf_loads_nothing_heavy():
     assert loaded == "[]"
 
 
-def test_the_model_does_not_import_loading_the_application_or_the_controllers():
-    loaded = _fresh("import sys, fxtrbf.model; print(sorted(m for m in sys.modules "
+def test_the_model_imports_only_the_robot_layer_and_the_library_imports_no_application():
+    loaded = _fresh("import sys, fxtrbf.robot.model; print(sorted(m for m in sys.modules "
                     "if m.startswith('fxtrbf.')))")
-    assert loaded == "['fxtrbf.errors', 'fxtrbf.model', 'fxtrbf.validation']"
-    library = _fresh("import sys, fxtrbf.simulator, fxtrbf.plots, fxtrbf.playback, fxtrbf.metrics; "
+    assert loaded == ("['fxtrbf.errors', 'fxtrbf.robot', 'fxtrbf.robot.catalogue', "
+                      "'fxtrbf.robot.description', 'fxtrbf.robot.loading', 'fxtrbf.robot.model', "
+                      "'fxtrbf.robot.paper_arm', 'fxtrbf.validation', 'fxtrbf.version']")
+    library = _fresh("import sys, fxtrbf.sim.simulator, fxtrbf.analysis.plots, "
+                     "fxtrbf.analysis.playback, fxtrbf.analysis.metrics; "
                      "print(any(m.startswith('fxtrbf.app') for m in sys.modules))")
     assert library == "False"

@@ -8,9 +8,9 @@ import pytest
 
 from fxtrbf import FixedTimeSMC, RobotModel, simulate
 from fxtrbf.errors import InvalidParameter, ModelError, ResultFileError, SimulationDiverged
-from fxtrbf.paper_arm import paper_arm_urdf
-from fxtrbf.reference import QuinticMove
-from fxtrbf.result import Result
+from fxtrbf.robot.paper_arm import paper_arm_urdf
+from fxtrbf.sim.reference import QuinticMove
+from fxtrbf.sim.result import Result
 
 LINK2_INERTIAL = '<mass value="9.0"/>'
 

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from fxtrbf.result import REPR_WIDTH, Result
+from fxtrbf.sim.result import REPR_WIDTH, Result
 
 
 def make_result(ticks: int = 3, joints: int = 2, dt: float = 1e-3, metadata=None) -> Result:

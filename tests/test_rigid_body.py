@@ -4,9 +4,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from fxtrbf import rigid_body
-from fxtrbf.model import RobotModel
-from fxtrbf.perturb import scale_link_mass
+from fxtrbf.robot import rigid_body
+from fxtrbf.robot.model import RobotModel
+from fxtrbf.robot.perturb import scale_link_mass
 
 from .conftest import random_states
 

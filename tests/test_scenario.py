@@ -6,7 +6,7 @@ import pytest
 
 from fxtrbf.app.scenario import load_scenario, packaged_scenarios, scenario_path
 from fxtrbf.errors import InvalidScenario
-from fxtrbf.perturb import TimeVaryingMass
+from fxtrbf.robot.perturb import TimeVaryingMass
 
 
 def test_packaged_scenarios_load_and_run():

@@ -7,9 +7,9 @@ import pytest
 
 from fxtrbf import FixedTimeSMCRBF, MeasurementNoise, simulate
 from fxtrbf.errors import InvalidParameter, InvalidState
-from fxtrbf.reference import QuinticMove
-from fxtrbf.sensing import SensorModel
-from fxtrbf.velocity import FiniteDifference, LevantDifferentiator, LowPassDifference
+from fxtrbf.sim.reference import QuinticMove
+from fxtrbf.sim.sensing import SensorModel
+from fxtrbf.sim.velocity import FiniteDifference, LevantDifferentiator, LowPassDifference
 
 DT = 1e-3
 

@@ -7,16 +7,16 @@ import pytest
 
 from fxtrbf import MeasurementNoise, SinusoidalDisturbance, metrics, simulate
 from fxtrbf.app.scenario import load_scenario
-from fxtrbf.controllers import (
+from fxtrbf.control import (
     FixedTimeGains,
     FixedTimeSMC,
     FixedTimeSMCRBF,
     SlidingModeControl,
 )
 from fxtrbf.errors import InvalidParameter, OutputExists, ResultFileError, SimulationDiverged
-from fxtrbf.perturb import LinearRamp, TimeVaryingMass
-from fxtrbf.reference import QuinticMove, TwoLinkCircle
-from fxtrbf.result import Result
+from fxtrbf.robot.perturb import LinearRamp, TimeVaryingMass
+from fxtrbf.sim.reference import QuinticMove, TwoLinkCircle
+from fxtrbf.sim.result import Result
 
 SHORT_CIRCLE = TwoLinkCircle(hold=0.5, duration=3.0)
 

@@ -4,9 +4,9 @@
 import numpy as np
 import pytest
 
+from fxtrbf.control.sliding.surface import FixedTimeSurface, switching_constants
+from fxtrbf.control.sliding.surface import f_and_h as f_and_h_scalar
 from fxtrbf.errors import InvalidParameter
-from fxtrbf.surface import FixedTimeSurface, switching_constants
-from fxtrbf.surface import f_and_h as f_and_h_scalar
 
 
 def f_and_h(e, mu, ka, kb):

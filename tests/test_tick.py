@@ -3,15 +3,15 @@
 import numpy as np
 import pytest
 
-from fxtrbf.controllers import (
+from fxtrbf.control import (
     ComputedTorque,
     FixedTimeGains,
     FixedTimeSMC,
     FixedTimeSMCRBF,
     SlidingModeControl,
 )
+from fxtrbf.control.sliding.rbf import RBFParameters
 from fxtrbf.errors import InvalidState
-from fxtrbf.rbf import RBFParameters
 
 Q = np.array([0.3, 0.6])
 ZERO = np.zeros(2)

@@ -18,14 +18,14 @@ from fxtrbf.app.campaign import load_campaign, run_campaign  # noqa: E402
 from fxtrbf.app.output import check_complete  # noqa: E402
 from fxtrbf.app.scenario import ControllerSpec, load_controllers, load_scenario  # noqa: E402
 from fxtrbf.app.tune import PART_RANGES, SearchSpace, load_study, run_tuning  # noqa: E402
-from fxtrbf.errors import InvalidParameter, InvalidScenario  # noqa: E402
-from fxtrbf.sliding import (  # noqa: E402
+from fxtrbf.control.sliding import (  # noqa: E402
     COMPENSATORS,
     REACHING_LAWS,
     SURFACES,
     Composition,
     compensators,
 )
+from fxtrbf.errors import InvalidParameter, InvalidScenario  # noqa: E402
 
 #: A non-default composition beside the scenario's FxTSMC: integral + super-twisting + nominal.
 COMPOSED = """
@@ -83,7 +83,7 @@ def write_study(folder: Path, trials=3, extra="", controller="twisting") -> Path
 
 
 # ------------------------------------------------------------------ a study end to end
-@pytest.mark.filterwarnings("ignore::fxtrbf.controllers.TorqueSaturationWarning")
+@pytest.mark.filterwarnings("ignore::fxtrbf.control.TorqueSaturationWarning")
 def test_a_composition_study_writes_files_that_load_and_run(tmp_path, capsys):
     path = write_study(tmp_path)
     out = tmp_path / "out"
@@ -127,7 +127,7 @@ def test_a_composition_study_writes_files_that_load_and_run(tmp_path, capsys):
     assert (tmp_path / "runs" / "paper_arm_twisting_tuned.npz").is_file()
 
 
-@pytest.mark.filterwarnings("ignore::fxtrbf.controllers.TorqueSaturationWarning")
+@pytest.mark.filterwarnings("ignore::fxtrbf.control.TorqueSaturationWarning")
 def test_a_campaign_file_names_a_sliding_mode_controller(tmp_path):
     write_study(tmp_path)
     campaign = load_campaign(tmp_path / "campaign.toml", duration=0.3)
@@ -261,7 +261,7 @@ def _section_blocks():
     return re.findall(r"```toml\n(.*?)```", section, re.S)
 
 
-@pytest.mark.filterwarnings("ignore::fxtrbf.controllers.TorqueSaturationWarning")
+@pytest.mark.filterwarnings("ignore::fxtrbf.control.TorqueSaturationWarning")
 def test_the_tuning_page_composition_example_loads_and_its_output_runs(tmp_path):
     scenario_table, study_file, output = _section_blocks()
     text = (resources.files("fxtrbf") / "app" / "scenarios" / "section5.toml").read_text()

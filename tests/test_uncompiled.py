@@ -20,7 +20,7 @@ def _run(*args: str) -> subprocess.CompletedProcess:
 
 
 def test_the_switch_turns_the_compiler_off():
-    probe = _run("-c", "import fxtrbf.jit as j, fxtrbf.surface as s, sys; "
+    probe = _run("-c", "import fxtrbf.jit as j, fxtrbf.control.sliding.surface as s, sys; "
                        "print(j.ENABLED, type(s.surface_joint).__name__, 'numba' in sys.modules)")
     assert probe.returncode == 0, probe.stderr
     assert probe.stdout.split() == ["False", "function", "False"]
@@ -42,7 +42,7 @@ def test_uncompiled_rigid_body_algorithms_equal_pinocchio():
 
 def test_without_the_compiler_simulate_runs_the_python_loop_and_says_so():
     probe = _run("-c", "import fxtrbf as f; r = f.RobotModel.load('paper_arm'); "
-                       "from fxtrbf.reference import default_sinusoid; "
+                       "from fxtrbf.sim.reference import default_sinusoid; "
                        "m = f.simulate(r, f.FixedTimeSMC(r), default_sinusoid(r), duration=0.05)"
                        ".metadata; print(m['loop'], '|', m['loop_fallback'])")
     assert probe.returncode == 0, probe.stderr

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import pytest
 
-from fxtrbf import playback, viewer_server
+from fxtrbf.analysis import playback, viewer_server
 from fxtrbf.app.cli import main
 from fxtrbf.errors import InvalidParameter, ViewerError
 from tests.test_playback import paper_run  # noqa: F401  (the fixture: a 2.5 s run of the paper's arm)
@@ -150,7 +150,7 @@ def test_killing_fxtrbf_play_leaves_no_server(paper_run, tmp_path, signum):  # n
         assert "meshcat viewer: http://127.0.0.1:" in line, process.stderr.read()[-2000:]
         port = port_of(line.split()[2])
         servers = [pid for pid in children(process.pid)
-                   if b"fxtrbf.viewer_server" in Path(f"/proc/{pid}/cmdline").read_bytes()]
+                   if b"fxtrbf.analysis.viewer_server" in Path(f"/proc/{pid}/cmdline").read_bytes()]
         assert len(servers) == 1 and accepts("127.0.0.1", port)
         os.kill(process.pid, signum)
         status = process.wait(timeout=30)

@@ -62,12 +62,24 @@ class ViewerError(FxtrbfError, RuntimeError):
     """The live viewer's server cannot start (the address cannot be listened on, a timeout)."""
 
 
+class RobotUnreachable(FxtrbfError, ConnectionError):
+    """A robot that cannot be connected to (nothing listens at the address, a refused login)."""
+
+
+class RobotConnectionLost(FxtrbfError, ConnectionError):
+    """A robot whose connection broke during a motion; the drive loop records it and stops."""
+
+
+class MissingExtra(FxtrbfError, ImportError):
+    """An optional dependency that is not installed; the message gives the ``pip install``."""
+
+
 class SimulationDiverged(FxtrbfError, RuntimeError):
     """A closed-loop run whose state became non-finite or whose error passed its bound.
 
     Attributes:
         result: The record up to (and including) the last finite sample, a
-            :class:`fxtrbf.result.Result`.
+            :class:`fxtrbf.sim.result.Result`.
     """
 
     def __init__(self, message: str, result: Any) -> None:

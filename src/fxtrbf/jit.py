@@ -6,7 +6,7 @@ floats and arrays decorated with :func:`jit`. By default :func:`jit` compiles it
 environment pays the compile time). Set the environment variable ``FXTRBF_DISABLE_JIT=1`` before
 the first import of a controller to run the very same functions as plain Python instead: slow,
 but every line can be stepped through in a debugger and every intermediate printed. The tests
-run both and check they agree.
+run both and check they agree. :func:`fxtrbf.sim.kernels.warm_up` compiles every kernel at once.
 
 Compiled functions call each other freely (the tick of a controller composes the surface, the
 reaching law and the network); with the switch off they are ordinary Python calls.
@@ -53,28 +53,3 @@ def jit(function: F | None = None, *, inline: bool = False, reassociate: bool = 
     if reassociate:
         options["fastmath"] = set(REASSOCIATE)
     return njit(**options)(function)  # type: ignore[return-value]
-
-
-def warm_up() -> None:
-    """Compile (or load from the cache) every kernel of fxtrbf on tiny inputs.
-
-    Worth calling once before forking worker processes, so that each worker does not compile
-    on its own. Without the compiler (``FXTRBF_DISABLE_JIT=1``) it only checks that the
-    kernels run.
-    """
-    from . import integrator, rigid_body, sensing, velocity
-    from .controllers import composed, ctc, fxtsmc, saturation, smc
-
-    fxtsmc.warm_up()
-    composed.warm_up()
-    smc.warm_up()
-    ctc.warm_up()
-    saturation.warm_up()
-    integrator.warm_up()
-    velocity.warm_up()
-    sensing.warm_up()
-    rigid_body.warm_up()
-    if ENABLED:
-        from .closed_loop import warm_up as closed_loop_warm_up
-
-        closed_loop_warm_up()

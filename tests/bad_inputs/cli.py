@@ -41,7 +41,7 @@ def _files(folder: Path) -> None:
 def _mesh_run(folder: Path) -> None:
     """``mesh_run.npz``: a run of a URDF arm whose joint spheres are meshes that do not exist."""
     from fxtrbf import RobotModel, simulate
-    from fxtrbf.controllers import ComputedTorque
+    from fxtrbf.control import ComputedTorque
 
     from .common import hold
 

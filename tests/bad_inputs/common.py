@@ -31,7 +31,7 @@ def arm():
 
 def paper_urdf() -> str:
     """The URDF document of the paper's arm."""
-    from fxtrbf.paper_arm import paper_arm_urdf
+    from fxtrbf.robot.paper_arm import paper_arm_urdf
 
     return paper_arm_urdf()
 
@@ -56,7 +56,7 @@ def write(folder: Path, name: str, text: str | bytes) -> Path:
 
 def hold(n: int = 2):
     """A reference that holds a pose of the paper's arm (or n zeros): cheap and within limits."""
-    from fxtrbf.reference import QuinticMove
+    from fxtrbf.sim.reference import QuinticMove
 
     pose = [0.3, 0.6] if n == 2 else [0.0] * n
     return QuinticMove(pose, pose, 0.0, 1.0)

@@ -1,4 +1,4 @@
-"""Compositions: ``SlidingMode``, ``Composition``, every part of ``fxtrbf.sliding``, and the
+"""Compositions: ``SlidingMode``, ``Composition``, every part of ``fxtrbf.control.sliding``, and the
 ``type = "sliding_mode"`` tables of scenario files.
 
 Classes of bad input: an unknown part name or a part of the wrong type; each part's gains out of
@@ -35,7 +35,7 @@ def _exponent(low: float, high: float) -> tuple:
 
 
 def _parts():
-    from fxtrbf.sliding import compensators, reaching_laws, surfaces
+    from fxtrbf.control.sliding import compensators, reaching_laws, surfaces
 
     return {
         surfaces.Linear: {"lam": BAD_GAINS},
@@ -71,8 +71,8 @@ def _parts():
 
 def _part_call(cls, field: str | None = None, value=None):
     def call(folder):
-        from fxtrbf.controllers import SlidingMode
-        from fxtrbf.sliding import reaching_laws, surfaces
+        from fxtrbf.control import SlidingMode
+        from fxtrbf.control.sliding import reaching_laws, surfaces
 
         part = cls(**({} if field is None else {field: value}))
         if issubclass(cls, surfaces.Surface):
@@ -99,7 +99,7 @@ def _part_cases() -> list[Case]:
 
 def _controller(*args, **options):
     def call(folder):
-        from fxtrbf.controllers import SlidingMode
+        from fxtrbf.control import SlidingMode
 
         return SlidingMode(arm(), *args, **options)
 
@@ -107,10 +107,10 @@ def _controller(*args, **options):
 
 
 def _parts_of(surface=None, reaching=None, compensator=None, **options):
-    """A call building parts inside the worker (the corpus imports fxtrbf.sliding lazily)."""
+    """A call building parts inside the worker (the corpus imports fxtrbf.control.sliding lazily)."""
     def call(folder):
-        from fxtrbf.controllers import SlidingMode
-        from fxtrbf.sliding import compensators, reaching_laws, surfaces
+        from fxtrbf.control import SlidingMode
+        from fxtrbf.control.sliding import compensators, reaching_laws, surfaces
 
         made = [f(surfaces, reaching_laws, compensators) if callable(f) else f
                 for f in (surface, reaching, compensator)]
@@ -123,7 +123,7 @@ def _parts_of(surface=None, reaching=None, compensator=None, **options):
 
 def _state_case():
     def call(folder):
-        from fxtrbf.controllers import SlidingMode
+        from fxtrbf.control import SlidingMode
 
         source = SlidingMode(arm(), "integral", "exponential")
         source.step(0.0, *[np.zeros(2)] * 5)

@@ -1,4 +1,4 @@
-"""Controllers: every constructor of ``fxtrbf.controllers``, the gain dataclasses, ``RBFParameters``,
+"""Controllers: every constructor of ``fxtrbf.control``, the gain dataclasses, ``RBFParameters``,
 ``build_controller``, and the per-tick calls ``update`` / ``preview`` / ``step``.
 
 Gains are tried field by field with values of every bad kind; ``update`` with each vector
@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from fxtrbf.controllers import (
+from fxtrbf.control import (
     ComputedTorque,
     CTCGains,
     FixedTimeGains,
@@ -23,8 +23,8 @@ from fxtrbf.controllers import (
     SMCGains,
     build_controller,
 )
+from fxtrbf.control.sliding.rbf import RBFParameters
 from fxtrbf.errors import InvalidParameter, InvalidState
-from fxtrbf.rbf import RBFParameters
 
 from .case import Case, bad, valid
 from .common import arm, write

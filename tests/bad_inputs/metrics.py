@@ -1,4 +1,4 @@
-"""Metrics (``fxtrbf.metrics``) of a saved run: windows, tolerances, bands, cutoffs, results."""
+"""Metrics (``fxtrbf.analysis.metrics``) of a saved run: windows, tolerances, bands, cutoffs, results."""
 
 from __future__ import annotations
 

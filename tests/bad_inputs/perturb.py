@@ -1,4 +1,4 @@
-"""Perturbations (``fxtrbf.perturb``): scaled links, payloads, friction, mass ramps."""
+"""Perturbations (``fxtrbf.robot.perturb``): scaled links, payloads, friction, mass ramps."""
 
 from __future__ import annotations
 
@@ -6,8 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
-from fxtrbf import perturb
 from fxtrbf.errors import InvalidParameter, LinkNotFound
+from fxtrbf.robot import perturb
 
 from .case import Case, bad, valid
 from .common import arm, hold
@@ -158,7 +158,7 @@ def _ramp_cases() -> list[Case]:
 
 def _simulate(plant):
     from fxtrbf import simulate
-    from fxtrbf.controllers import ComputedTorque
+    from fxtrbf.control import ComputedTorque
 
     return simulate(plant, ComputedTorque(arm()), hold(), duration=0.05)
 

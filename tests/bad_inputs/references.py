@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from fxtrbf.errors import InvalidParameter, InvalidState
-from fxtrbf.reference import (
+from fxtrbf.sim.reference import (
     CartesianCircle,
     JointSinusoid,
     QuinticMove,

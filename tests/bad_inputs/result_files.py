@@ -25,7 +25,7 @@ ENTRY = "result_files"
 @functools.lru_cache(maxsize=1)
 def _result():
     from fxtrbf import simulate
-    from fxtrbf.controllers import ComputedTorque
+    from fxtrbf.control import ComputedTorque
 
     return simulate(arm(), ComputedTorque(arm()), hold(), duration=SHORT)
 
@@ -36,7 +36,7 @@ def _saved(folder: Path) -> Path:
 
 
 def _load(path: Path):
-    from fxtrbf.result import Result
+    from fxtrbf.sim.result import Result
 
     return Result.load(path)
 
@@ -223,7 +223,7 @@ def _safe_save(folder: Path) -> None:
 
 def _diverged():
     from fxtrbf import simulate
-    from fxtrbf.controllers import ComputedTorque
+    from fxtrbf.control import ComputedTorque
     from fxtrbf.errors import SimulationDiverged
 
     try:

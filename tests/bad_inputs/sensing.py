@@ -7,8 +7,8 @@ from pathlib import Path
 import numpy as np
 
 from fxtrbf.errors import InvalidParameter, InvalidState
-from fxtrbf.sensing import MeasurementNoise, SensorModel
-from fxtrbf.velocity import FiniteDifference, LevantDifferentiator, LowPassDifference
+from fxtrbf.sim.sensing import MeasurementNoise, SensorModel
+from fxtrbf.sim.velocity import FiniteDifference, LevantDifferentiator, LowPassDifference
 
 from .case import Case, bad, valid
 

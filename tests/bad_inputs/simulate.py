@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from fxtrbf.errors import InvalidParameter, InvalidState, LinkNotFound, SimulationDiverged
-from fxtrbf.reference import JointSinusoid, QuinticMove, Reference
+from fxtrbf.sim.reference import JointSinusoid, QuinticMove, Reference
 
 from .case import Case, bad, valid
 from .common import SHORT, arm, hold, robot
@@ -26,7 +26,7 @@ def _run(**options):
 
     def call(folder: Path):
         from fxtrbf import simulate
-        from fxtrbf.controllers import ComputedTorque
+        from fxtrbf.control import ComputedTorque
 
         args = {"plant": arm(), "controller": ComputedTorque(arm()), "reference": hold(),
                 "duration": SHORT}
@@ -53,8 +53,8 @@ def _disturbance(value):
 
 
 def _cases() -> list[Case]:
-    from fxtrbf.controllers import ComputedTorque, FixedTimeSMC
-    from fxtrbf.sensing import MeasurementNoise, SensorModel
+    from fxtrbf.control import ComputedTorque, FixedTimeSMC
+    from fxtrbf.sim.sensing import MeasurementNoise, SensorModel
 
     cases = [
         bad(ENTRY, "plant_a_name", _run(plant="paper_arm"), InvalidParameter, "plant"),
@@ -174,7 +174,7 @@ def _cases() -> list[Case]:
 
 
 def _ramp():
-    from fxtrbf.perturb import LinearRamp, TimeVaryingMass
+    from fxtrbf.robot.perturb import LinearRamp, TimeVaryingMass
 
     return TimeVaryingMass(arm(), "link2", LinearRamp(1.0, 1.1, 0.0, 0.04))
 

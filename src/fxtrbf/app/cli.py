@@ -14,14 +14,15 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..errors import FxtrbfError, InvalidParameter, OutputExists
+from ..version import __version__
 
 if TYPE_CHECKING:
-    from ..result import Result
+    from ..sim.result import Result
     from .output import OutputFolder
 
 
 def _load_robot(args: argparse.Namespace):
-    from ..model import RobotModel
+    from ..robot.model import RobotModel
 
     spec = args.robot
     if spec.endswith(".urdf") or Path(spec).is_file():
@@ -144,8 +145,8 @@ def _factor_map(items: Sequence[str] | None, option: str) -> dict[str, float]:
 
 
 def _track(args: argparse.Namespace) -> int:
-    from .. import perturb
-    from ..reference import CartesianCircle, QuinticMove, Reference, default_sinusoid, joint_centre
+    from ..robot import perturb
+    from ..sim.reference import CartesianCircle, QuinticMove, Reference, default_sinusoid, joint_centre
     from . import track
     from .output import OutputFolder
 
@@ -182,7 +183,7 @@ def _track(args: argparse.Namespace) -> int:
                                     duration=max(args.duration - 2.0, 1.0))
     print(f"{robot.name}: {robot.n} joints, reference {args.reference}, plant: "
           f"{', '.join(notes) or 'exact model'}, dt = {args.dt * 1e3:g} ms, {args.duration:g} s")
-    from ..sensing import SensorModel
+    from ..sim.sensing import SensorModel
 
     sensing = SensorModel(position_noise=args.position_noise, velocity_noise=args.velocity_noise,
                           counts_per_revolution=args.counts, velocity=args.velocity,
@@ -209,9 +210,9 @@ def _track(args: argparse.Namespace) -> int:
 
 
 def _plot(args: argparse.Namespace) -> int:
-    from .. import plots
+    from ..analysis import plots
     from ..files import atomic_path
-    from ..result import Result
+    from ..sim.result import Result
     from .output import claim
 
     result = Result.load(args.result)
@@ -231,8 +232,8 @@ def raise_exists(path: Path) -> None:
 
 
 def _play(args: argparse.Namespace) -> int:
-    from .. import playback, viewer_server
-    from ..result import Result
+    from ..analysis import playback, viewer_server
+    from ..sim.result import Result
     from .output import claim
 
     # every check before loading and drawing anything
@@ -281,12 +282,13 @@ def _scenarios(args: argparse.Namespace) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``fxtrbf``."""
-    from ..controllers.registry import CONTROLLERS, MODES
+    from ..control.registry import CONTROLLERS, MODES
 
     parser = argparse.ArgumentParser(
         prog="fxtrbf",
         description="Fixed-time sliding mode control with an adaptive RBF network, for any arm.",
     )
+    parser.add_argument("--version", action="version", version=f"fxtrbf {__version__}")
     commands = parser.add_subparsers(dest="command", required=True)
 
     info = commands.add_parser("info", help="describe a robot (name or URDF file)")

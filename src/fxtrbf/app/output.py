@@ -30,7 +30,7 @@ from pathlib import Path, PurePosixPath
 
 from ..errors import IncompleteOutput, OutputExists, OutputNotWritable
 from ..files import PARTIAL, atomic_path, is_partial
-from ..result import result_paths
+from ..sim.result import result_paths
 
 #: The file written last: what makes a folder complete.
 MANIFEST = "manifest.json"
@@ -151,7 +151,7 @@ class OutputFolder:
         return self.path(name)
 
     def save_result(self, result, stem: str) -> Path:
-        """Save a :class:`~fxtrbf.result.Result` as ``stem.npz`` + ``stem.json``; returns the ``.npz``."""
+        """Save a :class:`~fxtrbf.sim.result.Result` as ``stem.npz`` + ``stem.json``; returns the ``.npz``."""
         with self.atomic(f"{stem}.json") as meta, self.atomic(f"{stem}.npz") as npz:
             # Result.save names its pair after a stem and drops anything after a dot in it
             # (result_paths): stage it under a name without one, then move each file on.
@@ -177,7 +177,7 @@ class OutputFolder:
             target = self.root / name
             if target.is_file():
                 files.append({"name": name, "size": target.stat().st_size, "sha256": _sha256(target)})
-        from .. import __version__
+        from ..version import __version__
 
         document = {
             "format": "fxtrbf-output", "command": self.command, "fxtrbf": __version__,

@@ -29,9 +29,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import metrics
+from ..analysis import metrics
 from ..errors import InvalidParameter, SimulationDiverged
-from ..result import Result
+from ..sim.result import Result
 from . import paper_tables
 from .output import OutputFolder
 from .scenario import PlantSpec, Scenario, load_scenario
@@ -221,7 +221,7 @@ def _run_all(path: str, requests: list[RunRequest], duration: float | None, jobs
     ``first_done`` gets the first ``first`` outcomes as soon as they are in (the parent process
     draws with them while the workers go on).
     """
-    from ..jit import warm_up
+    from ..sim.kernels import warm_up
 
     warm_up()  # compile or load the kernels once, before the workers fork
     work = [(path, request, duration) for request in requests]
@@ -274,7 +274,7 @@ def _write_results(folder: OutputFolder, section51: dict[str, RunOutcome]) -> li
 
 def _save_figure(folder: OutputFolder, figure, name: str) -> Path:
     """Write ``figure`` as ``figures/NAME.png`` (atomically) and close it."""
-    from .. import plots
+    from ..analysis import plots
 
     with folder.atomic(f"figures/{name}.png") as temporary:
         plots.save(figure, temporary)
@@ -283,7 +283,7 @@ def _save_figure(folder: OutputFolder, figure, name: str) -> Path:
 
 def _write_section51_figures(folder: OutputFolder, sc: Scenario, section51) -> list[Path]:
     """Figs. 4-13 from the Section 5.1 runs."""
-    from .. import plots
+    from ..analysis import plots
 
     labels = _labels(sc)
     files = []
@@ -330,7 +330,7 @@ def _write_table_figures(folder: OutputFolder, sc: Scenario, tables) -> list[Pat
     The paper's factors 0.9 and 1.1 give Figs. 14-15 and 16-17; other factors get figures named
     after the factor.
     """
-    from .. import plots
+    from ..analysis import plots
 
     if sc.tables is None or not sc.tables.rows:
         return []
@@ -480,7 +480,7 @@ def _write_replay(folder: OutputFolder, sc: Scenario, section51) -> list[Path]:
     if not rbf:
         return []
     try:
-        from ..playback import replay_html
+        from ..analysis.playback import replay_html
     except ImportError:  # pragma: no cover - meshcat is a dependency
         return []
     return [folder.write_text("replay.html", replay_html(section51[rbf[0]].result))]

@@ -1,7 +1,7 @@
 """The engineer's path: compare controllers on any arm under an uncertain plant.
 
 The defaults come from the robot itself (joint ranges, speed limits, link masses:
-:func:`fxtrbf.reference.default_sinusoid`, :func:`fxtrbf.perturb.payload_plant`), so that a
+:func:`fxtrbf.sim.reference.default_sinusoid`, :func:`fxtrbf.robot.perturb.payload_plant`), so that a
 user can compare controllers on their own arm in a few lines::
 
     robot = RobotModel.load("ur5")
@@ -21,14 +21,14 @@ from typing import Any
 
 import numpy as np
 
-from .. import metrics
-from ..controllers import CONTROLLERS, build_controller
+from ..analysis import metrics
+from ..control import CONTROLLERS, build_controller
 from ..errors import InvalidParameter, SimulationDiverged
-from ..model import RobotModel
-from ..reference import Reference
-from ..result import Result
-from ..sensing import SensorModel
-from ..simulator import simulate
+from ..robot.model import RobotModel
+from ..sim.reference import Reference
+from ..sim.result import Result
+from ..sim.sensing import SensorModel
+from ..sim.simulator import simulate
 from .scenario import ControllerSpec
 
 
@@ -75,9 +75,9 @@ def metrics_files(results: dict[str, Result],
                   window: tuple[float, float] | None = None) -> tuple[str, str]:
     """The metric suite of ``results`` as ``(metrics.csv, metrics.json)`` texts.
 
-    The CSV is :func:`fxtrbf.metrics.table` (one row per run, every metric reduced over the
+    The CSV is :func:`fxtrbf.analysis.metrics.table` (one row per run, every metric reduced over the
     joints; ``inf`` where a joint never settles or reaches); the JSON holds
-    :func:`fxtrbf.metrics.summary` per run (every metric per joint, null for ``inf``) with the
+    :func:`fxtrbf.analysis.metrics.summary` per run (every metric per joint, null for ``inf``) with the
     units, and the window each run was taken over: ``window`` [s], or the whole record for a run
     that stopped before it.
     """
@@ -117,7 +117,7 @@ def metrics_table(results: dict[str, Result], window: tuple[float, float] | None
     """A Markdown table of the metrics of each run, which ``fxtrbf run`` and ``fxtrbf track`` print.
 
     One row per run: RMSE over all joints and per joint, max error, RMS torque, the chattering
-    measures of :mod:`fxtrbf.metrics` (mean |delta tau| per tick, total variation per second,
+    measures of :mod:`fxtrbf.analysis.metrics` (mean |delta tau| per tick, total variation per second,
     fraction of the torque power above 20 Hz; means over the joints) and saturated time, over
     ``window`` [s] (the whole run if None).
     """

@@ -17,12 +17,12 @@ from typing import Any
 
 import numpy as np
 
-from ... import metrics
-from ...controllers.base import TorqueSaturationWarning
+from ...analysis import metrics
+from ...control.base import TorqueSaturationWarning
 from ...errors import FxtrbfError, InvalidParameter, SimulationDiverged
-from ...model import RobotModel
-from ...reference import Reference
-from ...result import Result
+from ...robot.model import RobotModel
+from ...sim.reference import Reference
+from ...sim.result import Result
 from .spec import CampaignSpec
 
 

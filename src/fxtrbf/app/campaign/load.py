@@ -15,8 +15,8 @@ import numpy as np
 import pinocchio as pin
 
 from ...errors import FxtrbfError, InvalidScenario
-from ...model import RobotModel
-from ...sensing import SensorModel
+from ...robot.model import RobotModel
+from ...sim.sensing import SensorModel
 from ..scenario import load_scenario, scenario_path
 from ..scenario.load import file_name_part
 from ..scenario.reader import TableReader, find_file, packaged_files, read_toml

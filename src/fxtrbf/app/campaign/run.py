@@ -21,8 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ... import __version__
 from ...errors import CampaignDatabaseError, FxtrbfError, InvalidParameter, InvalidScenario
+from ...version import __version__
 from ..output import OutputFolder
 from .evaluate import Chunk, nominal_and_reference
 from .execute import Progress, cluster_executor, run_chunks

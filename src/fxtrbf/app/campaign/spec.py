@@ -17,9 +17,9 @@ from typing import Any
 
 import numpy as np
 
-from ...disturbances import SinusoidalDisturbance
 from ...errors import InvalidParameter
-from ...sensing import SensorModel
+from ...sim.disturbances import SinusoidalDisturbance
+from ...sim.sensing import SensorModel
 from ..scenario import PayloadSpec, PlantSpec, Scenario
 from .distributions import Distribution
 from .store import SCHEMA

@@ -14,16 +14,16 @@ import re
 from pathlib import Path
 from typing import Any, cast
 
-from ...controllers import CONTROLLERS
-from ...controllers.base import SCALINGS, Scaling
-from ...controllers.fxtsmc_rbf import Mode
-from ...controllers.registry import MODES
-from ...disturbances import Disturbance, SinusoidalDisturbance, StepDisturbance
+from ...control import CONTROLLERS
+from ...control.fxtsmc_rbf import Mode
+from ...control.gains import SCALINGS, Scaling
+from ...control.registry import MODES
+from ...control.sliding import COMPENSATORS, REACHING_LAWS, SURFACES, Composition
+from ...control.sliding.compensators import RBF
+from ...control.sliding.rbf import RBFParameters
 from ...errors import FxtrbfError, InvalidScenario
-from ...rbf import RBFParameters
-from ...sensing import MeasurementNoise, SensorModel
-from ...sliding import COMPENSATORS, REACHING_LAWS, SURFACES, Composition
-from ...sliding.compensators import RBF
+from ...sim.disturbances import Disturbance, SinusoidalDisturbance, StepDisturbance
+from ...sim.sensing import MeasurementNoise, SensorModel
 from .reader import REQUIRED, TableReader, find_file, packaged_files, read_toml
 from .spec import (
     REFERENCE_SPECS,

@@ -14,12 +14,12 @@ from typing import Any
 
 import numpy as np
 
-from ...controllers import Controller, controller_kind
-from ...controllers.base import OperatingPoints
-from ...disturbances import Disturbance
+from ...control import Controller, controller_kind
+from ...control.base import OperatingPoints
+from ...control.sliding.rbf import RBFParameters
 from ...errors import FxtrbfError, InvalidParameter, InvalidScenario
-from ...model import RobotModel
-from ...perturb import (
+from ...robot.model import RobotModel
+from ...robot.perturb import (
     LinearRamp,
     TimeVaryingMass,
     add_friction,
@@ -29,11 +29,11 @@ from ...perturb import (
     scale_link_length,
     scale_link_mass,
 )
-from ...rbf import RBFParameters
-from ...reference import JointSinusoid, QuinticMove, Reference, TwoLinkCircle
-from ...result import Result
-from ...sensing import MeasurementNoise, SensorModel
-from ...simulator import Loop, check_disturbances, simulate
+from ...sim.disturbances import Disturbance
+from ...sim.reference import JointSinusoid, QuinticMove, Reference, TwoLinkCircle
+from ...sim.result import Result
+from ...sim.sensing import MeasurementNoise, SensorModel
+from ...sim.simulator import Loop, check_disturbances, simulate
 from ...validation import finite_real
 
 

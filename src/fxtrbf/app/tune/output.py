@@ -16,9 +16,9 @@ from typing import Any
 
 import numpy as np
 
+from ...control.sliding import Composition
+from ...control.sliding.compensators import RBF
 from ...errors import CampaignDatabaseError
-from ...sliding import Composition
-from ...sliding.compensators import RBF
 from ..campaign import CampaignResults, run_campaign
 from ..campaign.run import check_resumable
 from ..campaign.statistics import quantiles, win_rate

@@ -9,7 +9,7 @@ Two kinds of tuned quantities:
 - **Shapes** (exponents ``v1, v2, delta``, threshold ``mu``, ``boundary_layer`` [rad/s], RBF
   ``width`` and leakage ``sigma``) are searched as absolute values over their valid ranges.
 
-A ``sliding_mode`` controller (a :class:`~fxtrbf.sliding.Composition`) has the ranges of its
+A ``sliding_mode`` controller (a :class:`~fxtrbf.control.sliding.Composition`) has the ranges of its
 parts (:data:`PART_RANGES`, by part type), named ``PART.GAIN``: ``surface.lam``,
 ``reaching.k1``, ``compensator.adaptation_gain``; the same two kinds apply (the parts'
 magnitudes are factors, their exponents, guards and boundary layers absolute ranges inside the
@@ -29,10 +29,10 @@ from typing import Any
 
 import numpy as np
 
+from ...control.sliding import Composition
+from ...control.sliding.compensators import RBF
+from ...control.sliding.rbf import DEFAULT_ADAPTATION_GAIN, RBFParameters
 from ...errors import InvalidParameter
-from ...rbf import DEFAULT_ADAPTATION_GAIN, RBFParameters
-from ...sliding import Composition
-from ...sliding.compensators import RBF
 from ..scenario import ControllerSpec
 
 
@@ -98,7 +98,7 @@ def _factors(*names: str) -> tuple[tuple[str, float, float, bool, bool], ...]:
 
 #: Default ranges of a ``sliding_mode`` composition's parts: role -> part type -> (gain, low,
 #: high, log, factor). Every absolute range lies inside the part's own valid range (its
-#: docstring in :mod:`fxtrbf.sliding`); ``smoothing``, ``linear_fractional``, the RBF mode and
+#: docstring in :mod:`fxtrbf.control.sliding`); ``smoothing``, ``linear_fractional``, the RBF mode and
 #: layout (``nodes``, scales, centres) and the ``scaling`` are choices, not searched.
 PART_RANGES: dict[str, dict[str, tuple[tuple[str, float, float, bool, bool], ...]]] = {
     "surface": {
@@ -246,7 +246,7 @@ def _resolved_composition(base: ControllerSpec, automatic: float | None) -> Cont
     """``base`` with its composition made explicit and an automatic ``F_W`` resolved."""
     composition = base.gains if base.gains is not None else Composition()  # a spec made in Python
     if not isinstance(composition, Composition):
-        raise InvalidParameter(f"{base.name} (sliding_mode) needs a fxtrbf.sliding.Composition as "
+        raise InvalidParameter(f"{base.name} (sliding_mode) needs a fxtrbf.control.sliding.Composition as "
                                f"its gains, got {type(composition).__name__}")
     compensator = composition.compensator
     if isinstance(compensator, RBF) and compensator.params.adaptation_gain is None \
@@ -264,7 +264,7 @@ def _composition_ranges(base: ControllerSpec) -> tuple[dict[str, GainRange], dic
     for role in ROLES:
         part = getattr(base.gains, role)
         table = PART_RANGES[role]
-        if part.name not in table:  # a part added to fxtrbf.sliding without its ranges here
+        if part.name not in table:  # a part added to fxtrbf.control.sliding without its ranges here
             raise InvalidParameter(f"{base.name}: the {role} {part.name!r} has no default search "
                                    f"ranges; tunable {role} types: {', '.join(table)}")
         for key, low, high, log, factor in table[part.name]:

@@ -15,8 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ...control.sliding.compensators import RBF
 from ...errors import FxtrbfError, InvalidScenario
-from ...sliding.compensators import RBF
 from ..campaign import CampaignSpec, load_campaign
 from ..scenario.load import file_name_part
 from ..scenario.reader import TableReader, find_file, packaged_files, read_toml

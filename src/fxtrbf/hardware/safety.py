@@ -1,0 +1,275 @@
+"""The safety layer between a controller and a robot: limits, guards, a watchdog, a controlled stop.
+
+Every torque the drive loop sends passes :meth:`SafetyLayer.command`:
+
+1. **Clipping** at the effort limits (:attr:`RobotLimits.effort`).
+2. **Torque-rate limiting**: the command changes by at most ``torque_rate * dt`` per tick and
+   joint (a Franka refuses steps above 1000 N m/s; fxtrbf never sends one).
+
+and every tick passes the **guards** before the controller runs:
+
+* **position**: a joint within ``position_margin`` of a limit, moving towards it;
+* **velocity**: a joint faster than ``velocity_fraction`` of its speed limit;
+* **watchdog**: a gap in the robot's clock longer than ``watchdog_ticks`` periods (missed
+  ticks), or a tick whose own computation took longer than ``late_tick`` (late ticks; stop
+  after ``max_late_ticks`` in a row);
+* **faults**: a non-finite state or torque, an exception anywhere in the tick, a stop asked
+  from outside (Ctrl-C).
+
+A guard that trips starts the **controlled stop**: decelerate with the nominal model,
+``tau = M(q) (-k_stop v) + C(q, v) v + G(q)``, until every joint is slower than
+``stop_speed``; then hold the position where it came to rest with a PD law through ``M(q)``
+for ``hold_time``; then finish (the robot takes over with its own brakes or hold). The stop's
+torques are clipped and rate-limited like any other. Each trip is a :class:`SafetyEvent`
+(tick, time, kind, reason, joint) in the result's metadata.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+
+from ..errors import InvalidParameter
+from ..robot.model import RobotModel
+from ..validation import finite_real
+from .interface import RobotLimits
+
+#: The kinds of :class:`SafetyEvent`.
+EVENT_KINDS = ("position_limit", "velocity_limit", "missed_ticks", "late_ticks", "non_finite",
+               "exception", "stop_requested", "connection_lost", "finished")
+
+
+@dataclass(frozen=True)
+class SafetySettings:
+    """How the safety layer guards a robot. The defaults are on; every distance is SI.
+
+    Attributes:
+        position_margin: Stop when a joint comes this close to a position limit while moving
+            towards it [rad].
+        velocity_fraction: Stop when a joint exceeds this fraction of its speed limit, in (0, 1].
+        watchdog_ticks: Stop when the robot's clock jumps by more than this many periods
+            between two ticks (missed ticks), >= 1.5.
+        late_tick: A tick whose computation takes longer than this is late [s] (default: the
+            period, set by the drive loop when None).
+        max_late_ticks: Stop after this many late ticks in a row, >= 1.
+        stop_gain: Deceleration gain ``k_stop`` of the controlled stop [1/s], > 0.
+        stop_speed: The stop holds once every joint is slower than this [rad/s], > 0.
+        hold_gain: Stiffness of the hold [1/s^2], > 0 (damping ``2 sqrt(hold_gain)``).
+        hold_time: How long the stop holds before it hands back [s], >= 0.
+        max_stop_time: The deceleration phase ends after this long even if a joint still moves
+            [s] (the hold then starts where the arm is), > 0.
+    """
+
+    position_margin: float = 0.05
+    velocity_fraction: float = 0.95
+    watchdog_ticks: float = 10.0
+    late_tick: float | None = None
+    max_late_ticks: int = 50
+    stop_gain: float = 20.0
+    stop_speed: float = 0.02
+    hold_gain: float = 400.0
+    hold_time: float = 0.2
+    max_stop_time: float = 1.0
+
+    def __post_init__(self) -> None:
+        def check(name: str, ok: bool, rule: str) -> None:
+            value = getattr(self, name)
+            if not ok:
+                raise InvalidParameter(f"safety {name} must be {rule}, got {value!r}")
+
+        for name in ("position_margin", "hold_time"):
+            check(name, finite_real(getattr(self, name)) and getattr(self, name) >= 0,
+                  "a finite number >= 0")
+        for name in ("stop_gain", "stop_speed", "hold_gain", "max_stop_time"):
+            check(name, finite_real(getattr(self, name)) and getattr(self, name) > 0,
+                  "a finite number > 0")
+        check("velocity_fraction", finite_real(self.velocity_fraction)
+              and 0 < self.velocity_fraction <= 1, "in (0, 1]")
+        check("watchdog_ticks", finite_real(self.watchdog_ticks) and self.watchdog_ticks >= 1.5,
+              "a finite number >= 1.5 (periods)")
+        check("late_tick", self.late_tick is None or (finite_real(self.late_tick)
+                                                       and self.late_tick > 0),
+              "None or a finite number of seconds > 0")
+        check("max_late_ticks", isinstance(self.max_late_ticks, int)
+              and not isinstance(self.max_late_ticks, bool) and self.max_late_ticks >= 1,
+              "an integer >= 1")
+
+
+@dataclass(frozen=True)
+class SafetyEvent:
+    """One trip of the safety layer.
+
+    Attributes:
+        tick: The tick index at which it tripped (0 = the first tick).
+        time: The drive loop's time at that tick [s].
+        kind: One of :data:`EVENT_KINDS`.
+        reason: What happened, in words (the exception's message for ``exception``).
+        joint: The joint concerned, if one is.
+    """
+
+    tick: int
+    time: float
+    kind: str
+    reason: str
+    joint: str | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        """A JSON-ready dictionary."""
+        return asdict(self)
+
+
+class SafetyLayer:
+    """The guards, the limits and the controlled stop of one motion (one per :func:`drive`).
+
+    Args:
+        model: The nominal model (for the stop law and gravity).
+        limits: The robot's limits.
+        settings: The guard settings.
+        period: The control period [s].
+    """
+
+    #: Phases of the controlled stop.
+    RUNNING, DECELERATING, HOLDING, DONE = range(4)
+
+    def __init__(self, model: RobotModel, limits: RobotLimits, settings: SafetySettings,
+                 period: float) -> None:
+        self.model, self.limits, self.settings, self.period = model, limits, settings, period
+        self.late_tick = settings.late_tick if settings.late_tick is not None else period
+        self.events: list[SafetyEvent] = []
+        self.phase = self.RUNNING
+        self.stop_tick: int | None = None
+        self.rate_limited_ticks = 0
+        self.clipped_ticks = 0
+        self.late_in_a_row = 0
+        self.late_ticks = 0
+        self.missed_ticks = 0
+        self._phase_started = 0.0
+        self._hold_at: np.ndarray | None = None
+        self._last_command = np.zeros(model.n)
+        self._started = False
+        self._max_step = limits.torque_rate * period
+
+    # ------------------------------------------------------------------ guards
+    def trip(self, tick: int, time: float, kind: str, reason: str, joint: str | None = None) -> None:
+        """Record an event and start the controlled stop (if it is not running yet)."""
+        self.events.append(SafetyEvent(tick, float(time), kind, reason, joint))
+        if self.phase == self.RUNNING:
+            self.phase = self.DECELERATING
+            self.stop_tick = tick
+            self._phase_started = time
+
+    @property
+    def stopping(self) -> bool:
+        """Whether the controlled stop has started."""
+        return self.phase != self.RUNNING
+
+    def check_state(self, tick: int, time: float, q: np.ndarray, v: np.ndarray) -> None:
+        """The position and velocity guards (a non-finite state is a fault)."""
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
+            self.trip(tick, time, "non_finite", f"the measured state is not finite: q={q}, v={v}")
+            return
+        if self.stopping:
+            return
+        names, limits, margin = self.model.joint_names, self.limits, self.settings.position_margin
+        low = (q <= limits.lower + margin) & (v < 0)
+        high = (q >= limits.upper - margin) & (v > 0)
+        for j in np.flatnonzero(low | high):
+            side = "lower" if low[j] else "upper"
+            bound = limits.lower[j] if low[j] else limits.upper[j]
+            self.trip(tick, time, "position_limit",
+                      f"{names[j]} at {q[j]:.4f} rad moves towards its {side} limit {bound:.4f} rad "
+                      f"(margin {margin} rad)", names[j])
+            return
+        fast = np.abs(v) > self.settings.velocity_fraction * limits.velocity
+        for j in np.flatnonzero(fast):
+            self.trip(tick, time, "velocity_limit",
+                      f"{names[j]} at {v[j]:.3f} rad/s passes {self.settings.velocity_fraction:g} "
+                      f"of its speed limit {limits.velocity[j]:.3f} rad/s", names[j])
+            return
+
+    def check_clock(self, tick: int, time: float, gap: float) -> None:
+        """The watchdog on the robot's clock: ``gap`` [s] since the previous tick."""
+        if gap > 1.5 * self.period:
+            self.missed_ticks += int(round(gap / self.period)) - 1
+        if gap > self.settings.watchdog_ticks * self.period and not self.stopping:
+            self.trip(tick, time, "missed_ticks",
+                      f"the robot's clock jumped {gap * 1e3:.2f} ms between two ticks (more than "
+                      f"{self.settings.watchdog_ticks:g} periods of {self.period * 1e3:g} ms)")
+
+    def check_compute_time(self, tick: int, time: float, seconds: float) -> None:
+        """The watchdog on our own tick: ``seconds`` of computation for the previous tick."""
+        if seconds > self.late_tick:
+            self.late_ticks += 1
+            self.late_in_a_row += 1
+            if self.late_in_a_row >= self.settings.max_late_ticks and not self.stopping:
+                self.trip(tick, time, "late_ticks",
+                          f"{self.late_in_a_row} ticks in a row took longer than "
+                          f"{self.late_tick * 1e6:.0f} us to compute (the last {seconds * 1e6:.0f} us)")
+        else:
+            self.late_in_a_row = 0
+
+    # ------------------------------------------------------------------ the stop
+    def stop_torque(self, time: float, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, bool]:
+        """The controlled stop's torque at this tick and whether the stop is done.
+
+        Decelerate (``M (-k_stop v) + C v + G``) until slow or ``max_stop_time`` has passed,
+        then hold the rest position (``M (k_p (q_hold - q) - k_d v) + C v + G``) for
+        ``hold_time``, then done.
+        """
+        s, dyn = self.settings, self.model.unchecked
+        if self.phase == self.DECELERATING:
+            slow = bool(np.all(np.abs(v) < s.stop_speed))
+            if slow or time - self._phase_started >= s.max_stop_time:
+                self.phase, self._phase_started, self._hold_at = self.HOLDING, time, q.copy()
+        if self.phase == self.DECELERATING:
+            acceleration = -s.stop_gain * v
+        else:
+            if self._hold_at is None:
+                self._hold_at = q.copy()
+            acceleration = s.hold_gain * (self._hold_at - q) - 2 * math.sqrt(s.hold_gain) * v
+            if time - self._phase_started >= s.hold_time:
+                self.phase = self.DONE
+        return dyn.rigid_inverse_dynamics(q, v, acceleration), self.phase == self.DONE
+
+    # ------------------------------------------------------------------ the command
+    def command(self, torque: np.ndarray) -> tuple[np.ndarray, bool]:
+        """``torque`` clipped at the effort limits and rate-limited; whether either changed it.
+
+        The first command of a motion is limited against zero (the robot starts from no
+        command). A non-finite entry becomes the previous command (and is a fault the caller
+        records before).
+        """
+        torque = np.where(np.isfinite(torque), torque, self._last_command)
+        clipped = np.clip(torque, -self.limits.effort, self.limits.effort)
+        step = np.clip(clipped - self._last_command, -self._max_step, self._max_step)
+        sent = self._last_command + step
+        rate_limited = bool(np.any(sent != clipped))
+        was_clipped = bool(np.any(clipped != torque))
+        self.rate_limited_ticks += rate_limited
+        self.clipped_ticks += was_clipped
+        self._last_command = sent
+        return sent.copy(), rate_limited or was_clipped
+
+    @property
+    def last_command(self) -> np.ndarray:
+        """The last torque sent [N m] (zeros before the first)."""
+        return self._last_command.copy()
+
+    def summary(self) -> dict[str, Any]:
+        """What the result's metadata keeps of this layer."""
+        return {
+            "events": [event.to_dict() for event in self.events],
+            "stop_tick": self.stop_tick,
+            "stopped": self.stopping,
+            "rate_limited_ticks": self.rate_limited_ticks,
+            "clipped_ticks": self.clipped_ticks,
+            "late_ticks": self.late_ticks,
+            "missed_ticks": self.missed_ticks,
+            "settings": asdict(self.settings),
+        }
+
+
+__all__ = ["EVENT_KINDS", "SafetyEvent", "SafetyLayer", "SafetySettings"]

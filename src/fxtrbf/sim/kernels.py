@@ -1,0 +1,52 @@
+"""Every compiled kernel of fxtrbf, compiled (or loaded from numba's cache) at once.
+
+The kernels live beside their equations (:mod:`fxtrbf.control`, :mod:`fxtrbf.robot.rigid_body`,
+:mod:`fxtrbf.sim`); this module, at the top of the simulation layer, is the one place that knows
+them all. Call :func:`warm_up` once before forking worker processes, so that each worker does not
+compile on its own.
+"""
+
+from __future__ import annotations
+
+from ..control import (
+    ComputedTorque,
+    FixedTimeSMCRBF,
+    SlidingModeControl,
+    composed,
+    ctc,
+    fxtsmc,
+    saturation,
+    smc,
+)
+from ..jit import ENABLED
+from ..robot import rigid_body
+from ..robot.model import RobotModel
+from . import integrator, sensing, velocity
+from .reference import default_sinusoid
+from .simulator import simulate
+
+
+def warm_up() -> None:
+    """Compile (or load from the cache) every kernel of fxtrbf on tiny inputs.
+
+    Without the compiler (``FXTRBF_DISABLE_JIT=1``) it only checks that the kernels run.
+    """
+    fxtsmc.warm_up()
+    composed.warm_up()
+    smc.warm_up()
+    ctc.warm_up()
+    saturation.warm_up()
+    integrator.warm_up()
+    velocity.warm_up()
+    sensing.warm_up()
+    rigid_body.warm_up()
+    if ENABLED:
+        closed_loop_warm_up()
+
+
+def closed_loop_warm_up() -> None:
+    """Compile (or load) :func:`fxtrbf.sim.closed_loop.run_ticks`: a 10-tick run of each kernel code."""
+    robot = RobotModel.paper_arm()
+    for controller in (FixedTimeSMCRBF(robot), SlidingModeControl(robot), ComputedTorque(robot)):
+        simulate(robot, controller, default_sinusoid(robot), duration=0.01, loop="compiled",
+                 record_end_effector=False)
