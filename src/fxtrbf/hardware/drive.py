@@ -33,13 +33,13 @@ from typing import Any
 import numpy as np
 
 from ..control.base import Controller
-from ..errors import FxtrbfError, InvalidParameter, RobotConnectionLost
+from ..errors import InvalidParameter, InvalidState, RobotConnectionLost
 from ..sim.reference import QuinticMove, Reference
 from ..sim.result import Result
 from ..sim.simulator import Recorder, operating_points
 from ..validation import finite_real
 from .interface import Command, RobotInterface, RobotState
-from .safety import SafetyLayer, SafetySettings
+from .safety import SafetyLayer, SafetySettings, limit_command, state_guard
 
 #: Longest run :func:`drive` records [s] (a day at 1 kHz is 86.4 M ticks).
 MAX_DURATION = 3600.0
@@ -81,25 +81,35 @@ def approach_time(start: np.ndarray, goal: np.ndarray, speed: float = APPROACH_S
 
 
 class _Tick:
-    """The function the robot calls each period: never raises, always returns a command."""
+    """The function the robot calls each period: never raises, always returns a command.
 
-    def __init__(self, robot: RobotInterface, controller: Controller, reference: Reference,
+    The reference is tabulated before the motion on the period grid; a tick at robot time ``t``
+    uses the row nearest to ``t`` (the same row as ``simulate`` when the clock is regular).
+    """
+
+    def __init__(self, robot: RobotInterface, controller: Controller, table: tuple,
                  safety: SafetyLayer, recorder: Recorder, times: np.ndarray, ticks: int,
-                 stop_requested: Callable[[], bool]) -> None:
-        self.robot, self.controller, self.reference = robot, controller, reference
-        self.safety, self.recorder, self.times, self.ticks = safety, recorder, times, ticks
+                 lead: float, stop_requested: Callable[[], bool] | None) -> None:
+        self.robot, self.controller, self.safety = robot, controller, safety
+        self.recorder, self.times, self.ticks, self.lead = recorder, times, ticks, lead
+        self.rows = [list(column) for column in table]  # a list lookup beats slicing
         self.stop_requested = stop_requested
-        self.model = controller.model.unchecked
+        self.asked_to_stop = False
+        self.dynamics = controller.model.unchecked
+        self.adds_gravity = robot.adds_gravity
+        self.period = robot.period
         self.count = 0
         self.origin: float | None = None
         self.previous_time = 0.0
         self.compute = np.zeros(len(times))
         self.last_compute = 0.0
-        self.q_d = np.empty((len(times), controller.n))
-        self.qd_d = np.empty_like(self.q_d)
-        self.qdd_d = np.empty_like(self.q_d)
-        self.lead = -float(times[0])
-        self.fallback = np.zeros(controller.n)
+        n = controller.n
+        self.q_d, self.qd_d, self.qdd_d = (np.zeros((len(times), n)) for _ in range(3))
+        self.zero = np.zeros(n)
+
+    def request_stop(self) -> None:
+        """Start the controlled stop at the next tick."""
+        self.asked_to_stop = True
 
     def __call__(self, state: RobotState) -> Command:
         started = time.perf_counter()
@@ -117,77 +127,90 @@ class _Tick:
         safety = self.safety
         now = float(state.time)
         if self.origin is None:
-            self.origin, self.previous_time = now, now
+            self.origin = self.previous_time = now
         t = now - self.origin - self.lead
-        q = np.asarray(state.q, dtype=float)
-        v = np.asarray(state.v, dtype=float)
-        if k > 0:
+        q = np.array(state.q, dtype=float)
+        v = np.array(state.v, dtype=float)
+        if k:
             safety.check_clock(k, t, now - self.previous_time)
             safety.check_compute_time(k, t, self.last_compute)
         self.previous_time = now
         safety.check_state(k, t, q, v)
-        if self.stop_requested() and not safety.stopping:
-            safety.trip(k, t, "stop_requested", "a stop was asked for (Ctrl-C or stop())")
-        if k >= len(self.times):  # a stop that outlasts the record: keep stopping, unrecorded
-            torque, done = safety.stop_torque(t, q, v) if safety.stopping else (self.fallback, True)
-            return self._send(torque, q, done)
-        q_d, qd_d, qdd_d = self.reference.sample(t)
+        if not safety.stopping and (self.asked_to_stop or (self.stop_requested is not None
+                                                           and self.stop_requested())):
+            safety.trip(k, t, "stop_requested", "a stop was asked for (Ctrl-C or stop_requested)")
+        row = min(max(int(round((t + self.lead) / self.period)), 0), len(self.rows[0]) - 1)
+        q_d, qd_d, qdd_d = self.rows[0][row], self.rows[1][row], self.rows[2][row]
         out = None
         if not safety.stopping:
             if k >= self.ticks:
                 safety.trip(k, t, "finished", "the reference's duration has passed")
             else:
-                out = self.controller.update(t, q, v, q_d, qd_d, qdd_d)
-                if not np.all(np.isfinite(out.torque)):
-                    safety.trip(k, t, "non_finite", f"the controller's torque is not finite: "
-                                f"{out.torque}")
-                    out = None
-        done = False
+                try:
+                    out = self.controller.step(t, q, v, q_d, qd_d, qdd_d)
+                except InvalidState as error:  # a non-finite torque
+                    safety.trip(k, t, "non_finite", str(error))
         if out is None:
-            torque, done = safety.stop_torque(t, q, v)
-            s, weight_norm, saturated = np.zeros(len(q)), 0.0, False
-            commanded = torque
+            torque, done = safety.stop_torque(k, t, q, v)
+            commanded, s, weight_norm, saturated = torque, self.zero, 0.0, False
         else:
             torque, commanded, s = out.torque, out.commanded, out.sliding_variable
-            weight_norm, saturated = out.weight_norm, out.saturated
-        command, limited = self._limited(torque, q)
-        applied = command + self._gravity(q) if self.robot.adds_gravity else command
-        rec = self.recorder
-        rec.q[k], rec.v[k], rec.tau[k], rec.tau_commanded[k], rec.s[k] = q, v, applied, commanded, s
-        rec.weight_norm[k], rec.saturated[k] = weight_norm, saturated or limited
-        self.times[k] = t
-        self.q_d[k], self.qd_d[k], self.qdd_d[k] = q_d, qd_d, qdd_d
-        self.count = k + 1
+            weight_norm, saturated, done = out.weight_norm, out.saturated, False
+        gravity = self._gravity(q) if self.adds_gravity else None
+        command, limited = safety.command(torque if gravity is None else torque - gravity)
+        self._record(k, t, q, v, command if gravity is None else command + gravity, commanded, s,
+                     weight_norm, saturated or limited, row)
         return Command(command, done)
 
+    def _record(self, k: int, t: float, q, v, applied, commanded, s, weight_norm: float,
+                saturated: bool, row: int) -> None:
+        """Store tick ``k`` (a stop that outlasts the record keeps stopping, unrecorded)."""
+        self.count = k + 1
+        if k >= len(self.times):
+            return
+        rec = self.recorder
+        rec.q[k], rec.v[k], rec.tau[k], rec.tau_commanded[k], rec.s[k] = q, v, applied, commanded, s
+        rec.weight_norm[k], rec.saturated[k] = weight_norm, saturated
+        self.times[k] = t
+        self.q_d[k], self.qd_d[k], self.qdd_d[k] = self.rows[0][row], self.rows[1][row], \
+            self.rows[2][row]
+
     def _gravity(self, q: np.ndarray) -> np.ndarray:
-        zero = np.zeros(len(q))
-        return self.model.rigid_inverse_dynamics(q, zero, zero)
-
-    def _limited(self, torque: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, bool]:
-        """The torque to send (gravity removed if the robot adds it), through the limits."""
-        command = torque - self._gravity(q) if self.robot.adds_gravity else torque
-        return self.safety.command(command)
-
-    def _send(self, torque: np.ndarray, q: np.ndarray, done: bool) -> Command:
-        return Command(self._limited(torque, q)[0], done)
+        return self.dynamics.rigid_inverse_dynamics(q, self.zero, self.zero)
 
     def _after_fault(self, k: int, state: RobotState, error: BaseException) -> Command:
-        """A fault inside the tick: record it, start the stop, send its torque (or hold still)."""
+        """A fault inside the tick: record it, start the stop, send its torque (or ramp down)."""
+        kind = "stop_requested" if isinstance(error, KeyboardInterrupt) else "exception"
         try:
             t = float(state.time) - (self.origin or 0.0) - self.lead
-            kind = "stop_requested" if isinstance(error, KeyboardInterrupt) else "exception"
+        except BaseException:  # noqa: BLE001 - no usable clock: one period after the last tick
+            t = self.previous_time - (self.origin or 0.0) - self.lead + self.period
+        row = min(max(int(round((t + self.lead) / self.period)), 0), len(self.rows[0]) - 1)
+        previous = min(k, len(self.times)) - 1
+        try:
             self.safety.trip(k, t, kind, f"{type(error).__name__}: {error}")
-            q = np.asarray(state.q, dtype=float)
-            v = np.asarray(state.v, dtype=float)
-            if np.all(np.isfinite(q)) and np.all(np.isfinite(v)):
-                torque, done = self.safety.stop_torque(t, q, v)
-                return self._send(torque, q, done)
-        except BaseException:  # noqa: BLE001, S110 - the stop itself failed: hold the last command
+            q = np.array(state.q, dtype=float)
+            v = np.array(state.v, dtype=float)
+            if q.shape == v.shape == self.zero.shape and np.all(np.isfinite(q)) \
+                    and np.all(np.isfinite(v)):
+                torque, done = self.safety.stop_torque(k, t, q, v)
+                gravity = self._gravity(q) if self.adds_gravity else self.zero
+                command = self.safety.command(torque - gravity)[0]
+                self._record(k, t, q, v, command + gravity, torque, self.zero, 0.0, True, row)
+                return Command(command, done)
+        except BaseException:  # noqa: BLE001, S110 - the stop itself failed: ramp down below
             pass
-        # no usable state: ramp the last command towards zero (gravity stays with the robot)
-        return Command(self.safety.command(np.zeros(len(self.fallback)))[0],
-                       bool(np.all(self.safety.last_command == 0)))
+        # no usable state: ramp the command towards zero (a robot that adds gravity keeps it)
+        try:
+            command = self.safety.command(self.zero)[0]
+            if previous >= 0:  # the state is unknown: keep the last known one in the record
+                rec = self.recorder
+                gravity = self._gravity(rec.q[previous]) if self.adds_gravity else self.zero
+                self._record(k, t, rec.q[previous], rec.v[previous], command + gravity,
+                             command + gravity, self.zero, 0.0, True, row)
+            return Command(command, bool(not np.any(command)))
+        except BaseException:  # noqa: BLE001 - last resort: the last command, unchanged
+            return Command(self.safety.last_command, False)
 
 
 def drive(
@@ -278,39 +301,40 @@ def drive(
     spare = int(math.ceil((safety.max_stop_time + safety.hold_time) / dt)) + 2
     recorder = Recorder(ticks + spare, robot.n)
     layer = SafetyLayer(model, robot.limits, safety, dt)
-    asked = {"stop": False}
-
-    def requested() -> bool:
-        return asked["stop"] or (stop_requested is not None and bool(stop_requested()))
-
-    tick = _Tick(robot, controller, tracked, layer, recorder, np.empty(ticks + spare), ticks,
-                 requested)
+    tick = _Tick(robot, controller, table, layer, recorder, np.empty(ticks + spare), ticks, lead,
+                 stop_requested)
     controller.reset()
+    _warm_up(controller, layer, start, table)  # compile or load every kernel before the motion
+    q_start = np.array(start.q, dtype=float)
+    layer.begin(np.zeros(robot.n) if robot.adds_gravity else model.gravity(q_start))
     started = time.perf_counter()
     connection: str | None = None
-    while True:
-        try:
-            robot.run(tick)
-            break
-        except KeyboardInterrupt:  # Ctrl-C outside the tick: stop the arm, then return
-            asked["stop"] = True
-            if layer.phase == layer.DONE or tick.count == 0:
-                break
-        except RobotConnectionLost as error:
-            connection = str(error)
-            break
+    try:
+        robot.run(tick)
+    except RobotConnectionLost as error:
+        connection = str(error)
     wall = time.perf_counter() - started
-    if connection is not None:
-        last = tick.count
-        layer.events.append(_event(layer, last, tick, "connection_lost", connection))
+    if connection is not None:  # the last tick's command never reached the robot
+        layer.events.append(_event(layer, max(tick.count - 1, 0), tick, "connection_lost",
+                                   connection))
     return _result(robot, controller, tick, layer, wall, lead, duration, metadata,
                    record_end_effector)
+
+
+def _warm_up(controller: Controller, layer: SafetyLayer, start: RobotState, table: tuple) -> None:
+    """One tick's work on copies, so that no kernel compiles inside the first real-time tick."""
+    q, v = np.array(start.q, dtype=float), np.array(start.v, dtype=float)
+    controller.preview(0.0, q, v, table[0][0], table[1][0], table[2][0])
+    state_guard(q, v, layer.limits.lower, layer.limits.upper, layer.limits.velocity, 0.0)
+    limit_command(np.zeros(len(q)), np.zeros(len(q)), layer.limits.effort, layer.limits.effort,
+                  np.zeros(len(q)))
+    controller.model.unchecked.rigid_inverse_dynamics(q, v, v)
 
 
 def _event(layer: SafetyLayer, k: int, tick: _Tick, kind: str, reason: str):
     from .safety import SafetyEvent
 
-    t = float(tick.times[k - 1]) if k else -tick.lead
+    t = float(tick.times[k]) if k < tick.count else -tick.lead
     if layer.stop_tick is None:
         layer.stop_tick = k
     return SafetyEvent(k, t, kind, reason)
@@ -373,4 +397,4 @@ def _timing(compute_us: np.ndarray) -> dict[str, float]:
             "max_us": float(compute_us.max()), "ticks": int(len(compute_us))}
 
 
-__all__ = ["Approached", "FxtrbfError", "approach_time", "drive"]
+__all__ = ["Approached", "approach_time", "drive"]

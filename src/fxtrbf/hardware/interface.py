@@ -17,9 +17,8 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
-from collections.abc import Callable
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import NamedTuple, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -75,8 +74,13 @@ class RobotLimits:
     velocity: np.ndarray
 
     def __post_init__(self) -> None:
-        n = len(np.atleast_1d(self.effort))
-        for name in ("effort", "torque_rate", "lower", "upper", "velocity"):
+        fields = ("effort", "torque_rate", "lower", "upper", "velocity")
+        sizes = {name: np.size(getattr(self, name)) for name in fields}
+        if len(set(sizes.values())) != 1:
+            raise InvalidParameter(f"limits need one number per joint in every field, got the "
+                                   f"sizes {sizes}")
+        n = sizes["effort"]
+        for name in fields:
             value = np.asarray(getattr(self, name), dtype=float)
             if value.shape != (n,) or np.any(np.isnan(value)):
                 raise InvalidParameter(f"limits.{name} must be {n} numbers (one per joint), got "
@@ -114,8 +118,16 @@ class RobotLimits:
             velocity=or_inf(model.velocity_limit))
 
 
-#: The function a robot calls once per period.
-Tick = Callable[[RobotState], Command]
+class Tick(Protocol):
+    """The function a robot calls once per period (:func:`fxtrbf.hardware.drive.drive` makes it)."""
+
+    def __call__(self, state: RobotState) -> Command:
+        """The command for this period; never raises."""
+        ...
+
+    def request_stop(self) -> None:
+        """Start the controlled stop at the next tick (what an interface does on Ctrl-C)."""
+        ...
 
 
 class RobotInterface(ABC):
@@ -150,7 +162,9 @@ class RobotInterface(ABC):
         """Call ``tick`` every period with the measured state; apply its torque; stop when finished.
 
         ``tick`` never raises (the drive loop guarantees it). Returns when ``tick`` returned
-        ``finished=True`` and the robot took the last command.
+        ``finished=True`` and the robot took the last command. A Ctrl-C (``KeyboardInterrupt``)
+        while the robot moves is not an end: call ``tick.request_stop()`` and go on until the
+        tick finishes its controlled stop.
 
         Raises:
             RobotConnectionLost: The connection broke during the motion.

@@ -8,7 +8,8 @@ Every torque the drive loop sends passes :meth:`SafetyLayer.command`:
 
 and every tick passes the **guards** before the controller runs:
 
-* **position**: a joint within ``position_margin`` of a limit, moving towards it;
+* **position**: a joint that would come within ``position_margin`` of a limit before the
+  controlled stop halts it (its position plus ``v / stop_gain``, the stop's braking distance);
 * **velocity**: a joint faster than ``velocity_fraction`` of its speed limit;
 * **watchdog**: a gap in the robot's clock longer than ``watchdog_ticks`` periods (missed
   ticks), or a tick whose own computation took longer than ``late_tick`` (late ticks; stop
@@ -33,9 +34,66 @@ from typing import Any
 import numpy as np
 
 from ..errors import InvalidParameter
+from ..jit import jit
 from ..robot.model import RobotModel
 from ..validation import finite_real
 from .interface import RobotLimits
+
+#: :func:`state_guard`'s verdicts.
+OK, NOT_FINITE, LOWER, UPPER, VELOCITY = range(5)
+#: :func:`limit_command`'s flags.
+CLIPPED, RATE_LIMITED = 1, 2
+
+
+@jit
+def state_guard(q, v, low, high, fast, horizon):  # pragma: no cover - compiled
+    """``(verdict, joint)``: the first guard ``(q, v)`` trips, or ``(OK, -1)``.
+
+    ``NOT_FINITE`` for a NaN or inf entry; ``LOWER`` / ``UPPER`` for a joint that would pass
+    ``low`` / ``high`` before it stops (``q + v * horizon``: the controlled stop's
+    deceleration ``dv/dt = -v / horizon`` covers ``v * horizon``) while moving out;
+    ``VELOCITY`` for a speed above ``fast``.
+    """
+    for j in range(q.shape[0]):
+        if not (math.isfinite(q[j]) and math.isfinite(v[j])):
+            return NOT_FINITE, j
+    for j in range(q.shape[0]):
+        stop_at = q[j] + v[j] * horizon
+        if stop_at <= low[j] and v[j] < 0.0:
+            return LOWER, j
+        if stop_at >= high[j] and v[j] > 0.0:
+            return UPPER, j
+    for j in range(q.shape[0]):
+        if abs(v[j]) > fast[j]:
+            return VELOCITY, j
+    return OK, -1
+
+
+@jit
+def limit_command(torque, last, effort, max_step, out):  # pragma: no cover - compiled
+    """``out`` = ``torque`` clipped to ``+-effort``, moved at most ``max_step`` from ``last``.
+
+    A non-finite entry keeps ``last``. ``last`` becomes ``out``. Returns the flags
+    ``CLIPPED | RATE_LIMITED`` of what changed the torque.
+    """
+    flags = 0
+    for j in range(torque.shape[0]):
+        x = torque[j]
+        if not math.isfinite(x):
+            x = last[j]
+        if x > effort[j]:
+            x, flags = effort[j], flags | CLIPPED
+        elif x < -effort[j]:
+            x, flags = -effort[j], flags | CLIPPED
+        step = x - last[j]
+        if step > max_step[j]:
+            x, flags = last[j] + max_step[j], flags | RATE_LIMITED
+        elif step < -max_step[j]:
+            x, flags = last[j] - max_step[j], flags | RATE_LIMITED
+        out[j] = x
+        last[j] = x
+    return flags
+
 
 #: The kinds of :class:`SafetyEvent`.
 EVENT_KINDS = ("position_limit", "velocity_limit", "missed_ticks", "late_ticks", "non_finite",
@@ -47,8 +105,8 @@ class SafetySettings:
     """How the safety layer guards a robot. The defaults are on; every distance is SI.
 
     Attributes:
-        position_margin: Stop when a joint comes this close to a position limit while moving
-            towards it [rad].
+        position_margin: Stop when a joint would come this close to a position limit before the
+            controlled stop halts it [rad].
         velocity_fraction: Stop when a joint exceeds this fraction of its speed limit, in (0, 1].
         watchdog_ticks: Stop when the robot's clock jumps by more than this many periods
             between two ticks (missed ticks), >= 1.5.
@@ -141,6 +199,8 @@ class SafetyLayer:
         self.events: list[SafetyEvent] = []
         self.phase = self.RUNNING
         self.stop_tick: int | None = None
+        self.hold_tick: int | None = None
+        self.done_tick: int | None = None
         self.rate_limited_ticks = 0
         self.clipped_ticks = 0
         self.late_in_a_row = 0
@@ -150,7 +210,12 @@ class SafetyLayer:
         self._hold_at: np.ndarray | None = None
         self._last_command = np.zeros(model.n)
         self._started = False
-        self._max_step = limits.torque_rate * period
+        self._max_step = np.array(limits.torque_rate * period)
+        self._names = tuple(model.joint_names)
+        self._low = np.array(limits.lower + settings.position_margin)
+        self._high = np.array(limits.upper - settings.position_margin)
+        self._fast = np.array(settings.velocity_fraction * limits.velocity)
+        self._horizon = 1.0 / settings.stop_gain
 
     # ------------------------------------------------------------------ guards
     def trip(self, tick: int, time: float, kind: str, reason: str, joint: str | None = None) -> None:
@@ -168,27 +233,23 @@ class SafetyLayer:
 
     def check_state(self, tick: int, time: float, q: np.ndarray, v: np.ndarray) -> None:
         """The position and velocity guards (a non-finite state is a fault)."""
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
+        code, j = state_guard(q, v, self._low, self._high, self._fast, self._horizon)
+        if code == OK or (self.stopping and code != NOT_FINITE):
+            return
+        if code == NOT_FINITE:
             self.trip(tick, time, "non_finite", f"the measured state is not finite: q={q}, v={v}")
             return
-        if self.stopping:
-            return
-        names, limits, margin = self.model.joint_names, self.limits, self.settings.position_margin
-        low = (q <= limits.lower + margin) & (v < 0)
-        high = (q >= limits.upper - margin) & (v > 0)
-        for j in np.flatnonzero(low | high):
-            side = "lower" if low[j] else "upper"
-            bound = limits.lower[j] if low[j] else limits.upper[j]
-            self.trip(tick, time, "position_limit",
-                      f"{names[j]} at {q[j]:.4f} rad moves towards its {side} limit {bound:.4f} rad "
-                      f"(margin {margin} rad)", names[j])
-            return
-        fast = np.abs(v) > self.settings.velocity_fraction * limits.velocity
-        for j in np.flatnonzero(fast):
+        name, limits = self._names[j], self.limits
+        if code == VELOCITY:
             self.trip(tick, time, "velocity_limit",
-                      f"{names[j]} at {v[j]:.3f} rad/s passes {self.settings.velocity_fraction:g} "
-                      f"of its speed limit {limits.velocity[j]:.3f} rad/s", names[j])
+                      f"{name} at {v[j]:.3f} rad/s passes {self.settings.velocity_fraction:g} of "
+                      f"its speed limit {limits.velocity[j]:.3f} rad/s", name)
             return
+        side = "lower" if code == LOWER else "upper"
+        bound = limits.lower[j] if code == LOWER else limits.upper[j]
+        self.trip(tick, time, "position_limit",
+                  f"{name} at {q[j]:.4f} rad moves towards its {side} limit {bound:.4f} rad "
+                  f"(margin {self.settings.position_margin} rad)", name)
 
     def check_clock(self, tick: int, time: float, gap: float) -> None:
         """The watchdog on the robot's clock: ``gap`` [s] since the previous tick."""
@@ -212,7 +273,8 @@ class SafetyLayer:
             self.late_in_a_row = 0
 
     # ------------------------------------------------------------------ the stop
-    def stop_torque(self, time: float, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, bool]:
+    def stop_torque(self, tick: int, time: float, q: np.ndarray,
+                    v: np.ndarray) -> tuple[np.ndarray, bool]:
         """The controlled stop's torque at this tick and whether the stop is done.
 
         Decelerate (``M (-k_stop v) + C v + G``) until slow or ``max_stop_time`` has passed,
@@ -224,6 +286,7 @@ class SafetyLayer:
             slow = bool(np.all(np.abs(v) < s.stop_speed))
             if slow or time - self._phase_started >= s.max_stop_time:
                 self.phase, self._phase_started, self._hold_at = self.HOLDING, time, q.copy()
+                self.hold_tick = tick
         if self.phase == self.DECELERATING:
             acceleration = -s.stop_gain * v
         else:
@@ -232,26 +295,30 @@ class SafetyLayer:
             acceleration = s.hold_gain * (self._hold_at - q) - 2 * math.sqrt(s.hold_gain) * v
             if time - self._phase_started >= s.hold_time:
                 self.phase = self.DONE
+                self.done_tick = tick
         return dyn.rigid_inverse_dynamics(q, v, acceleration), self.phase == self.DONE
 
     # ------------------------------------------------------------------ the command
     def command(self, torque: np.ndarray) -> tuple[np.ndarray, bool]:
         """``torque`` clipped at the effort limits and rate-limited; whether either changed it.
 
-        The first command of a motion is limited against zero (the robot starts from no
-        command). A non-finite entry becomes the previous command (and is a fault the caller
-        records before).
+        The first command of a motion is limited against :meth:`begin`'s holding torque. A
+        non-finite entry becomes the previous command (the caller records the
+        fault before).
         """
-        torque = np.where(np.isfinite(torque), torque, self._last_command)
-        clipped = np.clip(torque, -self.limits.effort, self.limits.effort)
-        step = np.clip(clipped - self._last_command, -self._max_step, self._max_step)
-        sent = self._last_command + step
-        rate_limited = bool(np.any(sent != clipped))
-        was_clipped = bool(np.any(clipped != torque))
-        self.rate_limited_ticks += rate_limited
-        self.clipped_ticks += was_clipped
-        self._last_command = sent
-        return sent.copy(), rate_limited or was_clipped
+        sent = np.empty_like(self._last_command)
+        flags = limit_command(torque, self._last_command, self.limits.effort, self._max_step, sent)
+        self.clipped_ticks += flags & CLIPPED != 0
+        self.rate_limited_ticks += flags & RATE_LIMITED != 0
+        return sent, flags != 0
+
+    def begin(self, holding: np.ndarray) -> None:
+        """Start a motion from ``holding``, the torque the robot applies before it [N m].
+
+        The first command is rate-limited against it: zero for a robot that adds gravity
+        itself (it holds its own weight), the nominal gravity at the start for one that does not.
+        """
+        self._last_command = np.array(holding, dtype=float)
 
     @property
     def last_command(self) -> np.ndarray:
@@ -263,6 +330,8 @@ class SafetyLayer:
         return {
             "events": [event.to_dict() for event in self.events],
             "stop_tick": self.stop_tick,
+            "hold_tick": self.hold_tick,
+            "done_tick": self.done_tick,
             "stopped": self.stopping,
             "rate_limited_ticks": self.rate_limited_ticks,
             "clipped_ticks": self.clipped_ticks,

@@ -101,8 +101,12 @@ class SimulatedRobot(RobotInterface):
         """Call ``tick`` every period and step the plant, until a tick says finished."""
         last = int(math.ceil(MAX_MOTION / self.period))
         for _ in range(last):
-            command = tick(self.state())
-            self.apply(command)
+            try:
+                command = tick(self.state())
+                self.apply(command)
+            except KeyboardInterrupt:  # Ctrl-C between two ticks: the tick stops the arm
+                tick.request_stop()
+                continue
             self.ticks += 1
             if command.finished:
                 return

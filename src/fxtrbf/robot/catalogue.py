@@ -9,14 +9,11 @@ import pinocchio as pin
 
 from ..errors import ModelError, RobotNotFound
 from .description import BuiltGeometry, Description, ModelSource, gravity_of
-from .loading import chain_joints, check_names, finish, select_joints
+from .loading import GRIPPER_JOINT_MARKERS, chain_joints, check_names, finish, select_joints
 from .paper_arm import paper_arm_description
 
 #: Robots fxtrbf builds itself, beside those of example-robot-data.
 OWN_ROBOTS = ("paper_arm", "paper_arm_paper_convention")
-
-#: Substrings of joint names that mark a gripper, locked when a robot is loaded by name.
-GRIPPER_JOINT_MARKERS = ("finger", "gripper")
 
 #: End-effector frames tried in order when a robot is loaded by name.
 END_EFFECTOR_FRAMES = ("tool0", "panda_hand_tcp", "link_eef", "ee_link")

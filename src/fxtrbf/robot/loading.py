@@ -31,7 +31,7 @@ def from_urdf(
     *,
     package_dirs: Sequence[str | Path] = (),
     gravity: Sequence[float] = (0.0, 0.0, -9.81),
-    locked_joints: Iterable[str] = (),
+    locked_joints: Iterable[str] | None = None,
     ee_frame: str | None = None,
     friction: ArrayLike | None = None,
     base: str | None = None,
@@ -43,7 +43,8 @@ def from_urdf(
         path: The URDF file.
         package_dirs: Folders that hold the ``package://`` meshes (for playback only).
         gravity: Gravity in the base frame [m/s^2]; URDF carries none.
-        locked_joints: Joints to lock at their neutral position (grippers, mimic joints, ...).
+        locked_joints: Joints to lock at their neutral position; None (default): the gripper
+            joints (:func:`gripper_joints`, mimic fingers included), ``[]``: none.
         ee_frame: End-effector frame; default: ``tip``, else the last frame of the model.
         friction: Viscous friction per joint [N m s/rad]; default: ``<dynamics damping>``.
         base: With ``tip``: control the chain of joints between these two links (the
@@ -65,7 +66,8 @@ def from_urdf(
     except UnicodeDecodeError as error:
         raise ModelError(f"{path} is not UTF-8 text ({error}); is it a URDF file?") from error
     gravity_vector = check_gravity(gravity)
-    requested = check_names("locked_joints", locked_joints)
+    requested = (gripper_joints(text, str(path)) if locked_joints is None
+                 else check_names("locked_joints", locked_joints))
     folders = check_names("package_dirs", package_dirs, kinds=(str, os.PathLike))
     chain = base is not None or tip is not None
     model = build_from_xml(text, str(path), locked=requested, chain=chain)
@@ -106,26 +108,34 @@ def from_urdf_string(
     ee_frame: str | None = None,
     friction: ArrayLike | None = None,
 ) -> Description:
-    """Describe a model from a URDF document held in a string (meshes are not resolved)."""
+    """Describe a model from a URDF document held in a string (meshes are not resolved).
+
+    Gripper joints are locked (:func:`gripper_joints`), as :func:`from_urdf` does by default.
+    """
     if not isinstance(urdf, str):
         raise ModelError(f"urdf must be the URDF document as a string, got {type(urdf).__name__}")
     gravity_vector = check_gravity(gravity)
-    model = build_from_xml(urdf, name)
+    grippers = gripper_joints(urdf, name)
+    model = build_from_xml(urdf, name, locked=grippers)
     try:
-        select_joints(model, name)
+        to_lock = select_joints(model, name, locked_joints=grippers)
     except ModelError as error:  # a tree or a floating base: no chain can be named here
         raise ModelError(f"{error}; from_urdf_string takes no chain: save the document to a "
                          "file and load it with from_urdf(path, base=..., tip=...)") from error
-    model, _ = finish(model, [], name)
-    model.gravity.linear = gravity_vector
 
     def geometry() -> tuple[Any, Any]:
+        full = build_from_xml(urdf, name, locked=grippers)
         geoms = []
         for kind in (pin.GeometryType.VISUAL, pin.GeometryType.COLLISION):
             geom = pin.GeometryModel()
-            pin.buildGeomFromUrdfString(model, urdf, kind, geom)
+            pin.buildGeomFromUrdfString(full, urdf, kind, geom)
             geoms.append(geom)
+        if to_lock:
+            _, geoms = lock_joints(full, geoms, to_lock)
         return geoms[0], geoms[1]
+
+    model, _ = finish(model, to_lock, name)
+    model.gravity.linear = gravity_vector
 
     source = ModelSource("urdf_string", name, gravity=gravity_of(model))
     return Description(model, name=name, ee_frame=ee_frame, friction=friction, source=source,
@@ -393,6 +403,31 @@ def check_gravity(gravity: Sequence[float]) -> np.ndarray:
         raise ModelError(f"gravity {g.tolist()} is above {MAX_GRAVITY:g} m/s^2 (about 100 g): "
                          "give it in m/s^2, e.g. 0 0 -9.81")
     return np.array(g, dtype=float)
+
+
+#: Substrings of joint names that mark a gripper (locked unless asked otherwise).
+GRIPPER_JOINT_MARKERS = ("finger", "gripper")
+
+
+def is_gripper_joint(name: str) -> bool:
+    """Whether a joint's name marks it as a gripper or finger joint."""
+    return any(marker in name.lower() for marker in GRIPPER_JOINT_MARKERS)
+
+
+def gripper_joints(text: str, where: str) -> list[str]:
+    """The moving joints of a URDF document that mark a gripper, locked by default.
+
+    This is the rule before the mimic check: a hand's fingers (often one a mimic of the other)
+    are locked at their neutral position, so an arm with its hand loads as the arm. A document
+    whose moving joints are all gripper joints (a gripper itself) locks none.
+    """
+    try:
+        root = ET.fromstring(text)
+    except ET.ParseError:
+        return []  # build_from_xml says what is wrong with the document
+    moving = [str(j.get("name")) for j in root.iter("joint") if j.get("type") != "fixed"]
+    fingers = [name for name in moving if is_gripper_joint(name)]
+    return [] if len(fingers) == len(moving) else fingers
 
 
 def check_names(name: str, values: Iterable[Any] | None, *,

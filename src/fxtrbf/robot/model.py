@@ -166,7 +166,7 @@ class RobotModel:
         *,
         package_dirs: Sequence[str | Path] = (),
         gravity: Sequence[float] = (0.0, 0.0, -9.81),
-        locked_joints: Iterable[str] = (),
+        locked_joints: Iterable[str] | None = None,
         ee_frame: str | None = None,
         friction: ArrayLike | None = None,
         base: str | None = None,
@@ -222,6 +222,27 @@ class RobotModel:
         return RobotModel(model, name=name or self.name, ee_frame=self.ee_frame,
                           friction=self._friction if friction is None else friction,
                           source=self.source, geometry_loader=self._geometry.loader)
+
+    def with_drive_train(self, *, armature: ArrayLike | None = None,
+                         friction: ArrayLike | None = None) -> RobotModel:
+        """A copy with the drive train a URDF leaves out: rotor inertia and viscous friction.
+
+        Args:
+            armature: Reflected rotor inertia per joint [kg m^2] (added to M's diagonal, as
+                MuJoCo's ``armature`` and Pinocchio's ``model.armature``); None keeps the
+                model's.
+            friction: Viscous friction per joint [N m s/rad]; None keeps the model's.
+        """
+        if armature is None:
+            return self.modified(lambda model: None, friction=friction)
+        values = self._vector("armature", armature, self.n)
+        if np.any(values < 0):
+            raise ModelError(f"armature must be >= 0 per joint [kg m^2], got {values}")
+
+        def edit(model: pin.Model) -> None:
+            model.armature = values.copy()
+
+        return self.modified(edit, friction=friction)
 
     def with_friction(self, friction: ArrayLike) -> RobotModel:
         """Return a copy with another viscous friction per joint [N m s/rad]."""

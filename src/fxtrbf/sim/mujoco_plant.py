@@ -32,7 +32,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..errors import InvalidParameter, MissingExtra, ModelError
-from ..robot.catalogue import GRIPPER_JOINT_MARKERS
+from ..robot.loading import is_gripper_joint
 from ..robot.model import RobotModel
 from ..validation import check_vector
 
@@ -96,7 +96,7 @@ class MujocoPlant:
                              "ball joint): a MuJoCo plant is a fixed-base arm")
         if joints is None:
             joints = (list(model.joint_names) if set(model.joint_names) <= set(moving)
-                      else [j for j in moving if not _is_gripper(j)])
+                      else [j for j in moving if not is_gripper_joint(j)])
         joints = [str(j) for j in joints]
         unknown = [j for j in joints if j not in moving]
         if unknown:
@@ -107,7 +107,7 @@ class MujocoPlant:
                              f"{model.n} joints {list(model.joint_names)}: give joints=[...] in "
                              "the model's order")
         extra = [j for j in moving if j not in joints]
-        refused = [j for j in extra if not _is_gripper(j)]
+        refused = [j for j in extra if not is_gripper_joint(j)]
         if refused:
             raise ModelError(f"{name}: joints {refused} are neither controlled nor a gripper: name "
                              "them in joints=[...] or remove them from the file")
@@ -265,10 +265,6 @@ class MujocoStepper:
     def time(self) -> float:
         """MuJoCo's clock [s]."""
         return float(self._d.time)
-
-
-def _is_gripper(joint: str) -> bool:
-    return any(marker in joint.lower() for marker in GRIPPER_JOINT_MARKERS)
 
 
 def _weld(spec: Any, joints: Sequence[str]) -> None:
