@@ -126,6 +126,9 @@ class FaultyRobot(SimulatedRobot):
             self.time += 0.05  # the robot's clock jumps: 50 ticks missed
         if self.fault == "drop" and self.ticks == self.at:
             raise RobotConnectionLost("the robot closed the connection (injected)")
+        if self.fault == "interrupt" and self.ticks == self.at:
+            self.fault = None  # once
+            raise KeyboardInterrupt  # Ctrl-C while the robot holds the command
         super().apply(command)
 
 
@@ -166,6 +169,7 @@ def run_with(arm, robot_fault=None, controller_fault=None, at=300, **options):
     ("robot", "nan", "non_finite", 0),
     ("robot", "garbage", "exception", 0),
     ("robot", "clock", "missed_ticks", 1),  # the jump shows at the tick after it
+    ("robot", "interrupt", "stop_requested", 1),  # Ctrl-C between two ticks: at the next
     ("controller", "nan", "non_finite", 0),
     ("controller", "raise", "exception", 0),
     ("controller", "interrupt", "stop_requested", 0),

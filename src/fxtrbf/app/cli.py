@@ -160,6 +160,14 @@ def _track(args: argparse.Namespace) -> int:
     robot = _load_robot(args)
     plant = robot
     notes = []
+    if args.plant != "model":
+        if args.payload is not None or args.payload_fraction is not None or args.mass_scale \
+                or args.length_scale:
+            raise InvalidParameter("--payload, --mass-scale and --length-scale change fxtrbf's "
+                                   "own plant; with --plant mujoco the MJCF file is the plant")
+        plant, robot = track.mujoco_plant(args.plant, robot,
+                                          nominal_drive_train=args.nominal_drive_train == "plant")
+        notes.append(f"MuJoCo ({plant.name}); nominal drive train: {args.nominal_drive_train}")
     if args.payload is not None or args.payload_fraction is not None:
         plant, mass = perturb.payload_plant(
             robot, mass=args.payload, fraction=args.payload_fraction or 0.25,
@@ -207,6 +215,75 @@ def _track(args: argparse.Namespace) -> int:
             _save(folder, f"{robot.name}_{name}", result)
         _write_metrics(folder, results, window)
     return _finish(folder, results)
+
+
+def _drive(args: argparse.Namespace) -> int:
+    from ..hardware.safety import SafetySettings
+    from .drive import run_drive
+    from .output import OutputFolder
+
+    if not (0 < args.duration < math.inf):
+        raise InvalidParameter(f"--duration must be a finite number of seconds > 0, got "
+                               f"{args.duration}")
+    for option, value in (("--amplitude", args.amplitude), ("--frequency", args.frequency)):
+        if not 0 < value < math.inf:
+            raise InvalidParameter(f"{option} must be a finite number > 0, got {value}")
+    if args.gains is not None and not Path(args.gains).is_file():
+        raise InvalidParameter(f"--gains {args.gains}: no such file (a TOML file with "
+                               "[controllers.NAME] tables)")
+    folder = OutputFolder(args.out, "drive", force=args.force)  # checked before connecting
+    robot = _drive_robot(args)
+    print(f"driving {robot.name}: {args.controller}, {args.reference}, {args.duration:g} s "
+          f"(Ctrl-C: controlled stop)", flush=True)
+    run = run_drive(robot, folder, kind=args.controller, gains=args.gains,
+                    reference=args.reference, duration=args.duration, amplitude=args.amplitude,
+                    frequency=args.frequency, safety=SafetySettings())
+    print(run.table)
+    timing = run.result.metadata["timing"]
+    safety = run.result.metadata["safety"]
+    print(f"(metrics over t = {run.window[0]:g}..{run.window[1]:g} s; tick computation p50 "
+          f"{timing.get('p50_us', 0):.0f} us, p99.9 {timing.get('p999_us', 0):.0f} us, max "
+          f"{timing.get('max_us', 0):.0f} us; torque-rate limited ticks "
+          f"{safety['rate_limited_ticks']}, missed ticks {safety['missed_ticks']})")
+    print(f"saved to {folder.root}")
+    if run.stopped:
+        print(f"fxtrbf: error: the motion stopped early: {run.stopped}; the record is saved in "
+              f"{folder.root}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _drive_robot(args: argparse.Namespace):
+    """The robot of ``fxtrbf drive``: a Franka at an address, or a simulated arm."""
+    if args.robot == "franka":
+        from ..hardware.franka import FrankaRobot
+
+        if args.plant != "model" or args.adds_gravity or args.payload:
+            raise InvalidParameter("--plant, --adds-gravity and --payload describe a simulated "
+                                   "robot (fxtrbf drive sim ROBOT); a Franka is what it is")
+        return FrankaRobot(args.target, connect_timeout=args.connect_timeout,
+                           hand=not args.no_hand, payload=args.known_load,
+                           drive_train=None if args.drive_train == "fr3" else {})
+    from ..hardware.simulated import SimulatedRobot
+    from ..robot import perturb
+    from . import track
+
+    args.robot, args.gravity, args.base, args.tip = args.target, None, None, None
+    robot = _load_robot(args)
+    plant = robot
+    if args.plant != "model":
+        plant, robot = track.mujoco_plant(args.plant, robot)
+    if args.payload:
+        if args.plant != "model":
+            raise InvalidParameter("--payload changes fxtrbf's own plant; with --plant mujoco "
+                                   "the MJCF file is the plant")
+        plant = perturb.add_payload(robot, robot.ee_frame, args.payload)
+    from ..hardware.interface import RobotLimits
+
+    simulated = SimulatedRobot(plant, adds_gravity=args.adds_gravity,
+                               limits=RobotLimits.of_model(robot, torque_rate=args.torque_rate))
+    simulated.model = robot  # the nominal model (with the file's drive train, for MuJoCo)
+    return simulated
 
 
 def _plot(args: argparse.Namespace) -> int:
@@ -338,6 +415,13 @@ def build_parser() -> argparse.ArgumentParser:
                     help="scale a link's mass in the plant (repeatable)")
     tr.add_argument("--length-scale", action="append", metavar="LINK=FACTOR",
                     help="scale a link's length in the plant (repeatable)")
+    tr.add_argument("--plant", default="model", metavar="PLANT",
+                    help="the simulated arm: 'model' (fxtrbf's own plant of the URDF, default), "
+                         "'mujoco' (the URDF compiled by MuJoCo) or 'mujoco:FILE.xml' (an MJCF "
+                         "file, with its armature, damping and friction)")
+    tr.add_argument("--nominal-drive-train", default="plant", choices=["plant", "none"],
+                    help="with a MuJoCo plant: give the nominal model the file's armature and "
+                         "damping ('plant', default) or the URDF's alone ('none')")
     tr.add_argument("--duration", type=float, default=10.0, help="simulated time [s]")
     tr.add_argument("--dt", type=float, default=1e-3, help="control period [s]")
     tr.add_argument("--substeps", type=int, default=1,
@@ -362,6 +446,44 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--force", action="store_true",
                     help="replace an earlier output in --out as a whole")
     tr.set_defaults(func=_track)
+
+    dr = commands.add_parser("drive", help="drive a robot (a Franka FR3, or a simulated arm) "
+                                           "with one controller, behind the safety layer")
+    dr.add_argument("robot", choices=["franka", "sim"],
+                    help="franka: an FR3 (or franky-sim) through libfranka's protocol; sim: a "
+                         "simulated robot behind the same interface")
+    dr.add_argument("target", help="franka: the robot's address (127.0.0.1 for franky-sim); "
+                                   "sim: a robot name or .urdf file")
+    dr.add_argument("--out", required=True, help="output folder (the record, metrics, safety)")
+    dr.add_argument("--force", action="store_true",
+                    help="replace an earlier output in --out as a whole")
+    dr.add_argument("--duration", type=float, default=10.0, help="time on the reference [s]")
+    dr.add_argument("--controller", default="fxtsmc_rbf",
+                    help="controller kind (fxtsmc_rbf, fxtsmc, smc, ctc), or a table of --gains")
+    dr.add_argument("--gains", metavar="FILE", help="a TOML file with [controllers.NAME] tables")
+    dr.add_argument("--reference", default="sinusoid", choices=["sinusoid", "quintic"])
+    dr.add_argument("--amplitude", type=float, default=0.3, help="joint amplitude [rad]")
+    dr.add_argument("--frequency", type=float, default=0.2, help="sinusoid frequency [Hz]")
+    franka = dr.add_argument_group("franka")
+    franka.add_argument("--no-hand", action="store_true",
+                        help="the arm carries no Franka Hand (its 0.73 kg leave the model)")
+    franka.add_argument("--known-load", type=float, default=0.0, metavar="KG",
+                        help="a further load at the flange that the nominal model includes [kg]")
+    franka.add_argument("--drive-train", default="fr3", choices=["fr3", "none"],
+                        help="the FR3's rotor inertia and damping in the nominal model (MuJoCo "
+                             "Menagerie's values, default) or the URDF alone")
+    franka.add_argument("--connect-timeout", type=float, default=10.0,
+                        help="seconds to wait for the robot")
+    sim = dr.add_argument_group("sim")
+    sim.add_argument("--plant", default="model", metavar="PLANT",
+                     help="'model' (fxtrbf's plant), 'mujoco' or 'mujoco:FILE.xml'")
+    sim.add_argument("--adds-gravity", action="store_true",
+                     help="the simulated robot adds gravity to the command, like a Franka")
+    sim.add_argument("--payload", type=float, default=0.0, metavar="KG",
+                     help="a load on the plant's end effector that the controller does not know")
+    sim.add_argument("--torque-rate", type=float, default=1000.0,
+                     help="the simulated robot's torque-rate limit [N m/s] (default 1000)")
+    dr.set_defaults(func=_drive)
 
     plot = commands.add_parser("plot", help="draw a saved result as PNG")
     plot.add_argument("result", help="result file (.npz or .json)")

@@ -71,6 +71,30 @@ def compare(
     return results
 
 
+#: What ``--plant`` accepts: fxtrbf's own plant, or MuJoCo's (of the URDF, or of an MJCF file).
+PLANTS = "model | mujoco | mujoco:FILE.xml"
+
+
+def mujoco_plant(option: str, robot: RobotModel, *, nominal_drive_train: bool = True):
+    """``--plant mujoco[:FILE.xml]``: the plant, and the nominal model that goes with it.
+
+    ``mujoco`` compiles the robot's URDF file with MuJoCo; ``mujoco:FILE.xml`` loads an MJCF
+    file whose joints are the robot's (by name, or its arm joints in order; gripper joints are
+    welded). With ``nominal_drive_train`` the nominal model takes the file's armature and
+    damping (what a user who has the file knows; docs/hardware.md measures both choices).
+    """
+    from ..sim.mujoco_plant import MujocoPlant
+
+    kind, _, path = option.partition(":")
+    if kind != "mujoco" or (not path and _):
+        raise InvalidParameter(f"--plant must be one of {PLANTS}, got {option!r}")
+    plant = MujocoPlant.from_mjcf(path, robot) if path else MujocoPlant.from_urdf(robot)
+    if nominal_drive_train:
+        train = plant.drive_train()
+        robot = robot.with_drive_train(armature=train["armature"], friction=train["damping"])
+    return plant, robot
+
+
 def metrics_files(results: dict[str, Result],
                   window: tuple[float, float] | None = None) -> tuple[str, str]:
     """The metric suite of ``results`` as ``(metrics.csv, metrics.json)`` texts.

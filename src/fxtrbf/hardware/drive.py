@@ -136,6 +136,8 @@ class _Tick:
             safety.check_compute_time(k, t, self.last_compute)
         self.previous_time = now
         safety.check_state(k, t, q, v)
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
+            return self._without_state(k, t)
         if not safety.stopping and (self.asked_to_stop or (self.stop_requested is not None
                                                            and self.stop_requested())):
             safety.trip(k, t, "stop_requested", "a stop was asked for (Ctrl-C or stop_requested)")
@@ -186,7 +188,6 @@ class _Tick:
         except BaseException:  # noqa: BLE001 - no usable clock: one period after the last tick
             t = self.previous_time - (self.origin or 0.0) - self.lead + self.period
         row = min(max(int(round((t + self.lead) / self.period)), 0), len(self.rows[0]) - 1)
-        previous = min(k, len(self.times)) - 1
         try:
             self.safety.trip(k, t, kind, f"{type(error).__name__}: {error}")
             q = np.array(state.q, dtype=float)
@@ -200,17 +201,26 @@ class _Tick:
                 return Command(command, done)
         except BaseException:  # noqa: BLE001, S110 - the stop itself failed: ramp down below
             pass
-        # no usable state: ramp the command towards zero (a robot that adds gravity keeps it)
         try:
-            command = self.safety.command(self.zero)[0]
-            if previous >= 0:  # the state is unknown: keep the last known one in the record
-                rec = self.recorder
-                gravity = self._gravity(rec.q[previous]) if self.adds_gravity else self.zero
-                self._record(k, t, rec.q[previous], rec.v[previous], command + gravity,
-                             command + gravity, self.zero, 0.0, True, row)
-            return Command(command, bool(not np.any(command)))
+            return self._without_state(k, t)
         except BaseException:  # noqa: BLE001 - last resort: the last command, unchanged
             return Command(self.safety.last_command, False)
+
+    def _without_state(self, k: int, t: float) -> Command:
+        """A tick without a usable state: the command ramps towards zero at the rate limit.
+
+        A robot that adds gravity then holds its own weight; the braking path starts at the
+        next tick with a usable state. The record keeps the last known state.
+        """
+        row = min(max(int(round((t + self.lead) / self.period)), 0), len(self.rows[0]) - 1)
+        previous = min(k, len(self.times)) - 1
+        command = self.safety.command(self.zero)[0]
+        if previous >= 0:
+            rec = self.recorder
+            gravity = self._gravity(rec.q[previous]) if self.adds_gravity else self.zero
+            self._record(k, t, rec.q[previous], rec.v[previous], command + gravity,
+                         command + gravity, self.zero, 0.0, True, row)
+        return Command(command, False)
 
 
 def drive(

@@ -71,7 +71,8 @@ def fr3_model(urdf: str, *, hand: bool = True, payload: float = 0.0,
     Args:
         urdf: The robot's URDF (``franky.Robot.model_urdf``; a URDF with the hand and fingers
             loads too: the fingers are locked).
-        hand: Add the Franka Hand (:data:`FRANKA_HAND`) as a load on the flange.
+        hand: Add the Franka Hand (:data:`FRANKA_HAND`) as a load on the flange (unless the
+            URDF has its hand already, as franky-sim's full ``fr3.urdf`` does).
         payload: A further known load at the flange [kg] (an unknown one is the controller's).
         drive_train: Armature and damping per joint (default :data:`FR3_DRIVE_TRAIN`; ``{}``
             for the URDF alone).
@@ -79,9 +80,12 @@ def fr3_model(urdf: str, *, hand: bool = True, payload: float = 0.0,
     if not (finite_real(payload) and payload >= 0):
         raise InvalidParameter(f"payload must be a mass >= 0 [kg], got {payload!r}")
     probe = RobotModel.from_urdf_string(urdf, name="fr3")
-    flange = FR3_FLANGE if FR3_FLANGE in probe.frame_names else probe.ee_frame
-    model = RobotModel.from_urdf_string(urdf, name="fr3", ee_frame=flange)
-    if hand:
+    frames = probe.frame_names
+    flange = next((f for f in frames if f.endswith(FR3_FLANGE)), probe.ee_frame)
+    modelled_hand = any("hand" in f for f in frames)  # the full fr3.urdf carries its hand
+    tool = next((f for f in frames if f.endswith("hand_tcp")), flange)
+    model = RobotModel.from_urdf_string(urdf, name="fr3", ee_frame=tool)
+    if hand and not modelled_hand:
         mass, com = FRANKA_HAND
         model = add_payload(model, flange, mass, com)
     if payload:
@@ -90,7 +94,7 @@ def fr3_model(urdf: str, *, hand: bool = True, payload: float = 0.0,
     if train:
         model = model.with_drive_train(armature=train.get("armature"),
                                        friction=train.get("damping"))
-    return model
+    return model.modified(lambda pinocchio_model: None, name="fr3")
 
 
 class FrankaRobot(RobotInterface):

@@ -145,6 +145,8 @@ class RobotInterface(ABC):
     adds_gravity: bool
     #: The robot's limits.
     limits: RobotLimits
+    #: The robot's nominal model (its own URDF, with what the interface knows of it).
+    model: RobotModel
     #: A name for reports.
     name: str = "robot"
 

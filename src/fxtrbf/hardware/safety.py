@@ -17,11 +17,11 @@ and every tick passes the **guards** before the controller runs:
 * **faults**: a non-finite state or torque, an exception anywhere in the tick, a stop asked
   from outside (Ctrl-C).
 
-A guard that trips starts the **controlled stop**: decelerate with the nominal model,
-``tau = M(q) (-k_stop v) + C(q, v) v + G(q)``, until every joint is slower than
-``stop_speed``; then hold the position where it came to rest with a PD law through ``M(q)``
-for ``hold_time``; then finish (the robot takes over with its own brakes or hold). The stop's
-torques are clipped and rate-limited like any other. Each trip is a :class:`SafetyEvent`
+A guard that trips starts the **controlled stop** (:meth:`SafetyLayer.stop_torque`): from the
+state at the trip, a braking path that decays the velocity at the rate ``stop_gain``, followed
+with a PD law through the nominal model; then hold the path's end for ``hold_time``; then finish
+(the robot takes over with its own brakes or hold). The stop's torques are clipped and
+rate-limited like any other. Each trip is a :class:`SafetyEvent`
 (tick, time, kind, reason, joint) in the result's metadata.
 """
 
@@ -113,9 +113,10 @@ class SafetySettings:
         late_tick: A tick whose computation takes longer than this is late [s] (default: the
             period, set by the drive loop when None).
         max_late_ticks: Stop after this many late ticks in a row, >= 1.
-        stop_gain: Deceleration gain ``k_stop`` of the controlled stop [1/s], > 0.
-        stop_speed: The stop holds once every joint is slower than this [rad/s], > 0.
-        hold_gain: Stiffness of the hold [1/s^2], > 0 (damping ``2 sqrt(hold_gain)``).
+        stop_gain: Rate ``k`` at which the stop's braking path decays the velocity [1/s], > 0.
+        stop_speed: The stop holds once the braking path is slower than this [rad/s], > 0.
+        hold_gain: Stiffness of the PD law that follows the path and holds [1/s^2], > 0
+            (damping ``2 sqrt(hold_gain)``).
         hold_time: How long the stop holds before it hands back [s], >= 0.
         max_stop_time: The deceleration phase ends after this long even if a joint still moves
             [s] (the hold then starts where the arm is), > 0.
@@ -207,7 +208,7 @@ class SafetyLayer:
         self.late_ticks = 0
         self.missed_ticks = 0
         self._phase_started = 0.0
-        self._hold_at: np.ndarray | None = None
+        self._brake_from: tuple[float, np.ndarray, np.ndarray] | None = None
         self._last_command = np.zeros(model.n)
         self._started = False
         self._max_step = np.array(limits.torque_rate * period)
@@ -277,25 +278,32 @@ class SafetyLayer:
                     v: np.ndarray) -> tuple[np.ndarray, bool]:
         """The controlled stop's torque at this tick and whether the stop is done.
 
-        Decelerate (``M (-k_stop v) + C v + G``) until slow or ``max_stop_time`` has passed,
-        then hold the rest position (``M (k_p (q_hold - q) - k_d v) + C v + G``) for
-        ``hold_time``, then done.
+        At the trip the arm is at ``(q_0, v_0)``. It follows the braking path
+        ``q_b(t) = q_0 + v_0 (1 - e^(-k t)) / k`` (``k = stop_gain``; it comes to rest at
+        ``q_0 + v_0 / k``, the guard's braking distance) with a PD law through the nominal model,
+        ``tau = ID(q, v, a_b + k_p (q_b - q) + k_d (v_b - v))`` (``k_p = hold_gain``,
+        ``k_d = 2 sqrt(k_p)``): decelerating until the path is slower than ``stop_speed`` (or
+        after ``max_stop_time``), then holding its end for ``hold_time``, then done. The PD term
+        keeps the arm on the path where the nominal model is wrong (an unknown payload).
         """
         s, dyn = self.settings, self.model.unchecked
-        if self.phase == self.DECELERATING:
-            slow = bool(np.all(np.abs(v) < s.stop_speed))
-            if slow or time - self._phase_started >= s.max_stop_time:
-                self.phase, self._phase_started, self._hold_at = self.HOLDING, time, q.copy()
-                self.hold_tick = tick
-        if self.phase == self.DECELERATING:
-            acceleration = -s.stop_gain * v
-        else:
-            if self._hold_at is None:
-                self._hold_at = q.copy()
-            acceleration = s.hold_gain * (self._hold_at - q) - 2 * math.sqrt(s.hold_gain) * v
+        if self._brake_from is None:  # the caller gives a finite state (drive checks it)
+            self._brake_from = (time, q.copy(), v.copy())
+        start, q0, v0 = self._brake_from
+        k = s.stop_gain
+        elapsed = time - start
+        decay = math.exp(-k * elapsed)
+        q_b, v_b, a_b = q0 + v0 * (1.0 - decay) / k, v0 * decay, -k * v0 * decay
+        if self.phase == self.DECELERATING and (
+                float(np.max(np.abs(v_b), initial=0.0)) < s.stop_speed
+                or elapsed >= s.max_stop_time):
+            self.phase, self._phase_started, self.hold_tick = self.HOLDING, time, tick
+        if self.phase != self.DECELERATING:
+            q_b, v_b, a_b = q0 + v0 / k, 0.0 * v0, 0.0 * v0
             if time - self._phase_started >= s.hold_time:
-                self.phase = self.DONE
-                self.done_tick = tick
+                self.phase, self.done_tick = self.DONE, tick
+        gain = s.hold_gain
+        acceleration = a_b + gain * (q_b - q) + 2.0 * math.sqrt(gain) * (v_b - v)
         return dyn.rigid_inverse_dynamics(q, v, acceleration), self.phase == self.DONE
 
     # ------------------------------------------------------------------ the command
