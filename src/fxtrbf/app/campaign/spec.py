@@ -64,6 +64,10 @@ PARAMETERS: dict[str, ParameterKind] = {kind.name: kind for kind in (
     ParameterKind("payload_com_z", "m", None, -math.inf, False, "payload COM offset along z"),
     ParameterKind("friction", "N m s/rad", "joint", 0.0, False,
                   "viscous friction the model does not know, per joint"),
+    ParameterKind("armature_scale", "-", "joint", 0.0, False,
+                  "factor on a joint's rotor inertia (the MJCF file's, or the model's)"),
+    ParameterKind("coulomb_scale", "-", "joint", 0.0, False,
+                  "factor on a joint's Coulomb friction (a MuJoCo plant's frictionloss)"),
     ParameterKind("position_noise", "rad", None, 0.0, False, "std of the position noise"),
     ParameterKind("velocity_noise", "rad/s", None, 0.0, False,
                   "std of the measured velocity's noise"),
@@ -78,6 +82,8 @@ PARAMETERS: dict[str, ParameterKind] = {kind.name: kind for kind in (
 
 #: The per-link factors, named as the fields of :class:`PlantSpec` they multiply.
 _PLANT_SCALES = ("mass_scale", "com_scale", "inertia_scale", "length_scale")
+#: The per-joint drive-train factors, named as the fields of :class:`PlantSpec` they set.
+_DRIVE_TRAIN_SCALES = ("armature_scale", "coulomb_scale")
 
 _SENSING = ("position_noise", "velocity_noise", "delay", "jitter")
 
@@ -198,6 +204,7 @@ class CampaignSpec:
         scales: dict[str, Any] = {field: dict(getattr(base, field)) for field in _PLANT_SCALES}
         friction = np.array(base.friction or np.zeros(self._joints()), dtype=float)
         payloads = list(base.payloads)
+        drive_train = {name: dict(getattr(base, name)) for name in _DRIVE_TRAIN_SCALES}
         payload_mass = values.get("payload_mass")
         for u in self.uncertainties:
             value = values[u.column]
@@ -206,6 +213,8 @@ class CampaignSpec:
                 field[str(u.target)] = field.get(str(u.target), 1.0) * value
             elif u.parameter == "friction":
                 friction[self._joint_index(str(u.target))] += value
+            elif u.parameter in _DRIVE_TRAIN_SCALES:
+                drive_train[u.parameter][str(u.target)] = value
         if payload_mass is not None and payload_mass > 0:
             com = tuple(c + values.get(f"payload_com_{axis}", 0.0)
                         for c, axis in zip(self.payload_com, "xyz"))
@@ -216,7 +225,7 @@ class CampaignSpec:
         return dataclasses.replace(
             base, payloads=tuple(payloads),
             friction=tuple(float(f) for f in friction) if has_friction else None,
-            **scales,
+            **scales, **drive_train,
         )
 
     def _sensing(self, values: Mapping[str, float], sample: int) -> SensorModel | None:

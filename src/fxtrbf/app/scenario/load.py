@@ -9,6 +9,7 @@ one, change a value, run it with ``fxtrbf run``.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
 from pathlib import Path
@@ -88,7 +89,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     initial = top.table("initial")
     q_offset = initial.numbers("q_offset", None)
     initial.done()
-    plant = _read_plant(top.table("plant"))
+    plant = _read_plant(top.table("plant"), path)
     disturbances = tuple(_read_disturbance(t) for t in top.tables("disturbance"))
     noise = _read_noise(top.table("noise"))
     sensing = top.dataclass("sensing", SensorModel) if top.has("sensing") else None
@@ -135,7 +136,7 @@ def _read_robot(table: TableReader, path: Path) -> RobotSpec:
     elif table.has("urdf"):
         gravity = table.numbers("gravity", (0.0, 0.0, -9.81), length=3)
         spec = RobotSpec(
-            urdf=_resolve(path, table.string("urdf")),
+            urdf=resource(path, table.string("urdf")),
             gravity=(gravity[0], gravity[1], gravity[2]),
             package_dirs=tuple(_resolve(path, p) for p in table.strings("package_dirs", ())),
             locked_joints=table.strings("locked_joints", ()),
@@ -144,6 +145,8 @@ def _read_robot(table: TableReader, path: Path) -> RobotSpec:
     else:
         raise table.error("name", "give either robot.name (ur5, panda, paper_arm, ...) or "
                                   "robot.urdf (a path)")
+    if table.has("drive_train"):
+        spec = dataclasses.replace(spec, drive_train=resource(path, table.string("drive_train")))
     table.done()
     return spec
 
@@ -187,14 +190,37 @@ def _elbow(table: TableReader) -> int:
     return elbow
 
 
-def _read_factor_map(table: TableReader, key: str) -> dict[str, float]:
+def _read_factor_map(table: TableReader, key: str, *, zero: bool = False) -> dict[str, float]:
     sub = table.table(key)
-    values = {link: sub.number(link, low=0.0, strict_low=True) for link in list(sub.data)}
+    values = {link: sub.number(link, low=0.0, strict_low=not zero) for link in list(sub.data)}
     sub.done()
     return values
 
 
-def _read_plant(table: TableReader) -> PlantSpec:
+def resource(path: Path, value: str) -> str:
+    """A file named in a scenario: relative to the scenario's folder unless absolute, or
+    ``PACKAGE:RELATIVE/PATH`` for a file an installed package ships (e.g.
+    ``franky_sim:assets/fr3.xml``).
+    """
+    package, colon, inside = value.partition(":")
+    if colon and package.isidentifier() and not Path(value).is_absolute():
+        import importlib.util
+
+        found = importlib.util.find_spec(package)
+        if found is None or found.origin is None:
+            raise InvalidScenario(f"{path}: {value!r} names a file of the package {package!r}, "
+                                  f"which is not installed")
+        return str(Path(found.origin).parent / inside)
+    return _resolve(path, value)
+
+
+def _read_plant(table: TableReader, path: Path) -> PlantSpec:
+    mujoco = None
+    if table.has("mujoco"):
+        value = table.string("mujoco")
+        mujoco = "urdf" if value == "urdf" else resource(path, value)
+    armature = _read_factor_map(table, "armature_scale", zero=True)
+    coulomb = _read_factor_map(table, "coulomb_scale", zero=True)
     mass = _read_factor_map(table, "mass_scale")
     length = _read_factor_map(table, "length_scale")
     payloads = []
@@ -217,7 +243,8 @@ def _read_plant(table: TableReader) -> PlantSpec:
             raise r.error("t1", f"must be > t0 ({ramp.t0:g}), got {ramp.t1:g}")
         r.done()
     table.done()
-    return PlantSpec(mass, length, tuple(payloads), ramp)
+    return PlantSpec(mass, length, tuple(payloads), ramp, mujoco=mujoco, armature_scale=armature,
+                     coulomb_scale=coulomb)
 
 
 def _read_disturbance(table: TableReader) -> Disturbance:

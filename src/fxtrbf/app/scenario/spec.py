@@ -46,8 +46,11 @@ class RobotSpec:
         urdf: Path of the URDF file (absolute, or resolved against the scenario's folder).
         gravity: Gravity [m/s^2] (URDF files only; named robots carry their own).
         package_dirs: Folders of ``package://`` meshes.
-        locked_joints: Joints locked at their neutral position.
+        locked_joints: Joints locked at their neutral position (none given: the gripper
+            joints).
         ee_frame: End-effector frame (default: the model's).
+        drive_train: An MJCF file whose armature and damping the nominal model takes (the
+            drive train a URDF leaves out), or None.
     """
 
     name: str | None = None
@@ -56,15 +59,23 @@ class RobotSpec:
     package_dirs: tuple[str, ...] = ()
     locked_joints: tuple[str, ...] = ()
     ee_frame: str | None = None
+    drive_train: str | None = None
 
     def build(self) -> RobotModel:
         """The nominal model."""
         if self.name is not None:
-            return RobotModel.load(self.name)
-        return RobotModel.from_urdf(
-            str(self.urdf), package_dirs=self.package_dirs, gravity=self.gravity,
-            locked_joints=self.locked_joints, ee_frame=self.ee_frame,
-        )
+            robot = RobotModel.load(self.name)
+        else:
+            robot = RobotModel.from_urdf(
+                str(self.urdf), package_dirs=self.package_dirs, gravity=self.gravity,
+                locked_joints=self.locked_joints or None, ee_frame=self.ee_frame,
+            )
+        if self.drive_train is None:
+            return robot
+        from ...sim.mujoco_plant import MujocoPlant
+
+        train = MujocoPlant.from_mjcf(self.drive_train, robot).drive_train()
+        return robot.with_drive_train(armature=train["armature"], friction=train["damping"])
 
 
 @dataclass(frozen=True)
@@ -167,6 +178,15 @@ class MassRampSpec:
         return LinearRamp(self.start, self.end, self.t0, self.t1)
 
 
+def _per_joint(model: RobotModel, factors: Mapping[str, float], name: str) -> np.ndarray:
+    """Joint name -> factor as an array over the model's joints (1 where none is given)."""
+    unknown = [joint for joint in factors if joint not in model.joint_names]
+    if unknown:
+        raise InvalidParameter(f"{name} names {unknown}, not joints of {model.name}: "
+                               f"{', '.join(model.joint_names)}")
+    return np.array([factors.get(joint, 1.0) for joint in model.joint_names])
+
+
 @dataclass(frozen=True)
 class PlantSpec:
     """How the true plant differs from the nominal model.
@@ -179,6 +199,12 @@ class PlantSpec:
         com_scale: Link name -> factor on the distance of its centre of mass from the joint.
         inertia_scale: Link name -> factor on its rotational inertia about the centre of mass.
         friction: Extra viscous friction per joint [N m s/rad], or None.
+        mujoco: The plant is MuJoCo's: ``"urdf"`` (the robot's URDF compiled by MuJoCo) or an
+            MJCF file; None: fxtrbf's own plant.
+        armature_scale: Joint name -> factor on the plant's armature (the MJCF file's, or the
+            nominal model's for fxtrbf's plant).
+        coulomb_scale: Joint name -> factor on the MJCF file's Coulomb friction
+            (``frictionloss``; a MuJoCo plant only).
     """
 
     mass_scale: Mapping[str, float] = field(default_factory=dict)
@@ -188,6 +214,9 @@ class PlantSpec:
     com_scale: Mapping[str, float] = field(default_factory=dict)
     inertia_scale: Mapping[str, float] = field(default_factory=dict)
     friction: tuple[float, ...] | None = None
+    mujoco: str | None = None
+    armature_scale: Mapping[str, float] = field(default_factory=dict)
+    coulomb_scale: Mapping[str, float] = field(default_factory=dict)
 
     def with_scales(self, mass: Mapping[str, float], length: Mapping[str, float],
                     ramp: bool) -> PlantSpec:
@@ -201,9 +230,18 @@ class PlantSpec:
         return dataclasses.replace(self, mass_scale=masses, length_scale=lengths,
                                    mass_ramp=self.mass_ramp if ramp else None)
 
-    def build(self, nominal: RobotModel) -> RobotModel | TimeVaryingMass:
-        """The plant: a perturbed (and possibly time-varying) copy of ``nominal``."""
+    def build(self, nominal: RobotModel) -> Any:
+        """The plant: a perturbed (and possibly time-varying) copy of ``nominal``, or MuJoCo's."""
+        if self.mujoco is not None:
+            return self._mujoco(nominal)
+        if self.coulomb_scale:
+            raise InvalidParameter("coulomb_scale needs a MuJoCo plant (plant.mujoco): fxtrbf's "
+                                   "own plant has viscous friction only")
         robot = nominal
+        if self.armature_scale:
+            factors = _per_joint(nominal, self.armature_scale, "armature_scale")
+            robot = robot.with_drive_train(
+                armature=np.array(nominal.pinocchio_model.armature) * factors)
         for link, factor in self.mass_scale.items():
             robot = scale_link_mass(robot, link, factor)
         for link, factor in self.length_scale.items():
@@ -220,6 +258,29 @@ class PlantSpec:
             return TimeVaryingMass(robot, self.mass_ramp.link, self.mass_ramp.factor())
         return robot
 
+    def _mujoco(self, nominal: RobotModel) -> Any:
+        """The MuJoCo plant, its drive train scaled per joint."""
+        from ...sim.mujoco_plant import MujocoPlant
+
+        if self.mass_scale or self.length_scale or self.com_scale or self.inertia_scale \
+                or self.payloads or self.mass_ramp or self.friction:
+            raise InvalidParameter("a MuJoCo plant is its file: mass, length, COM, inertia, "
+                                   "payload, friction and ramp changes apply to fxtrbf's own plant; "
+                                   "vary armature_scale and coulomb_scale instead")
+        def load(**overrides: Any) -> MujocoPlant:
+            if self.mujoco == "urdf":
+                return MujocoPlant.from_urdf(nominal, **overrides)
+            return MujocoPlant.from_mjcf(str(self.mujoco), nominal, **overrides)
+
+        plant = load()
+        if not (self.armature_scale or self.coulomb_scale):
+            return plant
+        train = plant.drive_train()
+        return load(
+            armature=train["armature"] * _per_joint(nominal, self.armature_scale, "armature_scale"),
+            frictionloss=train["frictionloss"] * _per_joint(nominal, self.coulomb_scale,
+                                                            "coulomb_scale"))
+
     def describe(self) -> str:
         """A short text for reports."""
         parts = [f"m({k}) x{v:g}" for k, v in self.mass_scale.items()]
@@ -229,6 +290,10 @@ class PlantSpec:
         if self.friction is not None:
             parts.append("+f_v [" + ", ".join(f"{f:.3g}" for f in self.friction) + "] N m s/rad")
         parts += [f"+{p.mass:g} kg on {p.link}" for p in self.payloads]
+        if self.mujoco is not None:
+            parts.append(f"MuJoCo ({'the URDF' if self.mujoco == 'urdf' else self.mujoco})")
+        parts += [f"armature({k}) x{v:.3g}" for k, v in self.armature_scale.items()]
+        parts += [f"coulomb({k}) x{v:.3g}" for k, v in self.coulomb_scale.items()]
         if self.mass_ramp:
             r = self.mass_ramp
             parts.append(f"m({r.link}) ramp x{r.start:g}->x{r.end:g} over {r.t0:g}-{r.t1:g} s")
