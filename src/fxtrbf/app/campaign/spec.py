@@ -204,7 +204,7 @@ class CampaignSpec:
         scales: dict[str, Any] = {field: dict(getattr(base, field)) for field in _PLANT_SCALES}
         friction = np.array(base.friction or np.zeros(self._joints()), dtype=float)
         payloads = list(base.payloads)
-        drive_train = {name: dict(getattr(base, name)) for name in _DRIVE_TRAIN_SCALES}
+        drive_train: dict[str, Any] = {name: dict(getattr(base, name)) for name in _DRIVE_TRAIN_SCALES}
         payload_mass = values.get("payload_mass")
         for u in self.uncertainties:
             value = values[u.column]

@@ -198,9 +198,10 @@ def _read_factor_map(table: TableReader, key: str, *, zero: bool = False) -> dic
 
 
 def resource(path: Path, value: str) -> str:
-    """A file named in a scenario: relative to the scenario's folder unless absolute, or
-    ``PACKAGE:RELATIVE/PATH`` for a file an installed package ships (e.g.
-    ``franky_sim:assets/fr3.xml``).
+    """A file named in a scenario, resolved.
+
+    Relative to the scenario's folder unless absolute, or ``PACKAGE:RELATIVE/PATH`` for a file
+    an installed package ships (e.g. ``franky_sim:assets/fr3.xml``).
     """
     package, colon, inside = value.partition(":")
     if colon and package.isidentifier() and not Path(value).is_absolute():
