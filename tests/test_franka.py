@@ -6,12 +6,6 @@ PID; nothing is mocked. These tests take the port: they run one after the other.
 
 from __future__ import annotations
 
-import os
-import shutil
-import signal
-import socket
-import subprocess
-import sys
 import threading
 import time
 from pathlib import Path
@@ -28,55 +22,19 @@ from fxtrbf.app.output import check_complete  # noqa: E402
 from fxtrbf.errors import RobotUnreachable  # noqa: E402
 from fxtrbf.hardware.drive import drive  # noqa: E402
 from fxtrbf.hardware.franka import FR3_DRIVE_TRAIN, FrankaRobot, fr3_model  # noqa: E402
+from fxtrbf.hardware.franky_sim import FrankySim, port_open  # noqa: E402
 
-HOST, PORT = "127.0.0.1", 1337
-
-
-def port_open(host: str = HOST, port: int = PORT) -> bool:
-    with socket.socket() as probe:
-        probe.settimeout(0.2)
-        return probe.connect_ex((host, port)) == 0
-
-
-class FrankySim:
-    """franky-sim in its own process (own session), stopped by its PID."""
-
-    def __init__(self, log: Path) -> None:
-        if port_open():
-            pytest.fail(f"port {PORT} on {HOST} is taken: another franky-sim or robot runs here")
-        program = shutil.which("franky-sim") or str(Path(sys.executable).with_name("franky-sim"))
-        self.process = subprocess.Popen(
-            [program, "--simulator", "mujoco", "--hostname", HOST],
-            stdout=log.open("w"), stderr=subprocess.STDOUT, start_new_session=True)
-        deadline = time.monotonic() + 30
-        while not port_open():
-            if self.process.poll() is not None:
-                pytest.fail(f"franky-sim exited with {self.process.returncode}: {log.read_text()}")
-            if time.monotonic() > deadline:
-                self.stop()
-                pytest.fail("franky-sim did not listen within 30 s")
-            time.sleep(0.05)
-
-    def stop(self) -> None:
-        if self.process.poll() is None:
-            os.kill(self.process.pid, signal.SIGTERM)
-            try:
-                self.process.wait(5)
-            except subprocess.TimeoutExpired:
-                os.kill(self.process.pid, signal.SIGKILL)
-                self.process.wait(5)
-        deadline = time.monotonic() + 5
-        while port_open() and time.monotonic() < deadline:
-            time.sleep(0.05)
+HOST = "127.0.0.1"
 
 
 @pytest.fixture
 def sim(tmp_path):
-    server = FrankySim(tmp_path / "franky-sim.log")
+    server = FrankySim(HOST, log=tmp_path / "franky-sim.log").start()
     try:
         yield server
     finally:
         server.stop()
+        assert not port_open(HOST)
 
 
 def test_drive_tracks_through_the_protocol_and_respects_the_limits(sim):
@@ -109,7 +67,7 @@ def test_a_robot_that_is_not_there_is_a_clear_error_within_seconds():
 def test_a_connection_dropped_mid_motion_is_recorded_not_raised(sim):
     robot = FrankaRobot(HOST)
     model = robot.model
-    killer = threading.Timer(2.0, lambda: os.kill(sim.process.pid, signal.SIGKILL))
+    killer = threading.Timer(2.0, sim.kill)
     killer.start()
     try:
         result = drive(robot, FixedTimeSMCRBF(model), default_sinusoid(model), duration=20.0)
