@@ -101,3 +101,14 @@ def test_the_fr3_model_locks_the_fingers_of_a_full_urdf():
     full = (Path(franky_sim.__file__).parent / "assets" / "fr3.urdf").read_text()
     model = fr3_model(full)
     assert model.n == 7 and all("finger" not in name for name in model.joint_names)
+
+
+def test_a_finished_client_lets_the_next_one_connect(sim):
+    """A motion must not keep its robot alive (through franky's callback): the next client waits."""
+    for _ in range(2):
+        robot = FrankaRobot(HOST, connect_timeout=5.0)
+        result = drive(robot, FixedTimeSMCRBF(robot.model), default_sinusoid(robot.model),
+                       duration=0.3)
+        robot.close()
+        del robot
+        assert result.metadata["safety"]["events"][0]["kind"] == "finished"

@@ -154,50 +154,68 @@ class FrankaRobot(RobotInterface):
         """One torque motion: ``tick`` every millisecond until it finishes, then franky's stop."""
         franky, robot = self._franky, self._robot
         motion = franky.SimpleTorqueMotion()
-        ending = threading.Event()
-        hold = np.zeros(7)
-
-        def finish() -> None:
-            ending.set()
-            robot.move(franky.TorqueStopMotion(ramp_duration=0.0, max_duration=0.001),
-                       asynchronous=True)
-
-        def callback(state, dt, rel_time, abs_time, signal) -> None:  # franky's thread
-            if ending.is_set():
-                return
-            try:
-                command: Command = tick(RobotState(state.time.to_sec(), state.q, state.dq))
-                torque = command.torque
-                motion.set_torque(torque)
-                hold[:] = torque
-                if command.finished:
-                    finish()
-            except BaseException:  # noqa: BLE001 - the tick never raises; this is the last guard
-                try:
-                    motion.set_torque(hold)
-                    finish()
-                except BaseException:  # noqa: BLE001, S110 - franky's watchdog ends the motion
-                    pass
-
+        callback = _Callback(franky, robot, motion, tick)
         motion.register_callback(callback)
         try:
-            robot.move(motion, asynchronous=True, cutoff_frequency=self.cutoff_frequency)
-        except Exception as error:  # noqa: BLE001 - franky refuses the motion (robot in error)
-            raise RobotConnectionLost(f"the robot at {self.host} refused the motion: {error}"
-                                      ) from error
-        while True:
             try:
-                if robot.join_motion(timeout=0.05):  # short waits: Ctrl-C is seen between them
-                    return
-            except KeyboardInterrupt:
-                tick.request_stop()
-            except Exception as error:  # noqa: BLE001 - NetworkException, watchdog, preemption
-                raise RobotConnectionLost(f"the motion on the robot at {self.host} ended: "
-                                          f"{type(error).__name__}: {error}") from error
+                robot.move(motion, asynchronous=True, cutoff_frequency=self.cutoff_frequency)
+            except Exception as error:  # noqa: BLE001 - franky refuses the motion (robot in error)
+                raise RobotConnectionLost(f"the robot at {self.host} refused the motion: {error}"
+                                          ) from error
+            while True:
+                try:
+                    if robot.join_motion(timeout=0.05):  # short waits: Ctrl-C is seen between
+                        return
+                except KeyboardInterrupt:
+                    tick.request_stop()
+                except Exception as error:  # noqa: BLE001 - NetworkException, watchdog, preempted
+                    raise RobotConnectionLost(f"the motion on the robot at {self.host} ended: "
+                                              f"{type(error).__name__}: {error}") from error
+        finally:
+            # franky keeps the motion, and so the callback, until the next one: the callback must
+            # not keep the robot alive (a cycle through C++ that Python cannot collect would hold
+            # the connection open, and the next client would wait for it forever)
+            callback.release()
 
     def close(self) -> None:
         """Drop the connection (franky closes it when its Robot object goes)."""
         self._robot = None
+
+
+class _Callback:
+    """franky's per-tick callback (on franky's thread): the tick's torque, and the finish."""
+
+    def __init__(self, franky: Any, robot: Any, motion: Any, tick: Tick) -> None:
+        self.franky, self.robot, self.motion, self.tick = franky, robot, motion, tick
+        self.ending = threading.Event()
+        self.hold = np.zeros(7)
+
+    def __call__(self, state, dt, rel_time, abs_time, signal) -> None:
+        if self.ending.is_set() or self.tick is None:
+            return
+        try:
+            command: Command = self.tick(RobotState(state.time.to_sec(), state.q, state.dq))
+            self.motion.set_torque(command.torque)
+            self.hold[:] = command.torque
+            if command.finished:
+                self.finish()
+        except BaseException:  # noqa: BLE001 - the tick never raises; this is the last guard
+            try:
+                self.motion.set_torque(self.hold)
+                self.finish()
+            except BaseException:  # noqa: BLE001, S110 - franky's watchdog ends the motion
+                pass
+
+    def finish(self) -> None:
+        """Hand over to franky's ``TorqueStopMotion`` (at once: the tick held the arm already)."""
+        self.ending.set()
+        self.robot.move(self.franky.TorqueStopMotion(ramp_duration=0.0, max_duration=0.001),
+                        asynchronous=True)
+
+    def release(self) -> None:
+        """Drop every reference (the robot, the motion, the tick)."""
+        self.ending.set()
+        self.franky = self.robot = self.motion = self.tick = None
 
 
 def _connect(franky: Any, host: str, timeout: float) -> Any:
