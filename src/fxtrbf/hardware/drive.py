@@ -25,6 +25,7 @@ so ``t >= 0`` is the reference as in ``simulate`` and a metric window ``(1, T)``
 
 from __future__ import annotations
 
+import gc
 import math
 import time
 from collections.abc import Callable
@@ -103,9 +104,9 @@ class _Tick:
         self.previous_time = 0.0
         self.compute = np.zeros(len(times))
         self.last_compute = 0.0
-        n = controller.n
-        self.q_d, self.qd_d, self.qdd_d = (np.zeros((len(times), n)) for _ in range(3))
-        self.zero = np.zeros(n)
+        self.table = table
+        self.reference_rows = np.zeros(len(times), dtype=np.int64)
+        self.zero = np.zeros(controller.n)
 
     def request_stop(self) -> None:
         """Start the controlled stop at the next tick."""
@@ -135,8 +136,7 @@ class _Tick:
             safety.check_clock(k, t, now - self.previous_time)
             safety.check_compute_time(k, t, self.last_compute)
         self.previous_time = now
-        safety.check_state(k, t, q, v)
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
+        if not safety.check_state(k, t, q, v):
             return self._without_state(k, t)
         if not safety.stopping and (self.asked_to_stop or (self.stop_requested is not None
                                                            and self.stop_requested())):
@@ -174,8 +174,7 @@ class _Tick:
         rec.q[k], rec.v[k], rec.tau[k], rec.tau_commanded[k], rec.s[k] = q, v, applied, commanded, s
         rec.weight_norm[k], rec.saturated[k] = weight_norm, saturated
         self.times[k] = t
-        self.q_d[k], self.qd_d[k], self.qdd_d[k] = self.rows[0][row], self.rows[1][row], \
-            self.rows[2][row]
+        self.reference_rows[k] = row  # the reference samples are filled in after the motion
 
     def _gravity(self, q: np.ndarray) -> np.ndarray:
         return self.dynamics.rigid_inverse_dynamics(q, self.zero, self.zero)
@@ -319,10 +318,15 @@ def drive(
     layer.begin(np.zeros(robot.n) if robot.adds_gravity else model.gravity(q_start))
     started = time.perf_counter()
     connection: str | None = None
+    collecting = gc.isenabled()
+    gc.disable()  # no cyclic collection pause inside a 1 kHz motion (nothing here makes cycles)
     try:
         robot.run(tick)
     except RobotConnectionLost as error:
         connection = str(error)
+    finally:
+        if collecting:
+            gc.enable()
     wall = time.perf_counter() - started
     if connection is not None:  # the last tick's command never reached the robot
         layer.events.append(_event(layer, max(tick.count - 1, 0), tick, "connection_lost",
@@ -385,14 +389,16 @@ def _result(robot: RobotInterface, controller: Controller, tick: _Tick, layer: S
         first = stops[0]
         info["stopped"] = f"{first.kind} at tick {first.tick} (t={first.time:.4f} s): {first.reason}"
     info.update(metadata or {})
+    rows = tick.reference_rows[:min(count, len(tick.times))]
+    q_d, qd_d, qdd_d = (np.ascontiguousarray(column[rows]) for column in tick.table)
     if record_end_effector and count:
         ee = model.frame_path(rec.q[:count])
-        ee_reference = model.frame_path(tick.q_d[:count])
+        ee_reference = model.frame_path(q_d)
     else:
         ee = ee_reference = np.full((count, 3), np.nan)
     return Result(
-        t=tick.times[:count].copy(), q=rec.q[:count], v=rec.v[:count], q_d=tick.q_d[:count],
-        qd_d=tick.qd_d[:count], qdd_d=tick.qdd_d[:count], tau=rec.tau[:count],
+        t=tick.times[:count].copy(), q=rec.q[:count], v=rec.v[:count], q_d=q_d,
+        qd_d=qd_d, qdd_d=qdd_d, tau=rec.tau[:count],
         tau_commanded=rec.tau_commanded[:count], s=rec.s[:count],
         weight_norm=rec.weight_norm[:count], ee=ee, ee_reference=ee_reference,
         saturated=rec.saturated[:count], metadata=info)

@@ -232,25 +232,26 @@ class SafetyLayer:
         """Whether the controlled stop has started."""
         return self.phase != self.RUNNING
 
-    def check_state(self, tick: int, time: float, q: np.ndarray, v: np.ndarray) -> None:
-        """The position and velocity guards (a non-finite state is a fault)."""
+    def check_state(self, tick: int, time: float, q: np.ndarray, v: np.ndarray) -> bool:
+        """The position and velocity guards; whether the state is finite (a fault if not)."""
         code, j = state_guard(q, v, self._low, self._high, self._fast, self._horizon)
         if code == OK or (self.stopping and code != NOT_FINITE):
-            return
+            return True
         if code == NOT_FINITE:
             self.trip(tick, time, "non_finite", f"the measured state is not finite: q={q}, v={v}")
-            return
+            return False
         name, limits = self._names[j], self.limits
         if code == VELOCITY:
             self.trip(tick, time, "velocity_limit",
                       f"{name} at {v[j]:.3f} rad/s passes {self.settings.velocity_fraction:g} of "
                       f"its speed limit {limits.velocity[j]:.3f} rad/s", name)
-            return
+            return True
         side = "lower" if code == LOWER else "upper"
         bound = limits.lower[j] if code == LOWER else limits.upper[j]
         self.trip(tick, time, "position_limit",
                   f"{name} at {q[j]:.4f} rad moves towards its {side} limit {bound:.4f} rad "
                   f"(margin {self.settings.position_margin} rad)", name)
+        return True
 
     def check_clock(self, tick: int, time: float, gap: float) -> None:
         """The watchdog on the robot's clock: ``gap`` [s] since the previous tick."""
