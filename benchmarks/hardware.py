@@ -39,7 +39,7 @@ from fxtrbf.control import build_controller
 from fxtrbf.hardware.drive import drive
 from fxtrbf.hardware.franka import FrankaRobot, fr3_model
 from fxtrbf.hardware.franky_sim import FrankySim
-from fxtrbf.hardware.interface import Command, RobotLimits, RobotState
+from fxtrbf.hardware.interface import Command, RobotState
 from fxtrbf.hardware.simulated import SimulatedRobot
 from fxtrbf.sim.mujoco_plant import MujocoPlant, franky_sim_fr3
 from fxtrbf.sim.reference import default_sinusoid
@@ -157,7 +157,7 @@ def safety_paths(nominal) -> list[dict]:
     plant = MujocoPlant.from_mjcf(franky_sim_fr3(), nominal)
     reference = default_sinusoid(nominal)
     q0 = reference.sample(0.0)[0]
-    limits = RobotLimits.of_model(nominal, torque_rate=1000.0)
+    limits = SimulatedRobot.limits_of(plant, nominal, torque_rate=1000.0)
     rows = []
     faults = ["NaN measurement", "late tick (robot clock jumps 50 ms)", "connection dropped",
               "NaN estimate (controller)", "raising controller", "slow ticks (3 ms each)",
@@ -171,7 +171,7 @@ def safety_paths(nominal) -> list[dict]:
         reference_used, start, check = reference, q0, True
         stop_requested = None
         if fault == "joint at its limit":
-            upper = nominal.upper_position_limit[0]
+            upper = limits.upper[0]
             start = q0.copy()
             start[0] = upper - 0.4
             goal = start.copy()
@@ -197,8 +197,7 @@ def safety_paths(nominal) -> list[dict]:
         rows.append({"fault": fault, "event": event.get("kind"), "tick": event.get("tick"),
                      "held_after_ticks": held, "handed_back_after_ticks": done,
                      "speed_at_end": float(np.abs(result.v[-1]).max()),
-                     "q1_max_minus_limit": float(result.q[:, 0].max()
-                                                 - nominal.upper_position_limit[0])})
+                     "q1_max_minus_limit": float(result.q[:, 0].max() - limits.upper[0])})
         print(f"safety: {rows[-1]}", flush=True)
     return rows
 

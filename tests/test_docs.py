@@ -51,3 +51,20 @@ def test_the_tuning_page_runs_with_its_api(tmp_path, monkeypatch):
     exec(compile(small, "docs/tuning.md", "exec"), namespace)
     assert len(namespace["study"].trials) == 2
     assert (tmp_path / "tune_s5" / "best_gains.toml").is_file()
+
+
+def test_the_hardware_page_runs_as_written(capsys):
+    (block,) = _python_blocks("hardware.md")
+    namespace: dict = {}
+    exec(compile(block, "docs/hardware.md", "exec"), namespace)
+    result = namespace["result"]
+    assert result.metadata["loop"] == "robot"
+    assert [e["kind"] for e in result.metadata["safety"]["events"]] == ["finished"]
+    assert metrics_max(result) < 2e-3
+    assert "finished" in capsys.readouterr().out
+
+
+def metrics_max(result) -> float:
+    from fxtrbf import metrics
+
+    return float(metrics.rmse(result, window=(1.0, 3.0)).max())

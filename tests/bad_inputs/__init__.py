@@ -28,6 +28,8 @@ ENTRY_POINTS = (
     ("tune_compositions", "tuning files of a sliding_mode composition: its parts' [space] names"),
     ("result_files", "result files: Result.load, Result.save"),
     ("metrics", "fxtrbf.analysis.metrics on a run: windows, tolerances, bands, cutoffs"),
+    ("hardware", "drive, SafetySettings, RobotLimits, SimulatedRobot, MujocoPlant, FrankaRobot, "
+                 "with_drive_train, fxtrbf drive"),
     ("cli", "the command line: fxtrbf.app.cli.main for every subcommand"),
 )
 

@@ -278,10 +278,8 @@ def _drive_robot(args: argparse.Namespace):
             raise InvalidParameter("--payload changes fxtrbf's own plant; with --plant mujoco "
                                    "the MJCF file is the plant")
         plant = perturb.add_payload(robot, robot.ee_frame, args.payload)
-    from ..hardware.interface import RobotLimits
-
     simulated = SimulatedRobot(plant, adds_gravity=args.adds_gravity,
-                               limits=RobotLimits.of_model(robot, torque_rate=args.torque_rate))
+                               limits=SimulatedRobot.limits_of(plant, robot, args.torque_rate))
     simulated.model = robot  # the nominal model (with the file's drive train, for MuJoCo)
     return simulated
 

@@ -81,7 +81,10 @@ class RobotLimits:
                                    f"sizes {sizes}")
         n = sizes["effort"]
         for name in fields:
-            value = np.asarray(getattr(self, name), dtype=float)
+            try:
+                value = np.asarray(getattr(self, name), dtype=float)
+            except (TypeError, ValueError):
+                value = np.full(n, np.nan)
             if value.shape != (n,) or np.any(np.isnan(value)):
                 raise InvalidParameter(f"limits.{name} must be {n} numbers (one per joint), got "
                                        f"{getattr(self, name)!r}")

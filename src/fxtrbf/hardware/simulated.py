@@ -60,12 +60,27 @@ class SimulatedRobot(RobotInterface):
         self.plant, self.model = plant, model
         self.joint_names = tuple(model.joint_names)
         self.period, self.substeps, self.adds_gravity = float(period), substeps, adds_gravity
-        self.limits = limits or RobotLimits.of_model(model)
+        self.limits = limits or self.limits_of(plant, model)
         self.name = name or f"simulated {getattr(plant, 'name', model.name)}"
         q = joint_centre(model) if q0 is None else check_vector("q0", q0, model.n, owner=self.name)
         self._stepper = self._make_stepper(q, np.zeros(model.n))
         self.time = 0.0
         self.ticks = 0
+
+    @staticmethod
+    def limits_of(plant, model: RobotModel, torque_rate: ArrayLike = math.inf) -> RobotLimits:
+        """The model's URDF limits, narrowed to the plant's own joint ranges where it has them.
+
+        A MuJoCo plant stops a joint at its file's range, which may be tighter than the URDF's
+        (franky-sim's FR3: joint 1 at +-2.7437 rad, its URDF +-2.9007): the guards must know.
+        """
+        limits = RobotLimits.of_model(model, torque_rate=torque_rate)
+        lower, upper = getattr(plant, "lower", None), getattr(plant, "upper", None)
+        if lower is None or upper is None:
+            return limits
+        return RobotLimits(effort=limits.effort, torque_rate=limits.torque_rate,
+                           lower=np.maximum(limits.lower, lower),
+                           upper=np.minimum(limits.upper, upper), velocity=limits.velocity)
 
     def _make_stepper(self, q: np.ndarray, v: np.ndarray):
         h = self.period / self.substeps

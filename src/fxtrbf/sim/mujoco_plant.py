@@ -133,6 +133,12 @@ class MujocoPlant:
         scratch = mujoco.MjData(m)
         mujoco.mj_setConst(m, scratch)
         self.model, self.name, self.joints, self.n = model, name, tuple(joints), model.n
+        limited = np.array(m.jnt_limited[ids], dtype=bool)
+        ranges = np.array(m.jnt_range[ids], dtype=float)
+        #: The controlled joints' position range in the file [rad] (``+-inf`` where unlimited):
+        #: MuJoCo stops a joint there, so a robot on this plant has these limits.
+        self.lower = np.where(limited, ranges[:, 0], -np.inf)
+        self.upper = np.where(limited, ranges[:, 1], np.inf)
 
     # ------------------------------------------------------------------ construction
     @classmethod
@@ -143,6 +149,9 @@ class MujocoPlant:
         The other keyword arguments are the constructor's (``joints``, ``armature``, ...).
         """
         mujoco = _mujoco()
+        if not isinstance(model, RobotModel):
+            raise InvalidParameter(f"model must be the RobotModel of the same arm, got "
+                                   f"{type(model).__name__}")
         path = Path(path)
         if not path.is_file():
             raise ModelError(f"MJCF file not found: {path}")
@@ -175,6 +184,9 @@ class MujocoPlant:
         friction>`` become MuJoCo's ``damping`` and ``frictionloss``; armature is 0 unless given.
         """
         mujoco = _mujoco()
+        if not isinstance(model, RobotModel):
+            raise InvalidParameter(f"model must be the RobotModel of the URDF, got "
+                                   f"{type(model).__name__}")
         if path is None:
             if model.source.kind != "urdf":
                 raise InvalidParameter(f"{model.name} was not loaded from a URDF file: give path=")
