@@ -186,7 +186,8 @@ class _Callback:
     """franky's per-tick callback (on franky's thread): the tick's torque, and the finish."""
 
     def __init__(self, franky: Any, robot: Any, motion: Any, tick: Tick) -> None:
-        self.franky, self.robot, self.motion, self.tick = franky, robot, motion, tick
+        self.franky, self.robot, self.motion = franky, robot, motion
+        self.tick: Tick | None = tick
         self.ending = threading.Event()
         self.hold = np.zeros(7)
 
