@@ -99,6 +99,14 @@ def _gain_cases() -> list[Case]:
         valid(ENTRY, "FixedTimeGains_valid_per_joint", _gains(FixedTimeGains, "k1", (5.0, 2.0))),
         valid(ENTRY, "FixedTimeGains_valid_ints", _gains(FixedTimeGains, "c1", 5)),
         valid(ENTRY, "FixedTimeGains_valid_numpy_float", _gains(FixedTimeGains, "k3", np.float64(2))),
+        # numpy gains: the first thing a numpy user writes (arrays come back as tuples of floats)
+        *[valid(ENTRY, f"{cls.__name__}_valid_numpy_{name}", _gains(cls, field, value))
+          for cls, field in ((FixedTimeGains, "k1"), (SMCGains, "lam"), (CTCGains, "kp"))
+          for name, value in (("int_array", np.array([3, 4])), ("float32", np.float32(2.5)),
+                              ("float64_array", np.array([2.0, 3.0])),
+                              ("longdouble", np.longdouble(2.0)), ("read_only", _read_only()),
+                              ("strided", np.arange(1.0, 5.0)[::2]), ("length_one", np.array([2.0])),
+                              ("zero_dimensional", np.array(2.0)))],
         valid(ENTRY, "FixedTimeGains_valid_no_boundary_layer",
               _gains(FixedTimeGains, "boundary_layer", 0.0)),
         valid(ENTRY, "SMCGains_valid_kd_zero", _gains(SMCGains, "kd", 0.0)),
@@ -106,6 +114,12 @@ def _gain_cases() -> list[Case]:
               _gains(RBFParameters, "centres", ((0.0,) * 10,) * 3, widths=(1.0, 1.0, 1.0))),
     ]
     return cases
+
+
+def _read_only() -> np.ndarray:
+    array = np.array([2.0, 3.0])
+    array.setflags(write=False)
+    return array
 
 
 def _gains(cls, field: str | None = None, value=None, **more):

@@ -57,7 +57,7 @@ class CTCGains:
 
     def __post_init__(self) -> None:
         for name in ("kp", "kd"):
-            check_positive_gain(name, getattr(self, name))
+            object.__setattr__(self, name, check_positive_gain(name, getattr(self, name)))
 
 
 class ComputedTorque(Controller):

@@ -162,7 +162,7 @@ class FixedTimeGains:
                        self.linear_fractional)
         check_scaling(self.scaling)
         for name in ("c1", "c2", "k1", "k2", "k3"):
-            check_positive_gain(name, getattr(self, name))
+            object.__setattr__(self, name, check_positive_gain(name, getattr(self, name)))
 
 
 class FixedTimeSMC(Controller):

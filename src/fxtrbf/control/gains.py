@@ -39,14 +39,25 @@ def per_joint(name: str, value, n: int, *, allow_zero: bool = False) -> np.ndarr
 MAX_GAIN = 1e12
 
 
-def check_positive_gain(name: str, value, *, allow_zero: bool = False) -> None:
-    """Raise unless ``value`` is a number or a flat list of numbers, all > 0 (or >= 0).
+def check_positive_gain(name: str, value, *, allow_zero: bool = False) -> Gain:
+    """``value`` as a gain, or :class:`InvalidParameter`: a number or a flat list of numbers.
 
-    Each must be at most :data:`MAX_GAIN`.
+    Numbers are Python's or numpy's real ones (``np.float32(2.0)``, an integer array, a
+    read-only or strided one-dimensional array, a length-one array): an array comes back as a
+    tuple of floats, a numpy scalar or a zero-dimensional array as a float, so that gains
+    compare, hash and serialise as plain numbers. All must be > 0 (or >= 0 with
+    ``allow_zero``) and at most :data:`MAX_GAIN`.
     """
+    if isinstance(value, np.ndarray) and value.ndim <= 1 and value.dtype.kind in "iuf":
+        value = float(value) if value.ndim == 0 else tuple(float(x) for x in value)
+    elif isinstance(value, np.generic) and value.dtype.kind in "iuf":
+        value = float(value)
     items = value if isinstance(value, (tuple, list)) else (value,)
-    if any(isinstance(x, bool) or not isinstance(x, (int, float)) for x in items):
-        raise InvalidParameter(f"{name} must be a number or a list of numbers, got {value!r}")
+    if any(isinstance(x, (bool, np.bool_)) or not isinstance(x, (int, float, np.integer,
+                                                                 np.floating))
+           for x in items):
+        raise InvalidParameter(f"{name} must be a number or a list of numbers (one per joint), "
+                               f"got {value!r}")
     try:
         array = np.asarray(items, dtype=float)
     except OverflowError:
@@ -58,6 +69,10 @@ def check_positive_gain(name: str, value, *, allow_zero: bool = False) -> None:
     if np.any(array > MAX_GAIN):
         raise InvalidParameter(f"{name} must be at most {MAX_GAIN:g} (a larger gain overflows the "
                                f"torque), got {value!r}")
+    if isinstance(value, (tuple, list)):
+        return type(value)(float(x) if isinstance(x, (np.integer, np.floating)) else x
+                           for x in value)
+    return float(value) if isinstance(value, (np.integer, np.floating)) else value
 
 
 def check_gains_type(owner: str, gains: Any, cls: type) -> Any:

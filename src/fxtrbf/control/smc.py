@@ -49,9 +49,9 @@ class SMCGains:
                 and math.isfinite(self.boundary_layer) and self.boundary_layer > 0):
             raise InvalidParameter(f"boundary_layer must be > 0, got {self.boundary_layer!r}")
         check_scaling(self.scaling)
-        check_positive_gain("lam", self.lam)
-        check_positive_gain("k", self.k)
-        check_positive_gain("kd", self.kd, allow_zero=True)
+        object.__setattr__(self, "lam", check_positive_gain("lam", self.lam))
+        object.__setattr__(self, "k", check_positive_gain("k", self.k))
+        object.__setattr__(self, "kd", check_positive_gain("kd", self.kd, allow_zero=True))
 
 
 @jit

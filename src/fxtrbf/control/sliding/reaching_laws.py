@@ -206,7 +206,7 @@ class ConstantRate(ReachingLaw):
     boundary_layer: float = 0.05
 
     def __post_init__(self) -> None:
-        check_positive_gain("k", self.k)
+        object.__setattr__(self, "k", check_positive_gain("k", self.k))
         _layer(self.boundary_layer)
 
     def rows(self, n):
@@ -238,8 +238,8 @@ class Exponential(ReachingLaw):
     boundary_layer: float = 0.05
 
     def __post_init__(self) -> None:
-        check_positive_gain("k", self.k)
-        check_positive_gain("kd", self.kd, allow_zero=True)
+        object.__setattr__(self, "k", check_positive_gain("k", self.k))
+        object.__setattr__(self, "kd", check_positive_gain("kd", self.kd, allow_zero=True))
         _layer(self.boundary_layer)
 
     def rows(self, n):
@@ -271,7 +271,7 @@ class PowerRate(ReachingLaw):
     boundary_layer: float = 0.05
 
     def __post_init__(self) -> None:
-        check_positive_gain("k", self.k)
+        object.__setattr__(self, "k", check_positive_gain("k", self.k))
         if isinstance(self.power, bool) or not (isinstance(self.power, (int, float))
                                                 and 0.0 < self.power < 1.0):
             raise InvalidParameter(f"power must lie in (0, 1), got {self.power!r}")
@@ -321,7 +321,7 @@ class FixedTime(ReachingLaw):
 
     def __post_init__(self) -> None:
         for name in ("k1", "k2", "k3"):
-            check_positive_gain(name, getattr(self, name))
+            object.__setattr__(self, name, check_positive_gain(name, getattr(self, name)))
         check_settings(self.v1, self.v2, self.boundary_layer, self.smoothing,
                        self.linear_fractional)
 
@@ -367,8 +367,8 @@ class SuperTwisting(ReachingLaw):
     boundary_layer: float = 0.05
 
     def __post_init__(self) -> None:
-        check_positive_gain("k1", self.k1)
-        check_positive_gain("k2", self.k2)
+        object.__setattr__(self, "k1", check_positive_gain("k1", self.k1))
+        object.__setattr__(self, "k2", check_positive_gain("k2", self.k2))
         _layer(self.boundary_layer)
 
     def rows(self, n):

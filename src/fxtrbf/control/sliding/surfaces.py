@@ -213,7 +213,7 @@ class Linear(Surface):
     lam: Gain = 5.0
 
     def __post_init__(self) -> None:
-        check_positive_gain("lam", self.lam)
+        object.__setattr__(self, "lam", check_positive_gain("lam", self.lam))
 
     def rows(self, n: int) -> tuple[np.ndarray, np.ndarray]:
         """``(lam, 0)``."""
@@ -242,7 +242,7 @@ class Integral(Surface):
     lam: Gain = 5.0
 
     def __post_init__(self) -> None:
-        check_positive_gain("lam", self.lam)
+        object.__setattr__(self, "lam", check_positive_gain("lam", self.lam))
 
     rows = Linear.rows  # (lam, 0), as the linear surface
 
@@ -270,7 +270,7 @@ class Terminal(Surface):
     guard: float = 0.01
 
     def __post_init__(self) -> None:
-        check_positive_gain("beta", self.beta)
+        object.__setattr__(self, "beta", check_positive_gain("beta", self.beta))
         _exponent("gamma", self.gamma, 0.0, 1.0)
         _guard(self.guard)
 
@@ -309,7 +309,7 @@ class NonsingularTerminal(Surface):
     rho: float = 5.0 / 3.0
 
     def __post_init__(self) -> None:
-        check_positive_gain("beta", self.beta)
+        object.__setattr__(self, "beta", check_positive_gain("beta", self.beta))
         _exponent("rho", self.rho, 1.0, 2.0)
 
     def rows(self, n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -350,8 +350,8 @@ class FastTerminal(Surface):
     guard: float = 0.01
 
     def __post_init__(self) -> None:
-        check_positive_gain("alpha", self.alpha)
-        check_positive_gain("beta", self.beta)
+        object.__setattr__(self, "alpha", check_positive_gain("alpha", self.alpha))
+        object.__setattr__(self, "beta", check_positive_gain("beta", self.beta))
         _exponent("gamma", self.gamma, 0.0, 1.0)
         _guard(self.guard)
 
@@ -386,8 +386,8 @@ class FixedTime(Surface):
     delta: float = 1.5
 
     def __post_init__(self) -> None:
-        check_positive_gain("c1", self.c1)
-        check_positive_gain("c2", self.c2)
+        object.__setattr__(self, "c1", check_positive_gain("c1", self.c1))
+        object.__setattr__(self, "c2", check_positive_gain("c2", self.c2))
         check_mu(self.mu)
         if isinstance(self.delta, bool) or not (isinstance(self.delta, (int, float))
                                                 and 1.0 < self.delta < math.inf):
