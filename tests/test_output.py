@@ -208,15 +208,15 @@ def test_ctrl_c_mid_reproduce_leaves_no_manifest_and_no_truncated_file(tmp_path,
                                                                        jobs, where):
     calls = {"count": 0}
     if where == "run":  # after the Section 5.1 results and figures, during the table runs
-        advance = reproduce_module._Progress.advance
+        advance = reproduce_module.Progress.advance
 
-        def interrupted(self, label):
+        def interrupted(self, count=1, label=None):
             calls["count"] += 1
             if calls["count"] == 7:
                 raise KeyboardInterrupt
-            advance(self, label)
+            advance(self, count, label)
 
-        monkeypatch.setattr(reproduce_module._Progress, "advance", interrupted)
+        monkeypatch.setattr(reproduce_module.Progress, "advance", interrupted)
     else:  # in the middle of writing the third figure
         save = plots.save
 

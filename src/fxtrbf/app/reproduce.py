@@ -34,6 +34,7 @@ from ..errors import InvalidParameter, SimulationDiverged
 from ..sim.result import Result
 from . import paper_tables
 from .output import OutputFolder
+from .progress import Progress
 from .scenario import PlantSpec, Scenario, load_scenario
 from .scenario.spec import TableRowSpec
 
@@ -98,32 +99,6 @@ def _run(args: tuple[str, RunRequest, float | None]) -> RunOutcome:
     return RunOutcome(request, error_rms, wall, diverged, result if keep else None)
 
 
-class _Progress:
-    """A one-line text progress bar on stderr."""
-
-    def __init__(self, total: int, enabled: bool) -> None:
-        self.total, self.done, self.enabled = total, 0, enabled
-        self.started = time.perf_counter()
-
-    def advance(self, label: str) -> None:
-        """One more run done."""
-        self.done += 1
-        self.show(label)
-        if self.enabled and self.done == self.total:
-            sys.stderr.write("\n")
-
-    def show(self, label: str) -> None:
-        """Redraw the bar with ``label`` (e.g. what the parent process is doing now)."""
-        if not self.enabled:
-            return
-        width = 30
-        filled = int(width * self.done / self.total)
-        elapsed = time.perf_counter() - self.started
-        sys.stderr.write(f"\r[{'#' * filled}{'.' * (width - filled)}] {self.done}/{self.total} "
-                         f"runs  {elapsed:5.1f} s  {label:<44.44s}")
-        sys.stderr.flush()
-
-
 def reproduce(
     out: str | Path = "reproduce",
     *,
@@ -170,7 +145,7 @@ def reproduce(
                 requests.append(RunRequest(name, plant, row.label, factor,
                                            keep_result=row.label == last_row))
     started = time.perf_counter()
-    bar = _Progress(len(requests), progress)
+    bar = Progress(len(requests), progress, title="reproduce")
     files: list[Path] = []
     section51: dict[str, RunOutcome] = {}
 
@@ -214,7 +189,7 @@ def _label(request: RunRequest) -> str:
 
 
 def _run_all(path: str, requests: list[RunRequest], duration: float | None, jobs: int,
-             bar: _Progress, first: int,
+             bar: Progress, first: int,
              first_done: Callable[[list[RunOutcome]], None]) -> list[RunOutcome]:
     """Run every request, in worker processes when ``jobs > 1``.
 
@@ -229,7 +204,7 @@ def _run_all(path: str, requests: list[RunRequest], duration: float | None, jobs
 
     def collect(outcome: RunOutcome) -> None:
         outcomes.append(outcome)
-        bar.advance(_label(outcome.request))
+        bar.advance(1, _label(outcome.request))
         if len(outcomes) == first:
             first_done(list(outcomes))
 

@@ -39,7 +39,7 @@ def per_joint(name: str, value, n: int, *, allow_zero: bool = False) -> np.ndarr
 MAX_GAIN = 1e12
 
 
-def check_positive_gain(name: str, value, *, allow_zero: bool = False) -> Gain:
+def check_positive_gain(name: str, value, *, allow_zero: bool = False) -> Any:
     """``value`` as a gain, or :class:`InvalidParameter`: a number or a flat list of numbers.
 
     Numbers are Python's or numpy's real ones (``np.float32(2.0)``, an integer array, a

@@ -5,8 +5,8 @@ Define a campaign in TOML (:func:`load_campaign`), run it on this machine or a D
 ``docs/campaigns.md``.
 """
 
+from ..executors import CampaignInterrupted
 from .distributions import Distribution
-from .execute import CampaignInterrupted
 from .load import campaign_path, load_campaign, packaged_campaigns
 from .report import write_report
 from .results import CampaignResults, load_results

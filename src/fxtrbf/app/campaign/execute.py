@@ -1,66 +1,25 @@
-"""Where a campaign's chunks run: this process, a local process pool, or a Dask cluster.
+"""How a campaign's chunks run, on the executors of :mod:`fxtrbf.app.executors`.
 
-All three are driven the same way (``concurrent.futures``): the driver submits chunks, takes
-results as they complete and hands each to a callback that commits it. A local pool whose
-worker dies (SIGKILL, out of memory) is restarted and the chunks not yet delivered are sent
-again, at most :data:`MAX_RESTARTS` times; a Dask cluster reschedules the work of a lost worker
-itself. Chunks delivered twice are harmless: the database ignores rows it already has.
+This process, a local process pool or a Dask cluster are driven the same way
+(``concurrent.futures``): the driver submits chunks, takes results as they complete and hands
+each to a callback that commits it. A local pool whose worker dies (SIGKILL, out of memory) is
+restarted and the chunks not yet delivered are sent again, at most :data:`MAX_RESTARTS` times;
+a Dask cluster reschedules the work of a lost worker itself. Chunks delivered twice are
+harmless: the database ignores rows it already has.
 """
 
 from __future__ import annotations
 
-import contextlib
-import multiprocessing
 import sys
-import time
-from collections.abc import Callable, Iterator, Sequence
-from concurrent.futures import Executor, Future, ProcessPoolExecutor, as_completed
+from collections.abc import Callable, Sequence
+from concurrent.futures import Executor, Future, as_completed
 from concurrent.futures.process import BrokenProcessPool
 
-from ...errors import FxtrbfError, InvalidParameter
+from ..executors import CampaignInterrupted, local_pool
 from .evaluate import Chunk, run_chunk
 
 #: Restarts of a local pool after a worker died, before the campaign stops (resumable).
 MAX_RESTARTS = 3
-
-
-class CampaignInterrupted(FxtrbfError, RuntimeError):
-    """A campaign stopped before every run was done; what was stored is kept (``--resume``)."""
-
-
-@contextlib.contextmanager
-def cluster_executor(scheduler: str) -> Iterator[Executor]:
-    """A ``concurrent.futures`` executor on the Dask scheduler at ``scheduler`` (``tcp://HOST:PORT``)."""
-    try:
-        from distributed import Client
-    except ImportError as error:
-        raise InvalidParameter("--scheduler needs Dask distributed: pip install 'fxtrbf[cluster]'"
-                               ) from error
-    try:
-        client = Client(scheduler, timeout="10s")
-    except (OSError, TimeoutError, ValueError, TypeError) as error:
-        raise InvalidParameter(f"cannot reach the Dask scheduler at {scheduler!r} ({error}); start "
-                               "one with `dask scheduler` and give its tcp://HOST:PORT") from error
-    try:
-        _wait_for_workers(client, scheduler)
-        yield client.get_executor(pure=False)
-    finally:
-        client.close()
-
-
-def _wait_for_workers(client, scheduler: str, timeout: float = 30.0) -> None:
-    """Wait until the cluster has a worker; a cluster without any would wait forever."""
-    deadline = time.monotonic() + timeout
-    while not client.scheduler_info().get("workers"):
-        if time.monotonic() > deadline:
-            raise InvalidParameter(f"the Dask scheduler at {scheduler} has no worker after "
-                                   f"{timeout:g} s; start some with `dask worker {scheduler}`")
-        time.sleep(0.5)
-
-
-def local_pool(workers: int) -> ProcessPoolExecutor:
-    """A pool of ``workers`` spawned processes (spawned: no state copied from the driver)."""
-    return ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
 
 
 def run_chunks(
@@ -133,31 +92,3 @@ def _drain(pool: Executor, pending: dict[int, Chunk], on_rows: Callable[[list[di
     finally:
         for future in futures:
             future.cancel()
-
-
-class Progress:
-    """A one-line progress bar with rate and ETA on stderr (redrawn on a terminal, else every 10 %)."""
-
-    def __init__(self, total: int, enabled: bool, what: str = "runs", title: str = "campaign") -> None:
-        self.total, self.enabled, self.what, self.title = total, enabled and total > 0, what, title
-        self.done = 0
-        self.started = time.perf_counter()
-        self._last_decile = -1
-        self._tty = sys.stderr.isatty()
-
-    def advance(self, count: int) -> None:
-        """Count ``count`` more done and redraw."""
-        self.done += count
-        if not self.enabled:
-            return
-        elapsed = time.perf_counter() - self.started
-        rate = self.done / elapsed if elapsed > 0 else 0.0
-        eta = (self.total - self.done) / rate if rate > 0 else float("inf")
-        line = (f"{self.title}: {self.done}/{self.total} {self.what} ({100 * self.done / self.total:.0f} %),"
-                f" {rate * 60:.0f}/min, ETA {eta:.0f} s")
-        decile = 10 * self.done // self.total
-        if self._tty:
-            print("\r" + line, end="\n" if self.done >= self.total else "", file=sys.stderr, flush=True)
-        elif decile != self._last_decile:
-            print(line, file=sys.stderr, flush=True)
-        self._last_decile = decile

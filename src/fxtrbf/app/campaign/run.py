@@ -23,9 +23,11 @@ import numpy as np
 
 from ...errors import CampaignDatabaseError, FxtrbfError, InvalidParameter, InvalidScenario
 from ...version import __version__
+from ..executors import cluster_executor
 from ..output import OutputFolder
+from ..progress import Progress
 from .evaluate import Chunk, nominal_and_reference
-from .execute import Progress, cluster_executor, run_chunks
+from .execute import run_chunks
 from .load import load_campaign
 from .report import write_report
 from .results import DATABASE, CampaignResults, results_from_store

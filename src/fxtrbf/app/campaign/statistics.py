@@ -10,24 +10,24 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy import stats
 
 #: Bootstrap resamples of the paired win-rate intervals.
 BOOTSTRAP_RESAMPLES = 2000
 
 
-def wilson_interval(successes: int, trials: int, z: float = 1.959964) -> tuple[float, float]:
-    """The Wilson score interval of a binomial proportion (95 % by default).
+def wilson_interval(successes: int, trials: int) -> tuple[float, float]:
+    """The 95 % Wilson score interval of a binomial proportion (``scipy.stats.binomtest``).
 
     E. B. Wilson, "Probable inference, the law of succession, and statistical inference",
     J. Am. Stat. Assoc. 22 (1927) 209-212. Unlike the normal approximation it stays inside
-    [0, 1] and is honest at 0 or n successes.
+    [0, 1] and is honest at 0 or n successes. No trial: the whole of [0, 1].
     """
     if trials == 0:
         return (0.0, 1.0)
-    p = successes / trials
-    centre = (p + z * z / (2 * trials)) / (1 + z * z / trials)
-    half = z * math.sqrt(p * (1 - p) / trials + z * z / (4 * trials * trials)) / (1 + z * z / trials)
-    return max(0.0, centre - half), min(1.0, centre + half)
+    interval = stats.binomtest(successes, trials).proportion_ci(confidence_level=0.95,
+                                                                method="wilson")
+    return float(interval.low), float(interval.high)
 
 
 def quantiles(values: np.ndarray, probabilities: tuple[float, ...] = (0.5, 0.9, 1.0)) -> list[float]:
@@ -48,15 +48,16 @@ def win_rate(a: np.ndarray, b: np.ndarray, *, seed: int = 0,
              resamples: int = BOOTSTRAP_RESAMPLES) -> tuple[float, float, float]:
     """``(rate, low, high)``: how often ``a`` beats ``b`` on the same samples, with a 95 % CI.
 
-    The interval is the percentile bootstrap over samples (B. Efron, R. Tibshirani, "An
-    Introduction to the Bootstrap", Chapman & Hall 1993, ch. 13), seeded, so a report is the
-    same every time it is written.
+    The interval is the percentile bootstrap over samples (``scipy.stats.bootstrap``; B. Efron,
+    R. Tibshirani, "An Introduction to the Bootstrap", Chapman & Hall 1993, ch. 13), seeded, so
+    a report is the same every time it is written.
     """
     wins = paired_wins(a, b)
     if wins.size == 0:
         return (math.nan, math.nan, math.nan)
-    rng = np.random.default_rng(seed)
-    picks = rng.integers(0, wins.size, size=(resamples, wins.size))
-    means = wins[picks].mean(axis=1)
-    low, high = np.quantile(means, [0.025, 0.975])
-    return float(wins.mean()), float(low), float(high)
+    if wins.size == 1:  # one pair: the bootstrap has nothing to resample
+        return (float(wins[0]), float(wins[0]), float(wins[0]))
+    interval = stats.bootstrap((wins,), np.mean, n_resamples=resamples, method="percentile",
+                               confidence_level=0.95, vectorized=True,
+                               random_state=np.random.default_rng(seed)).confidence_interval
+    return float(wins.mean()), float(interval.low), float(interval.high)

@@ -33,9 +33,10 @@ import numpy as np
 
 from ...errors import CampaignDatabaseError, FxtrbfError, InvalidParameter
 from ..campaign.evaluate import Chunk, nominal_and_reference, run_chunk
-from ..campaign.execute import CampaignInterrupted, Progress, cluster_executor, local_pool
 from ..campaign.sampling import draw_samples
 from ..campaign.statistics import quantiles
+from ..executors import CampaignInterrupted, cluster_executor, local_pool
+from ..progress import Progress
 from .spec import TuneSpec
 
 STUDY_FILE = "study.sqlite"

@@ -1,0 +1,59 @@
+"""Where work runs, for campaigns and tuning alike: this process, a local pool, or a Dask cluster.
+
+Both are ``concurrent.futures`` executors: :func:`local_pool` (spawned processes: no state
+copied from the driver) or :func:`cluster_executor` (the executor of a Dask client on a running
+scheduler, ``dask scheduler`` + ``dask worker ADDRESS``). What to run on them, and how results
+are committed, is the caller's (:mod:`fxtrbf.app.campaign.execute`, :mod:`fxtrbf.app.tune.study`).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import multiprocessing
+import time
+from collections.abc import Iterator
+from concurrent.futures import Executor, ProcessPoolExecutor
+
+from ..errors import FxtrbfError, InvalidParameter
+
+
+class CampaignInterrupted(FxtrbfError, RuntimeError):
+    """A campaign stopped before every run was done; what was stored is kept (``--resume``)."""
+
+
+@contextlib.contextmanager
+def cluster_executor(scheduler: str) -> Iterator[Executor]:
+    """A ``concurrent.futures`` executor on the Dask scheduler at ``scheduler`` (``tcp://HOST:PORT``)."""
+    try:
+        from distributed import Client
+    except ImportError as error:
+        raise InvalidParameter("--scheduler needs Dask distributed: pip install 'fxtrbf[cluster]'"
+                               ) from error
+    try:
+        client = Client(scheduler, timeout="10s")
+    except (OSError, TimeoutError, ValueError, TypeError) as error:
+        raise InvalidParameter(f"cannot reach the Dask scheduler at {scheduler!r} ({error}); start "
+                               "one with `dask scheduler` and give its tcp://HOST:PORT") from error
+    try:
+        _wait_for_workers(client, scheduler)
+        yield client.get_executor(pure=False)
+    finally:
+        client.close()
+
+
+def _wait_for_workers(client, scheduler: str, timeout: float = 30.0) -> None:
+    """Wait until the cluster has a worker; a cluster without any would wait forever."""
+    deadline = time.monotonic() + timeout
+    while not client.scheduler_info().get("workers"):
+        if time.monotonic() > deadline:
+            raise InvalidParameter(f"the Dask scheduler at {scheduler} has no worker after "
+                                   f"{timeout:g} s; start some with `dask worker {scheduler}`")
+        time.sleep(0.5)
+
+
+def local_pool(workers: int) -> ProcessPoolExecutor:
+    """A pool of ``workers`` spawned processes (spawned: no state copied from the driver)."""
+    return ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
+
+
+__all__ = ["CampaignInterrupted", "cluster_executor", "local_pool"]
