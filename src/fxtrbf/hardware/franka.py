@@ -105,7 +105,9 @@ class FrankaRobot(RobotInterface):
         connect_timeout: Seconds to wait for the robot to answer before giving up.
         cutoff_frequency: libfranka's low-pass filter on the command [Hz] (franky's default is
             100 Hz, which lags a 1 kHz loop; 1000 Hz is libfranka's maximum, i.e. off).
-        hand, payload, drive_train: The nominal model (:func:`fr3_model`).
+        hand: The nominal model carries the Franka Hand (:func:`fr3_model`).
+        payload: A further known load at the flange [kg] (:func:`fr3_model`).
+        drive_train: Armature and damping per joint (:func:`fr3_model`).
 
     Raises:
         RobotUnreachable: Nothing answers at ``host`` within ``connect_timeout`` seconds.

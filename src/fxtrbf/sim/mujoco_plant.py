@@ -70,8 +70,10 @@ class MujocoPlant:
             (default: ``model``'s joint names if MuJoCo has them, else its hinge and slide
             joints that do not mark a gripper, in file order).
         name: A name for reports.
-        armature, damping, frictionloss: Override the file's per-joint values (a number or one
-            per controlled joint) [kg m^2], [N m s/rad], [N m].
+        armature: Override the file's rotor inertia (a number or one per controlled joint)
+            [kg m^2].
+        damping: Override the file's viscous damping [N m s/rad].
+        frictionloss: Override the file's Coulomb friction [N m].
         integrator: ``"rk4"`` (default) or ``"file"`` (the file's own integrator).
         contacts: Keep contacts (default off).
     """
