@@ -100,3 +100,19 @@ def check_finite_result(what: str, result: np.ndarray) -> np.ndarray:
         raise InvalidState(f"{what} is not finite for these (finite) inputs: they are too large "
                            "(an overflow); give values of a physical size")
     return result
+
+
+#: The largest joint quantities that are still physical, by unit: a thousand turns, a thousand
+#: turns a second, 1e7 rad/s^2. Beyond, a value is a unit or source error.
+PHYSICAL_LIMITS = {"rad": 1e4, "rad/s": 1e4, "rad/s^2": 1e7}
+
+
+def check_physical(name: str, vector: np.ndarray, unit: str, *, owner: str = "robot") -> np.ndarray:
+    """``vector`` unless an entry is beyond :data:`PHYSICAL_LIMITS` for ``unit`` (:class:`InvalidState`)."""
+    limit = PHYSICAL_LIMITS[unit]
+    if np.any(np.abs(vector) > limit):
+        j = int(np.argmax(np.abs(vector)))
+        raise InvalidState(f"{owner}: {name}[{j}] = {vector[j]:g} {unit} is beyond anything an arm "
+                           f"does (|{name}| <= {limit:g} {unit}); check the units and the source "
+                           "of the value")
+    return vector

@@ -377,3 +377,28 @@ def _state_cases() -> list[Case]:
 
 CASES: list[Case] = (_gain_cases() + _constructor_cases() + _registry_cases() + _tick_cases()
                      + _state_cases())
+
+
+def _magnitude_cases() -> list[Case]:
+    """Tick inputs and periods beyond anything physical: refused, not saturated without a word."""
+    from fxtrbf.control import FixedTimeSMC
+
+    def tick(position: int, value: float):
+        def call(folder: Path):
+            vectors = [[0.0, 0.0] for _ in range(5)]
+            vectors[position] = [value, 0.0]
+            return FixedTimeSMC(arm()).update(0.0, *vectors)
+        return call
+
+    names = ("q", "v", "q_d", "qd_d", "qdd_d")
+    cases = [bad(ENTRY, f"update_{names[i]}_{label}", tick(i, value), InvalidState, names[i])
+             for i in range(5) for label, value in (("1e155", 1e155), ("1e300", -1e300))]
+    cases += [bad(ENTRY, f"period_{label}", lambda d, p=value: FixedTimeSMC(arm(), period=p),
+                  InvalidParameter, "period")
+              for label, value in (("femtosecond", 1e-15), ("nanosecond", 1e-9), ("an_hour", 3600.0))]
+    cases.append(valid(ENTRY, "update_valid_large_acceleration",
+                       tick(4, 1e5)))
+    return cases
+
+
+CASES += _magnitude_cases()

@@ -108,7 +108,7 @@ def _cases() -> list[Case]:
             cases.append(bad(ENTRY, f"{key}_{name}", _run(**{key: value}), InvalidState, match))
     cases += [
         bad(ENTRY, "q0_far_away", _run(q0=[3.0, -3.0]), SimulationDiverged, "error_bound"),
-        bad(ENTRY, "v0_1e300", _run(v0=[1e300, 0.0]), SimulationDiverged, "non-finite|error"),
+        bad(ENTRY, "v0_1e300", _run(v0=[1e300, 0.0]), InvalidState, "v0"),  # refused before the run
     ]
     for name, value in (("zero", 0.0), ("negative", -1.0), ("nan", NAN), ("string", "1"),
                         ("bool", True), ("none", None)):
@@ -180,3 +180,35 @@ def _ramp():
 
 
 CASES: list[Case] = _cases()
+
+
+def _disturbance_cases() -> list[Case]:
+    """Disturbances checked where they are made: finite real torques, a finite time."""
+    from fxtrbf.sim.disturbances import SinusoidalDisturbance, StepDisturbance
+
+    cases = []
+    for name, value in (("string", "abc"), ("bools", [True, False]), ("complex", [1j, 0.0]),
+                        ("nan", [np.nan, 0.0]), ("inf", np.inf), ("empty", []), ("none", None),
+                        ("huge", [1e300, 0.0]), ("nested", [[1.0, 2.0]])):
+        cases.append(bad(ENTRY, f"step_disturbance_torque_{name}",
+                         lambda d, v=value: StepDisturbance(v, 0.0), InvalidParameter, "torque"))
+        cases.append(bad(ENTRY, f"sinusoidal_disturbance_amplitude_{name}",
+                         lambda d, v=value: SinusoidalDisturbance(v, 1.0), InvalidParameter,
+                         "amplitude"))
+    for name, value in (("nan", np.nan), ("string", "0"), ("inf", np.inf)):
+        cases.append(bad(ENTRY, f"step_disturbance_t0_{name}",
+                         lambda d, v=value: StepDisturbance([1.0, 0.0], v), InvalidParameter, "t0"))
+    for name, value in (("negative", -1.0), ("nan", np.nan), ("string", "1")):
+        cases.append(bad(ENTRY, f"sinusoidal_disturbance_frequency_{name}",
+                         lambda d, v=value: SinusoidalDisturbance([1.0, 0.0], v), InvalidParameter,
+                         "frequency"))
+    cases += [
+        valid(ENTRY, "step_disturbance_valid_numpy", lambda d: StepDisturbance(np.array([1.0, 2.0]))),
+        valid(ENTRY, "sinusoidal_disturbance_valid_scalar", lambda d: SinusoidalDisturbance(0.5)),
+        bad(ENTRY, "q0_beyond_physical", _run(q0=[1e200, 0.0]), InvalidState, "q0"),
+        bad(ENTRY, "v0_beyond_physical", _run(v0=[0.0, 1e155]), InvalidState, "v0"),
+    ]
+    return cases
+
+
+CASES += _disturbance_cases()

@@ -47,11 +47,19 @@ import numpy as np
 
 from ..errors import InvalidParameter, InvalidState
 from ..robot.model import RobotModel
-from ..validation import check_matrix, check_time, check_vector
+from ..validation import check_matrix, check_physical, check_time, check_vector
 from .saturation import clip_in_place
 
 #: Reference samples ``(q_d, qd_d, qdd_d)``, each ``(N, n)``, along which the period is checked.
 OperatingPoints = tuple[np.ndarray, np.ndarray, np.ndarray]
+
+
+#: Shortest and longest control period a controller accepts [s].
+MIN_PERIOD, MAX_PERIOD = 1e-6, 1.0
+#: The inputs of a tick and their units (:func:`~fxtrbf.validation.check_physical` bounds them:
+#: a value beyond would saturate the torque without a word).
+_TICK_INPUTS = (("q", "rad"), ("v", "rad/s"), ("q_d", "rad"), ("qd_d", "rad/s"),
+                ("qdd_d", "rad/s^2"))
 
 
 class TorqueSaturationWarning(UserWarning):
@@ -99,9 +107,14 @@ class Controller(ABC):
     def __init__(self, model: RobotModel, period: float = 1e-3, *, saturate: bool = True) -> None:
         if not isinstance(model, RobotModel):
             raise InvalidParameter(f"model must be a RobotModel, got {type(model).__name__}")
-        if isinstance(period, bool) or not (isinstance(period, (int, float))
+        if isinstance(period, bool) or not (isinstance(period, (int, float, np.floating))
                                             and math.isfinite(period) and period > 0):
             raise InvalidParameter(f"period must be a positive number of seconds, got {period!r}")
+        if not MIN_PERIOD <= period <= MAX_PERIOD:
+            raise InvalidParameter(
+                f"period must be between {MIN_PERIOD:g} s (a 1 MHz loop: no drive or encoder "
+                f"answers faster) and {MAX_PERIOD:g} s, got {period!r} s: give it in seconds "
+                "(1 ms is 0.001)")
         if not isinstance(saturate, bool):
             raise InvalidParameter(f"saturate must be True or False, got {saturate!r}")
         self.model = model
@@ -249,9 +262,9 @@ class Controller(ABC):
         return check_time(t)
 
     def _check_vectors(self, *vectors: Any) -> list[np.ndarray]:
-        n = self.model.n
-        names = ("q", "v", "q_d", "qd_d", "qdd_d")
-        return [check_vector(name, x, n, owner=self.model.name) for name, x in zip(names, vectors)]
+        n, owner = self.model.n, self.model.name
+        return [check_physical(name, check_vector(name, x, n, owner=owner), unit, owner=owner)
+                for (name, unit), x in zip(_TICK_INPUTS, vectors)]
 
     @abstractmethod
     def _law(self, q, v, q_d, qd_d, qdd_d, elapsed: float) -> tuple[np.ndarray, np.ndarray, float]:

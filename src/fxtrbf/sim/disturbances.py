@@ -8,8 +8,26 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import InvalidParameter
+from ..validation import finite_real
+
 #: A disturbance: time [s] to torque [N m], one entry per joint.
 Disturbance = Callable[[float], np.ndarray]
+
+#: Largest disturbance torque accepted [N m]: beyond it a value is a unit error, not a push.
+MAX_TORQUE = 1e6
+
+
+def _torques(owner: str, name: str, value) -> float | tuple[float, ...]:
+    """``value`` as a finite torque or a tuple of them [N m], or :class:`InvalidParameter`."""
+    if isinstance(value, np.ndarray):
+        value = value.tolist()
+    items = value if isinstance(value, (list, tuple)) else [value]
+    if not items or not all(finite_real(x) and abs(float(x)) <= MAX_TORQUE for x in items):
+        raise InvalidParameter(f"{owner} {name} must be a finite number of N m (|x| <= "
+                               f"{MAX_TORQUE:g}) or a list of them, one per joint; got {value!r}")
+    floats = tuple(float(x) for x in items)
+    return floats if isinstance(value, (list, tuple)) else floats[0]
 
 
 @dataclass(frozen=True)
@@ -18,6 +36,13 @@ class SinusoidalDisturbance:
 
     amplitude: Sequence[float] | float
     frequency: float = 1.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "amplitude",
+                           _torques("SinusoidalDisturbance", "amplitude", self.amplitude))
+        if not (finite_real(self.frequency) and self.frequency >= 0):
+            raise InvalidParameter(f"SinusoidalDisturbance frequency must be a finite number of Hz "
+                                   f">= 0, got {self.frequency!r}")
 
     def __call__(self, t: float) -> np.ndarray:
         """The disturbance torque at ``t`` [s]."""
@@ -30,6 +55,11 @@ class StepDisturbance:
 
     torque: Sequence[float] | float
     t0: float = 0.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "torque", _torques("StepDisturbance", "torque", self.torque))
+        if not finite_real(self.t0):
+            raise InvalidParameter(f"StepDisturbance t0 must be a finite time [s], got {self.t0!r}")
 
     def __call__(self, t: float) -> np.ndarray:
         """The disturbance torque at ``t`` [s]."""

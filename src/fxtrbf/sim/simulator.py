@@ -32,7 +32,7 @@ from ..control.base import Controller, ControlOutput, OperatingPoints
 from ..errors import InvalidParameter, InvalidState, SimulationDiverged
 from ..robot import rigid_body
 from ..robot.model import RobotModel
-from ..validation import check_vector
+from ..validation import check_physical, check_vector
 from . import closed_loop
 from .disturbances import Disturbance
 from .integrator import RungeKutta4, check_stiffness, state_error
@@ -227,8 +227,10 @@ def simulate(
     else:
         check_finite_table(table, times, controller.model)
     controller.check_period(operating_points(table))
-    q = table[0][0].copy() if q0 is None else check_vector("q0", q0, n).copy()
-    v = table[1][0].copy() if v0 is None else check_vector("v0", v0, n).copy()
+    q = table[0][0].copy() if q0 is None else check_physical("q0", check_vector("q0", q0, n),
+                                                             "rad").copy()
+    v = table[1][0].copy() if v0 is None else check_physical("v0", check_vector("v0", v0, n),
+                                                             "rad/s").copy()
     check_stiffness(model, q, dt / substeps, substeps)
 
     recorder = Recorder(ticks, n)
