@@ -496,3 +496,18 @@ def test_the_report_command_reproduces_the_overrides(tmp_path):
     run_campaign(write_campaign(tmp_path), results_dir, duration=0.25, samples=2)
     report = (results_dir / "report.md").read_text()
     assert "--samples 2 --duration 0.25" in report
+
+
+def test_unfinished_runs_are_grouped_by_reason_with_a_count_and_an_example():
+    from fxtrbf.app.campaign.report import group_reasons
+
+    status = np.array(["finished", "failed", "failed", "diverged", "failed", ""], dtype=object)
+    messages = np.array(["", "plant: too stiff for RK4 at 1 ms: substeps >= 3",
+                         "plant: too stiff for RK4 at 1 ms: substeps >= 12",
+                         "the position error reached 3.2 rad > error_bound=1 at t=0.41 s",
+                         "InvalidParameter: payload mass 1e7 kg", ""], dtype=object)
+    groups = group_reasons(status, messages)
+    assert [(g[0], g[2], g[3]) for g in groups] == [("failed", 2, 1), ("diverged", 1, 3),
+                                                    ("failed", 1, 4)]
+    assert groups[0][1] == "plant: too stiff for RK# at # ms: substeps >= #"
+    assert groups[0][4] == messages[1]

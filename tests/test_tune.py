@@ -268,3 +268,13 @@ def test_resume_with_another_study_file_is_refused(tmp_path):
     seeded.write_text(path.read_text().replace("seed = 4", "seed = 5"))
     with pytest.raises(CampaignDatabaseError, match="another tuning file"):
         run_tuning(seeded, out, duration=0.3, resume=True, validate=False)
+
+
+def test_a_study_keeps_its_name_and_its_reports_name_the_packaged_file():
+    from fxtrbf.app.scenario.reader import as_given
+    from fxtrbf.app.tune.spec import load_study
+
+    spec = load_study("section5_tune")
+    assert spec.name == "section5_tune"  # not the last gain of its [space] table
+    assert as_given(spec.path, "studies") == "section5_tune"
+    assert as_given("my/own_study.toml", "studies") == "my/own_study.toml"

@@ -8,6 +8,7 @@ the campaign's :class:`~fxtrbf.app.output.OutputFolder`; the worst samples are s
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -127,6 +128,32 @@ def _write_figures(results: CampaignResults, folder: OutputFolder) -> list[Path]
     return files
 
 
+_NUMBER = re.compile(r"[-+]?\d+(\.\d+)?([eE][-+]?\d+)?")
+
+
+def group_reasons(status: np.ndarray, messages: np.ndarray) -> list[tuple[str, str, int, int, str]]:
+    """The runs that did not finish, grouped: ``(status, reason, count, first index, message)``.
+
+    Two messages give the same reason when they differ only in their numbers (times, values,
+    sample sizes); groups come most frequent first.
+    """
+    groups: dict[tuple[str, str], list[int]] = {}
+    for i, (state, message) in enumerate(zip(status, messages)):
+        if state in ("finished", "", None):  # done, or not run (yet)
+            continue
+        reason = _NUMBER.sub("#", str(message) or "(no message)")
+        groups.setdefault((str(state), reason), []).append(i)
+    ordered = sorted(groups.items(), key=lambda item: (-len(item[1]), item[0]))
+    return [(state, reason, len(indices), indices[0], str(messages[indices[0]]))
+            for (state, reason), indices in ordered]
+
+
+def _cell(text: str, width: int = 160) -> str:
+    """``text`` for a Markdown table cell: one line, no pipe, at most ``width`` characters."""
+    text = " ".join(str(text).split()).replace("|", "/")
+    return text if len(text) <= width else text[:width - 3] + "..."
+
+
 def _fmt(value: float) -> str:
     if isinstance(value, float) and math.isnan(value):
         return "-"
@@ -180,6 +207,19 @@ def render(results: CampaignResults, spec: CampaignSpec,
             f"{_fmt(quantiles(m['rms_torque'][finished])[0])} | "
             f"{_fmt(quantiles(m['tv_rate'][finished])[0])} | "
             f"{_fmt(quantiles(m['saturated_fraction'][finished])[1])} |")
+
+    unfinished = [(c, group_reasons(results.status[c], results.messages[c]))
+                  for c in results.controllers]
+    if any(groups for _, groups in unfinished):
+        lines += ["", "## Runs that did not finish", "",
+                  "Grouped by reason (numbers in the messages aside), with the count and one "
+                  "example; every message is in `runs.csv`.", "",
+                  "| controller | status | reason | runs | example (sample: message) |",
+                  "|---|---|---|---|---|"]
+        for c, groups in unfinished:
+            for status, reason, count, sample, message in groups:
+                lines.append(f"| {results.label(c)} | {status} | {_cell(reason)} | {count} | "
+                             f"{results.samples[sample]}: {_cell(message)} |")
 
     lines += ["", "## Paired win rates", "",
               "How often the row's controller has a lower RMSE than the column's on the same "

@@ -26,6 +26,7 @@ from ...version import __version__
 from ..executors import cluster_executor
 from ..output import OutputFolder
 from ..progress import Progress
+from ..scenario.reader import as_given
 from .evaluate import Chunk, nominal_and_reference
 from .execute import run_chunks
 from .load import load_campaign
@@ -199,5 +200,6 @@ def report_settings(spec: CampaignSpec) -> dict:
 
 
 def _command(spec: CampaignSpec, out: str | Path) -> str:
-    return shlex.join(["fxtrbf", "campaign", spec.path or spec.name, "--out", str(out),
+    return shlex.join(["fxtrbf", "campaign", as_given(spec.path, "campaigns") if spec.path
+                       else spec.name, "--out", str(out),
                        *spec.options])

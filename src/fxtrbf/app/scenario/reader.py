@@ -49,6 +49,21 @@ def find_file(name_or_path: str | Path, folder: str, what: str) -> Path:
                           f"one of the packaged {folder}: {', '.join(packaged_files(folder))}")
 
 
+def as_given(path: str | Path, folder: str) -> str:
+    """How a command line names ``path``: its packaged name if fxtrbf ships it, else the path.
+
+    A report's "Reproduce" line then reads ``fxtrbf tune section5_tune``, not the path of the
+    file inside an installed package.
+    """
+    packaged = Path(str(resources.files("fxtrbf") / "app" / folder))
+    candidate = Path(path)
+    try:
+        inside = candidate.resolve().parent == packaged.resolve()
+    except OSError:
+        inside = False
+    return candidate.stem if inside and candidate.suffix == ".toml" else str(path)
+
+
 def read_toml(path: Path) -> tuple[str, dict]:
     """``(text, data)`` of a TOML file.
 

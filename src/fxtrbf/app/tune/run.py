@@ -17,6 +17,7 @@ from pathlib import Path
 from ...errors import InvalidParameter
 from ..campaign.run import check_run_options, preflight
 from ..output import OutputFolder
+from ..scenario.reader import as_given
 from .output import (
     render,
     run_validation,
@@ -89,7 +90,8 @@ def run_tuning(
     if validate:
         validation = run_validation(folder, spec, tuned, workers=workers, executor=executor,
                                     resume=resume, progress=progress)
-    command = shlex.join(["fxtrbf", "tune", spec.path, "--out", str(out), *spec.options])
+    command = shlex.join(["fxtrbf", "tune", as_given(spec.path, "studies"), "--out", str(out),
+                          *spec.options])
     folder.write_text("report.md", render(spec, study, tuned, validation, command,
                                           time.perf_counter() - started))
     folder.finish(study=spec.name, trials=len(study.trials))

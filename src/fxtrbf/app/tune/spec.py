@@ -204,11 +204,11 @@ def load_study(name_or_path: str | Path, *, trials: int | None = None,
             items = [(f"{gain}.{key}", group, key) for key in list(group.data)]
         else:
             group, items = None, [(gain, space_table, gain)]
-        for name, parent, key in items:
-            if name in changes:
-                raise parent.error(key, f"{name} is given twice in [space] (as [space.'{name}'] "
-                                        "and as a nested table): keep one")
-            changes[name] = _read_change(parent.table(key))
+        for gain_name, parent, key in items:  # not `name`: that is the study's
+            if gain_name in changes:
+                raise parent.error(key, f"{gain_name} is given twice in [space] (as "
+                                        f"[space.'{gain_name}'] and as a nested table): keep one")
+            changes[gain_name] = _read_change(parent.table(key))
         if group is not None:
             group.done()
     space_table.done()
