@@ -165,3 +165,49 @@ def test_killing_fxtrbf_play_leaves_no_server(paper_run, tmp_path, signum):  # n
             process.wait()
         for pid in children(process.pid):  # pragma: no cover - only if the test failed
             os.kill(pid, signal.SIGKILL)
+
+
+def _status(port: int, path: str, host_header: str, cookie: str | None = None,
+            websocket: bool = False) -> tuple[int, str]:
+    """A raw request to the viewer on 127.0.0.1:``port``: its status and Set-Cookie header."""
+    import http.client
+
+    connection = http.client.HTTPConnection("127.0.0.1", port, timeout=10)
+    headers = {"Host": host_header}
+    if cookie:
+        headers["Cookie"] = cookie
+    if websocket:
+        headers.update({"Upgrade": "websocket", "Connection": "Upgrade",
+                        "Sec-WebSocket-Key": "dGhlIHNhbXBsZSBub25jZQ==",
+                        "Sec-WebSocket-Version": "13"})
+    try:
+        connection.request("GET", path, headers=headers)
+        response = connection.getresponse()
+        return response.status, response.getheader("Set-Cookie") or ""
+    finally:
+        connection.close()
+
+
+def test_a_forged_host_or_a_missing_token_is_refused():
+    viewer = playback._viewer()
+    try:
+        url = viewer.url()
+        port = port_of(url)
+        assert "?token=" in url
+        path = url.split(f":{port}", 1)[1]  # /static/?token=...
+        token = path.split("token=", 1)[1]
+        own, forged = f"127.0.0.1:{port}", f"rebound.example:{port}"
+        # the page: with its token from its own address only
+        status, cookie = _status(port, path, own)
+        assert status == 200 and viewer_server.TOKEN_COOKIE in cookie and "Path=/" in cookie
+        assert _status(port, path, forged)[0] == 403  # DNS rebinding: a foreign Host
+        assert _status(port, "/static/", own)[0] == 403  # no token
+        assert _status(port, "/static/?token=guess", own)[0] == 403
+        session = f"{viewer_server.TOKEN_COOKIE}={token}"
+        assert _status(port, "/static/main.min.js", own, session)[0] == 200  # the page's scripts
+        # the websocket: the cookie and the own Host, or nothing
+        assert _status(port, "/", own, session, websocket=True)[0] == 101
+        assert _status(port, "/", forged, session, websocket=True)[0] == 403
+        assert _status(port, "/", own, None, websocket=True)[0] == 403
+    finally:
+        playback._close(viewer)

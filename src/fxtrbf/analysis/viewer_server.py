@@ -17,6 +17,10 @@ or SIGKILL to the parent leaves it running. :func:`start` runs the same server
   inherited by a forked child of the parent. The kernel's rule is per thread: the server dies
   when the *thread* that started it ends, so start a viewer you keep from a thread that lives as
   long as it (the main thread).
+- **Its own address and a token.** Requests whose Host header is not the address the viewer
+  was started on are refused (a page that rebinds its domain to 127.0.0.1 cannot open it), and
+  every request needs the per-session token of the URL it prints (``?token=``, then a cookie
+  for the page's scripts and websocket), the way Jupyter guards its server.
 - **Stopped by the parent.** :func:`stop` kills it and waits; every server still running when
   the interpreter exits is stopped too (:mod:`atexit`). A SIGTERM handler is the application's
   choice (``fxtrbf play`` installs one); a library does not take signals over.
@@ -32,6 +36,7 @@ import argparse
 import atexit
 import ipaddress
 import os
+import secrets
 import selectors
 import signal
 import socket
@@ -109,9 +114,11 @@ def start(host: str = LOCALHOST, *, timeout: float = START_TIMEOUT) -> ViewerSer
     package_root = str(Path(__file__).resolve().parents[1])
     launch = (f"import sys; sys.path.append({package_root!r}); "
               "from fxtrbf.analysis.viewer_server import main; main()")
+    # the session token goes through the environment (not the command line, which `ps` shows)
+    environment = {**os.environ, TOKEN_VARIABLE: secrets.token_urlsafe(24)}
     process = subprocess.Popen(
         [sys.executable, "-u", "-c", launch, "--host", host, "--parent", str(os.getpid())],
-        stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=environment)
     _RUNNING.add(process)
     try:
         lines = _report(process, timeout)
@@ -182,6 +189,52 @@ def _die_with(parent: int) -> None:
         sys.exit(0)
 
 
+#: The environment variable through which :func:`start` hands the server its session token.
+TOKEN_VARIABLE = "FXTRBF_VIEWER_TOKEN"
+#: The cookie that carries the token after the page was opened with ``?token=``.
+TOKEN_COOKIE = "fxtrbf_viewer_token"
+#: Every Host header is accepted on a wildcard address (the token still guards the viewer).
+_ANY_HOST = "*"
+
+
+def _host_headers(host: str, port: int) -> set[str]:
+    """The Host headers a browser sends to this server: its address (and loopback's names)."""
+    if host in ("0.0.0.0", "::", ""):
+        return {_ANY_HOST}
+    shown = f"[{host}]" if ":" in host else host
+    names = {f"{shown}:{port}"}
+    if is_loopback(host):
+        names |= {f"127.0.0.1:{port}", f"localhost:{port}", f"[::1]:{port}"}
+    return names
+
+
+def _guarded(handler: type, allowed: set[str], token: str) -> type:
+    """``handler`` (a tornado RequestHandler class) refusing a foreign Host or a missing token.
+
+    A page that rebinds its own domain to 127.0.0.1 (DNS rebinding) sends its own name as Host:
+    refused (403). Every request needs the session token, as ``?token=`` (the URL the viewer
+    printed; it then sets a cookie for the page's scripts and websocket, path ``/``) or as that
+    cookie, the way Jupyter guards its server.
+    """
+    import hmac
+
+    from tornado.web import HTTPError
+
+    class Guarded(handler):  # type: ignore[misc, valid-type]
+        def prepare(self):
+            if _ANY_HOST not in allowed and self.request.host not in allowed:
+                raise HTTPError(403, "this viewer serves its own address only")
+            given = self.get_query_argument("token", None)
+            if given is not None and hmac.compare_digest(given, token):
+                self.set_cookie(TOKEN_COOKIE, token, path="/", httponly=True, samesite="Strict")
+            elif not hmac.compare_digest(self.get_cookie(TOKEN_COOKIE) or "", token):
+                raise HTTPError(403, "open the viewer with the URL fxtrbf printed (it has a token)")
+            return super().prepare()
+
+    Guarded.__name__ = f"Guarded{handler.__name__}"
+    return Guarded
+
+
 def _url(host: str, port: int) -> str:
     shown = f"[{host}]" if ":" in host else host
     return f"http://{shown}:{port}/static/"
@@ -203,15 +256,21 @@ def _serve(host: str, parent: int) -> None:
 
     from meshcat.servers.zmqserver import ZMQWebSocketBridge
 
+    token = os.environ.pop(TOKEN_VARIABLE, "") or secrets.token_urlsafe(24)
+    allowed: set[str] = set()  # the Host headers of this server, once its port is known
+
     class Bridge(ZMQWebSocketBridge):
         def make_app(self):
             app = super().make_app()
+            for rule in app.wildcard_router.rules:
+                rule.target = _guarded(rule.target, allowed, token)
             app.listen = functools.partial(app.listen, address=host)  # meshcat gives no address
             return app
 
     with contextlib.redirect_stderr(io.StringIO()):  # meshcat prints "Port 7000 in use" per port
         bridge = Bridge(host=LOCALHOST)  # ZeroMQ on 127.0.0.1: only the parent talks to it
-    bridge.web_url = _url(host, bridge.fileserver_port)
+    allowed.update(_host_headers(host, bridge.fileserver_port))
+    bridge.web_url = _url(host, bridge.fileserver_port) + f"?token={token}"
     print(f"zmq_url={bridge.zmq_url}", flush=True)
     print(f"web_url={bridge.web_url}", flush=True)
     null = os.open(os.devnull, os.O_WRONLY)  # nobody reads our output from now on
