@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import math
+import os
 from typing import Any
 
 import numpy as np
 
-from .errors import InvalidState
+from .errors import InvalidParameter, InvalidState
 
 #: Python types accepted as one entry of a state vector (bool, str and complex are refused).
 _REAL = (int, float, np.integer, np.floating)
@@ -116,3 +117,30 @@ def check_physical(name: str, vector: np.ndarray, unit: str, *, owner: str = "ro
                            f"does (|{name}| <= {limit:g} {unit}); check the units and the source "
                            "of the value")
     return vector
+
+
+def available_memory() -> float | None:
+    """Bytes of memory this machine can still give (``MemAvailable``), or None where unknown."""
+    try:
+        with open("/proc/meminfo", encoding="ascii") as info:
+            for line in info:
+                if line.startswith("MemAvailable:"):
+                    return float(line.split()[1]) * 1024
+    except OSError:
+        pass
+    try:
+        return float(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def check_memory(needed: float, what: str, fix: str) -> None:
+    """Refuse (:class:`InvalidParameter`) work whose arrays need more than 80 % of free memory.
+
+    Checked before anything is allocated, so that a long run is refused with the reason rather
+    than ending in a ``MemoryError`` after it started.
+    """
+    free = available_memory()
+    if free is not None and needed > 0.8 * free:
+        raise InvalidParameter(f"{what} needs about {needed / 2**30:.3g} GiB of memory and this "
+                               f"machine has {free / 2**30:.3g} GiB free: {fix}")

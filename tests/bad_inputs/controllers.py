@@ -224,6 +224,9 @@ def _constructor_cases() -> list[Case]:
         bad(ENTRY, "FixedTimeSMCRBF_adaptation_gain_too_large",
             _build("FixedTimeSMCRBF", rbf=RBFParameters(adaptation_gain=1e12)), InvalidParameter,
             "adaptation_gain"),
+        bad(ENTRY, "FixedTimeSMCRBF_adaptation_gain_overflows",  # was numpy's LinAlgError
+            _build("FixedTimeSMCRBF", rbf=RBFParameters(adaptation_gain=1e250)), InvalidParameter,
+            "adaptation_gain"),
         bad(ENTRY, "FixedTimeSMC_period_too_long_for_gains",
             _build("FixedTimeSMC", period=0.05, gains=FixedTimeGains(k3=100.0)), InvalidParameter,
             "too long"),

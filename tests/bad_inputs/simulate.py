@@ -212,3 +212,20 @@ def _disturbance_cases() -> list[Case]:
 
 
 CASES += _disturbance_cases()
+
+
+def _memory_cases() -> list[Case]:
+    """A run whose records would not fit in memory is refused before anything is allocated."""
+    from fxtrbf.control import FixedTimeSMC
+    from fxtrbf.sim.simulator import simulate
+
+    def long_run(folder: Path):
+        ur5 = robot("ur5")
+        reference = QuinticMove(ur5.neutral(), ur5.neutral(), 0.0, 1.0)
+        return simulate(ur5, FixedTimeSMC(ur5, period=1e-5), reference, duration=999.0,
+                        check_limits=False)  # 1e8 ticks of 6 joints: about 50 GiB of records
+
+    return [bad(ENTRY, "records_beyond_memory", long_run, InvalidParameter, "memory")]
+
+
+CASES += _memory_cases()

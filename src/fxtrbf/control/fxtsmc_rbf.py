@@ -148,6 +148,8 @@ class FixedTimeSMCRBF(FixedTimeSMC):
         loop[:, :n, n:] = dt * inverse_mass
         loop[:, n:, :n] = -dt * rate * phi2[:, None, None] * np.diag(self.scale)
         loop[:, n:, n:] = np.eye(n)
+        if not np.all(np.isfinite(loop)):  # a gain so large the loop overflows: unstable
+            return math.inf
         return float(np.max(np.abs(np.linalg.eigvals(loop))))
 
     @property

@@ -32,7 +32,7 @@ from ..control.base import Controller, ControlOutput, OperatingPoints
 from ..errors import InvalidParameter, InvalidState, SimulationDiverged
 from ..robot import rigid_body
 from ..robot.model import RobotModel
-from ..validation import check_physical, check_vector
+from ..validation import check_memory, check_physical, check_vector
 from . import closed_loop
 from .disturbances import Disturbance
 from .integrator import RungeKutta4, check_stiffness, state_error
@@ -220,6 +220,10 @@ def simulate(
             f"{ticks:.3g} ticks ({ticks * substeps:.3g} RK4 steps, about "
             f"{ticks * controller.n * 8 * 9 / 1e9:.3g} GB of records); at most {MAX_TICKS:.0e} "
             f"ticks and {MAX_STEPS:.0e} steps: shorten the run")
+    # the records (7 arrays of ticks x n), the reference table (3) and the paths: refused
+    # before anything is allocated when they would not fit
+    check_memory(8.0 * ticks * (10 * n + 8), f"a {duration:g} s run at a {dt:g} s period",
+                 "shorten it, lengthen the period, or run it in pieces")
     times = sensing.tick_times(ticks, dt)
     table = reference.tabulate(times)
     if check_limits:
