@@ -89,7 +89,14 @@ def test_the_drive_command_owns_its_folder(sim, tmp_path, capsys):
     assert manifest["command"] == "drive" and manifest["stopped"] == []
     names = {entry["name"] for entry in manifest["files"]}
     assert names == {"fr3_fxtsmc_rbf.npz", "fr3_fxtsmc_rbf.json", "metrics.csv", "metrics.json",
-                     "safety.json"}
+                     "safety.json", "robot.urdf"}
+    # the record names the robot's URDF saved beside it: plot and play rebuild the robot
+    from fxtrbf.analysis.playback import robot_of
+    from fxtrbf.sim.result import Result
+
+    record = Result.load(out / "fr3_fxtsmc_rbf.npz")
+    assert robot_of(record).n == 7
+    assert main(["play", str(out / "fr3_fxtsmc_rbf.npz"), "--html", str(out / "replay.html")]) == 0
     assert "tick computation p50" in printed.out
     # the same folder again is refused before connecting
     assert main(["drive", "franka", HOST, "--duration", "2", "--out", str(out)]) == 2

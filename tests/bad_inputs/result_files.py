@@ -234,3 +234,37 @@ def _diverged():
 
 
 CASES: list[Case] = _cases()
+
+
+def _replay_cases() -> list[Case]:
+    """A record that does not match the robot it names: refused before drawing (play, plot)."""
+    from fxtrbf.errors import ResultFileError
+
+    def replay(edit):
+        def call(folder: Path):
+            from fxtrbf.analysis.playback import robot_of
+
+            npz = _saved(folder)
+            meta = npz.with_suffix(".json")
+            document = json.loads(meta.read_text())
+            edit(document)
+            write(folder, meta.name, json.dumps(document))
+            return robot_of(_load(npz))
+        return call
+
+    def other_robot(document):
+        document["robot"] = {"kind": "name", "reference": "ur5"}
+
+    def other_frame(document):
+        document["ee_frame"] = "no_such_frame"
+
+    return [
+        bad(ENTRY, "replay_robot_with_other_joint_count", replay(other_robot), ResultFileError,
+            "do not match"),
+        bad(ENTRY, "replay_frame_the_robot_lacks", replay(other_frame), ResultFileError,
+            "no_such_frame"),
+        valid(ENTRY, "replay_valid", replay(lambda document: None)),
+    ]
+
+
+CASES += _replay_cases()

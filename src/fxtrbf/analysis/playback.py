@@ -43,6 +43,19 @@ def robot_of(result: Result) -> RobotModel:
     Raises:
         ResultFileError: The metadata names no robot, or its robot cannot be found.
     """
+    robot = _rebuilt(result)
+    if robot.n != result.n:
+        raise ResultFileError(f"the record has {result.n} joints but its robot {robot.name} has "
+                              f"{robot.n}: the result file and the robot it names do not match")
+    frame = result.metadata.get("ee_frame")
+    if frame is not None and frame not in robot.frame_names:
+        raise ResultFileError(f"the result names the frame {frame!r}, which its robot {robot.name} "
+                              "does not have: the result file and the robot do not match")
+    return robot
+
+
+def _rebuilt(result: Result) -> RobotModel:
+    """The robot the metadata names, loaded (not yet compared with the record)."""
     source = result.metadata.get("robot")
     if not isinstance(source, dict):
         raise ResultFileError("the result names no robot (metadata 'robot' is missing)")

@@ -90,6 +90,14 @@ def run_drive(robot: RobotInterface, folder: OutputFolder, *, kind: str, gains: 
     # Ctrl-C must reach the loop as KeyboardInterrupt (a controlled stop), even when this
     # process inherited SIGINT ignored
     signal.signal(signal.SIGINT, signal.default_int_handler)
+    metadata = dict(metadata or {})
+    urdf = getattr(robot, "urdf", None)
+    if isinstance(urdf, str) and model.source.kind == "urdf_string":
+        # a robot that sent its URDF: kept beside the record, which names it, so that
+        # `fxtrbf play` and `fxtrbf plot` rebuild the robot from the folder
+        path = folder.write_text("robot.urdf", urdf)
+        metadata["robot"] = {**model.source.to_dict(), "kind": "urdf",
+                             "reference": str(path.resolve())}
     result = drive(robot, controller, tracked, duration=duration, safety=safety,
                    metadata=metadata)
     stopped = result.metadata.get("stopped")

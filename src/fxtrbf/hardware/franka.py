@@ -133,6 +133,8 @@ class FrankaRobot(RobotInterface):
             urdf = self._robot.model_urdf
         except Exception as error:  # noqa: BLE001 - franky's own exceptions: say what failed
             raise RobotUnreachable(f"the robot at {host} did not send its model: {error}") from error
+        #: The robot's own URDF text (``Robot.model_urdf``).
+        self.urdf = urdf
         self.model = fr3_model(urdf, hand=hand, payload=payload, drive_train=drive_train)
         self.joint_names = tuple(self.model.joint_names)
         self.period = 1e-3
