@@ -26,3 +26,11 @@ def random_states(robot, count, seed):
     high = np.minimum(robot.upper_position_limit, np.pi)
     for _ in range(count):
         yield rng.uniform(low, high), rng.uniform(-2, 2, robot.n), rng.uniform(-5, 5, robot.n)
+
+
+def pytest_sessionstart(session):
+    """Compile (or load) every kernel once, in the foreground: a fresh machine's first tests
+    would otherwise run the Python loop while a background compile takes a core."""
+    from fxtrbf.sim.kernels import warm_up
+
+    warm_up()

@@ -18,8 +18,12 @@ numba is imported by the first :func:`jit`, i.e. when a module of equations is i
 from __future__ import annotations
 
 import os
+import subprocess
+import sys
+import tempfile
 from collections.abc import Callable
-from typing import TypeVar
+from pathlib import Path
+from typing import Any, TypeVar
 
 F = TypeVar("F", bound=Callable)
 
@@ -53,3 +57,71 @@ def jit(function: F | None = None, *, inline: bool = False, reassociate: bool = 
     if reassociate:
         options["fastmath"] = set(REASSOCIATE)
     return njit(**options)(function)  # type: ignore[return-value]
+
+
+def cached(kernel: Any) -> bool:
+    """Whether ``kernel`` (a :func:`jit` function) runs without compiling first.
+
+    True when it was compiled in this process, when numba's disk cache holds machine code for
+    its current source, or when the compiler is off; False on a fresh install, before any run
+    compiled it. Where numba's cache cannot be read, True (the caller then compiles, as always).
+    """
+    if not ENABLED or getattr(kernel, "signatures", None):
+        return True
+    try:
+        return bool(kernel._cache._cache_file._load_index())
+    except Exception:  # noqa: BLE001 - numba's internals moved: behave as if cached
+        return True
+
+
+#: Set to ``0`` to never compile in the background (a compiled loop then waits for its kernels).
+BACKGROUND_VARIABLE = "FXTRBF_BACKGROUND_COMPILE"
+_background: subprocess.Popen | None = None
+
+
+def compile_in_background() -> bool:
+    """Compile every kernel in a separate, low-priority process, for the runs that come next.
+
+    At most one such process per machine and cache folder at a time (a lock file beside the
+    cache), none with ``FXTRBF_BACKGROUND_COMPILE=0``. It outlives this process: a first
+    command that ends early still leaves a warm cache. Returns whether one was started.
+    """
+    global _background
+    if not ENABLED or os.environ.get(BACKGROUND_VARIABLE, "1").strip() in ("0", "false", "no"):
+        return False
+    if _background is not None and _background.poll() is None:
+        return False
+    lock = _compile_lock()
+    try:
+        holder = int(lock.read_text().strip() or 0) if lock.exists() else 0
+    except (OSError, ValueError):
+        holder = 0
+    if holder and _alive(holder):
+        return False
+    try:
+        _background = subprocess.Popen(
+            [sys.executable, "-m", "fxtrbf.sim.kernels", "--lock", str(lock)],
+            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+            start_new_session=True)
+    except OSError:
+        return False
+    try:
+        lock.write_text(str(_background.pid))
+    except OSError:
+        pass
+    return True
+
+
+def _compile_lock() -> Path:
+    """The lock file of the background compile: per cache folder (NUMBA_CACHE_DIR or the package)."""
+    where = os.environ.get("NUMBA_CACHE_DIR") or str(Path(__file__).resolve().parent)
+    key = abs(hash(where)) % 10**12
+    return Path(tempfile.gettempdir()) / f"fxtrbf-compile-{key}.lock"
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except OSError:
+        return False
+    return True

@@ -422,8 +422,9 @@ def build_parser() -> argparse.ArgumentParser:
                          "damping ('plant', default) or the URDF's alone ('none')")
     tr.add_argument("--duration", type=float, default=10.0, help="simulated time [s]")
     tr.add_argument("--dt", type=float, default=1e-3, help="control period [s]")
-    tr.add_argument("--substeps", type=int, default=1,
-                    help="RK4 steps per control period (a stiff plant asks for more)")
+    tr.add_argument("--substeps", type=int, default=None,
+                    help="RK4 steps per control period (default: 1, or as many as the plant's "
+                         "viscous friction needs)")
     sensing = tr.add_argument_group("sensing (what the controller measures; docs/sensing.md)")
     sensing.add_argument("--position-noise", type=float, default=0.0, metavar="RAD",
                          help="standard deviation of the noise on q [rad]")

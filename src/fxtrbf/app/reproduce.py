@@ -546,8 +546,9 @@ def _write_summary(folder: OutputFolder, sc: Scenario, report: Report,
 def _choices(sc: Scenario) -> list[str]:
     ref = sc.reference
     lines = [
-        f"- Control period {sc.dt * 1e3:g} ms (zero-order hold), RK4 with {sc.substeps} "
-        f"substep(s), {sc.duration:g} s per run.",
+        f"- Control period {sc.dt * 1e3:g} ms (zero-order hold), RK4 with "
+        f"{sc.substeps or 'as many'} substep(s){'' if sc.substeps else ' as the plant needs'}, "
+        f"{sc.duration:g} s per run.",
         f"- RMSE window: {sc.metric_window} s.",
         f"- Reference: {ref}.",
         f"- Initial state: reference at t = 0 plus {sc.q_offset} rad, at rest.",

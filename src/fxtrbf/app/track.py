@@ -43,7 +43,7 @@ def compare(
     mode: str = "residual",
     q0: Sequence[float] | None = None,
     sensing: SensorModel | None = None,
-    substeps: int = 1,
+    substeps: int | None = None,
     tuned: Sequence[ControllerSpec] = (),
 ) -> dict[str, Result]:
     """Run each controller (built on the nominal ``robot``) on ``plant`` and return the results.

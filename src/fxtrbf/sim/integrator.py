@@ -136,22 +136,32 @@ class RungeKutta4:
         rk4_finish(work, a1, a2, a3, a4, h)
 
 
-def check_stiffness(model: RobotModel, q: np.ndarray, h: float, substeps: int) -> None:
-    """Refuse a plant whose viscous friction is too stiff for explicit RK4 at step ``h`` [s].
+def stiff_substeps(model: RobotModel, q: np.ndarray, period: float) -> int:
+    """The fewest RK4 steps per control period that a plant's viscous friction allows.
 
     Friction alone gives ``M a = -F_v v``, decaying at the eigenvalues of ``M^-1 F_v``; RK4 is
-    stable for ``h * rate < 2.78``. A URDF with a large ``damping`` on a light wrist (xArm7:
-    10 N m s/rad on 1e-4 kg m^2) needs a much smaller step than the control period.
+    stable for ``h * rate < 2.78`` (2.5 kept here). A URDF with a large ``damping`` on a light
+    wrist (xArm7: 10 N m s/rad on 1e-4 kg m^2; a real FR3's wrist) needs a step much shorter
+    than the control period: the plant is integrated with that many substeps.
     """
     friction = model.friction
     if not np.any(friction > 0):
-        return
+        return 1
     m = model.mass(q)
     rate = float(np.max(np.abs(np.linalg.eigvals(np.linalg.solve(m, np.diag(friction))))))
-    if h * rate > 2.5:
-        needed = int(math.ceil(substeps * h * rate / 2.5))
+    return max(1, int(math.ceil(period * rate / 2.5)))
+
+
+def check_stiffness(model: RobotModel, q: np.ndarray, h: float, substeps: int) -> None:
+    """Refuse a plant whose viscous friction is too stiff for explicit RK4 at step ``h`` [s].
+
+    See :func:`stiff_substeps`; ``simulate`` picks the substeps itself unless given.
+    """
+    needed = stiff_substeps(model, q, h * substeps)
+    if needed > substeps:
         raise InvalidParameter(
             f"the plant {model.name} is too stiff for RK4 at a step of {h * 1e3:g} ms: its viscous "
-            f"friction decays at {rate:.3g} 1/s (URDF damping over a small inertia); use "
-            f"substeps >= {needed}, or a plant with less friction (RobotModel.with_friction)"
+            f"friction needs a step {needed / substeps:.3g}x shorter (URDF damping over a small "
+            f"inertia); use substeps >= {needed} (or leave substeps unset: simulate then picks "
+            "them), or a plant with less friction (RobotModel.with_friction)"
         )

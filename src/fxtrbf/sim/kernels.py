@@ -50,3 +50,27 @@ def closed_loop_warm_up() -> None:
     for controller in (FixedTimeSMCRBF(robot), SlidingModeControl(robot), ComputedTorque(robot)):
         simulate(robot, controller, default_sinusoid(robot), duration=0.01, loop="compiled",
                  record_end_effector=False)
+
+
+def main(argv: list[str] | None = None) -> None:
+    """``python -m fxtrbf.sim.kernels [--lock FILE]``: compile every kernel (the background compile)."""
+    import argparse
+    import os
+    from pathlib import Path
+
+    parser = argparse.ArgumentParser(prog="python -m fxtrbf.sim.kernels")
+    parser.add_argument("--lock", help="a lock file to remove when done")
+    args = parser.parse_args(argv)
+    try:
+        os.nice(10)  # beside the user's own work
+    except OSError:
+        pass
+    try:
+        warm_up()
+    finally:
+        if args.lock:
+            Path(args.lock).unlink(missing_ok=True)
+
+
+if __name__ == "__main__":
+    main()

@@ -35,7 +35,7 @@ from ..robot.model import RobotModel
 from ..validation import check_memory, check_physical, check_vector
 from . import closed_loop
 from .disturbances import Disturbance
-from .integrator import RungeKutta4, check_stiffness, state_error
+from .integrator import RungeKutta4, check_stiffness, state_error, stiff_substeps
 from .reference import Reference
 from .result import Result
 from .sensing import MeasurementNoise, Sensor, SensorModel
@@ -110,7 +110,7 @@ def simulate(
     duration: float,
     q0: ArrayLike | None = None,
     v0: ArrayLike | None = None,
-    substeps: int = 1,
+    substeps: int | None = None,
     disturbances: Sequence[Disturbance] = (),
     noise: MeasurementNoise | None = None,
     sensing: SensorModel | None = None,
@@ -132,7 +132,9 @@ def simulate(
         duration: Simulated time [s]; ``round(duration / dt)`` ticks.
         q0: Initial positions [rad]; default: the reference at t = 0.
         v0: Initial velocities [rad/s]; default: the reference at t = 0.
-        substeps: RK4 steps per control period, >= 1.
+        substeps: RK4 steps per control period, >= 1; None (default): 1, or as many as the
+            plant's viscous friction needs for RK4 to stay stable (:func:`stiff_substeps`;
+            ``metadata["substeps"]`` says how many ran, ``["substeps_reason"]`` why).
         disturbances: Additive torques ``d(t)`` [N m] on the plant.
         noise: Measurement noise seen by the controller (the record keeps the true state); a
             shorthand for ``sensing=noise.sensor_model()``.
@@ -176,8 +178,10 @@ def simulate(
             f"plant ({plant.n}), controller ({n}) and reference ({reference.n}) need the same "
             "number of joints"
         )
-    if isinstance(substeps, bool) or not (isinstance(substeps, int) and 1 <= substeps <= MAX_SUBSTEPS):
-        raise InvalidParameter(f"substeps must be an integer in [1, {MAX_SUBSTEPS}], got {substeps!r}")
+    if substeps is not None and (isinstance(substeps, bool) or not (
+            isinstance(substeps, int) and 1 <= substeps <= MAX_SUBSTEPS)):
+        raise InvalidParameter(f"substeps must be an integer in [1, {MAX_SUBSTEPS}] or None (picked "
+                               f"for the plant), got {substeps!r}")
     if isinstance(duration, bool) or not (isinstance(duration, (int, float))
                                           and _finite_number(duration) and duration > 0):
         raise InvalidParameter(f"duration must be a finite number of seconds > 0, got {duration!r}")
@@ -208,6 +212,13 @@ def simulate(
         raise InvalidParameter(f"sensing must be a SensorModel, got {type(sensing).__name__}")
     disturbances = check_disturbances(disturbances, n)
     model = plant if isinstance(plant, RobotModel) else plant.at(0.0)
+    substeps_reason = None
+    if substeps is None:  # as many as the plant's friction needs, at least 1
+        q_start = reference.sample(0.0)[0] if q0 is None else check_vector("q0", q0, n)
+        substeps = min(stiff_substeps(model, q_start, dt), MAX_SUBSTEPS)
+        if substeps > 1:
+            substeps_reason = (f"the plant's viscous friction needs RK4 steps of at most "
+                               f"{dt / substeps * 1e3:.3g} ms")
     nominal = nominal or controller.model
     if record_end_effector:
         frame_name = frame or model.ee_frame
@@ -249,6 +260,13 @@ def simulate(
                 raise InvalidParameter(f"loop='compiled' cannot run this simulation: {why}; "
                                        "use loop='auto' to fall back to the Python loop") from None
             fallback = str(why)
+    if compiled is not None and loop == "auto" and not jit.cached(closed_loop.run_ticks):
+        # a fresh install: compiling the closed loop costs tens of seconds; this run takes the
+        # Python loop (its own kernels compile in seconds), the next ones the compiled loop
+        compiled = None
+        fallback = ("the compiled loop is not compiled yet (a first run after an install): "
+                    + ("compiling it in the background for the next runs"
+                       if jit.compile_in_background() else "loop='compiled' waits for it"))
     started = time.perf_counter()
     if compiled is not None:
         count, reason = _compiled_loop(compiled, controller, recorder, sensor, times, table,
@@ -265,6 +283,7 @@ def simulate(
     info = _metadata(plant, controller, nominal, frame, substeps, count * dt, wall,
                      int(recorder.saturated[:count].sum()))
     info["sensing"] = None if sensing.is_exact else dataclasses.asdict(sensing)
+    info["substeps_reason"] = substeps_reason
     info["loop"] = "python" if compiled is None else "compiled"
     info["loop_fallback"] = None if compiled is not None else fallback
     info.update(metadata or {})
@@ -339,7 +358,7 @@ def operating_points(table: tuple[np.ndarray, ...], count: int = 100) -> Operati
 
 def _frame_path(model: RobotModel, qs: np.ndarray, frame: str) -> np.ndarray:
     """The frame's path along ``qs``, compiled where the model allows it."""
-    if jit.ENABLED:
+    if jit.ENABLED and jit.cached(rigid_body.frame_positions):  # else Pinocchio, no compile
         try:
             return rigid_body.frame_path(model, qs, frame)
         except rigid_body.UnsupportedModel:

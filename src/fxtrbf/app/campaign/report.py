@@ -217,8 +217,8 @@ def render(results: CampaignResults, spec: CampaignSpec,
                   "| controller | status | reason | runs | example (sample: message) |",
                   "|---|---|---|---|---|"]
         for c, groups in unfinished:
-            for status, reason, count, sample, message in groups:
-                lines.append(f"| {results.label(c)} | {status} | {_cell(reason)} | {count} | "
+            for state, reason, count, sample, message in groups:
+                lines.append(f"| {results.label(c)} | {state} | {_cell(reason)} | {count} | "
                              f"{results.samples[sample]}: {_cell(message)} |")
 
     lines += ["", "## Paired win rates", "",

@@ -77,7 +77,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     if duration / dt > MAX_TICKS:
         raise run.error("duration", f"asks for {duration / dt:.3g} control ticks (duration / dt); "
                                     f"at most {MAX_TICKS:.0e}: shorten the run or lengthen dt")
-    substeps = run.integer("substeps", 1, low=1, high=1000)
+    substeps = run.integer("substeps", None, low=1, high=1000)  # none given: picked per plant
     window = run.numbers("metric_window", None, length=2)
     if window is not None and not window[1] > window[0]:
         raise run.error("metric_window", f"must be [start, end] with end > start, got {list(window)}")

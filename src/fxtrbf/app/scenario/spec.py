@@ -357,7 +357,7 @@ class Scenario:
         controllers: The controllers, in file order.
         duration: Simulated time of a run [s].
         dt: Control period [s].
-        substeps: RK4 steps per control period.
+        substeps: RK4 steps per control period (None: as many as the plant's friction needs).
         metric_window: ``(start, end)`` [s] of the metrics, or None for the whole run.
         error_bound: Position error [rad] at which a run is stopped as diverged.
         q_offset: Initial ``q(0) - q_d(0)`` [rad], or None (start on the reference).
@@ -377,7 +377,7 @@ class Scenario:
     controllers: tuple[ControllerSpec, ...]
     duration: float
     dt: float = 1e-3
-    substeps: int = 1
+    substeps: int | None = None
     metric_window: tuple[float, float] | None = None
     error_bound: float = np.pi
     q_offset: tuple[float, ...] | None = None
