@@ -47,14 +47,17 @@ def test_reference_outside_the_limits_is_refused_by_simulate(ur5):
         simulate(ur5, build_controller("fxtsmc", ur5), reference, duration=5.0)
 
 
-def test_a_plant_too_stiff_for_the_step_is_refused():
+def test_a_plant_too_stiff_for_the_step_gets_its_substeps_or_is_refused_with_them():
     robot = RobotModel.load("xarm7")
     controller = build_controller("fxtsmc", robot)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         reference = default_sinusoid(robot)
     with pytest.raises(InvalidParameter, match=r"substeps >= 6"):
-        simulate(robot, controller, reference, duration=0.1)
+        simulate(robot, controller, reference, duration=0.1, substeps=1)
+    picked = simulate(robot, controller, reference, duration=0.1)  # substeps unset: picked
+    assert picked.metadata["substeps"] == 6 and "viscous friction" in picked.metadata["substeps_reason"]
+    assert np.all(np.isfinite(picked.q))
     softer = robot.with_friction(np.full(robot.n, 0.01))
     result = simulate(softer, build_controller("fxtsmc", softer), reference, duration=0.5)
     assert np.abs(result.e).max() < 1e-3

@@ -150,8 +150,11 @@ def _cases() -> list[Case]:
         bad(ENTRY, "disturbance_nan_midway",
             _run(disturbances=[lambda t: np.full(2, np.nan if t > 0.02 else 0.0)]),
             SimulationDiverged, "non-finite"),
-        bad(ENTRY, "plant_too_stiff", lambda d: _run(plant=arm().with_friction([1e4, 1e4]))(d),
-            InvalidParameter, "too stiff"),
+        # a stiff plant gets the substeps it needs, unless too few are asked for
+        bad(ENTRY, "plant_too_stiff", lambda d: _run(plant=arm().with_friction([1e4, 1e4]),
+                                                     substeps=1)(d), InvalidParameter, "too stiff"),
+        valid(ENTRY, "valid_plant_stiff_substeps_picked",
+              lambda d: _run(plant=arm().with_friction([1e4, 1e4]))(d)),
         bad(ENTRY, "controller_period_too_long",
             lambda d: _run(controller=FixedTimeSMC(arm(), period=0.2))(d), InvalidParameter,
             "too long"),

@@ -1,8 +1,9 @@
 """The one progress bar of fxtrbf's commands (reproduce, campaigns, tuning), on ``tqdm``.
 
 One line on stderr with the count, the rate and the time left; redrawn in place on a terminal,
-and in a log (not a terminal) a line at most every few seconds. ``enabled=False`` (``--quiet``)
-draws nothing.
+and in a log (not a terminal) a line at most every few seconds; nothing for the first second (a
+command refused at once prints its error line alone). ``enabled=False`` (``--quiet``) draws
+nothing.
 """
 
 from __future__ import annotations
@@ -31,7 +32,8 @@ class Progress:
             tty = sys.stderr.isatty()
             self._bar = tqdm(total=total, desc=title, unit=f" {what}", file=sys.stderr,
                              dynamic_ncols=tty, ncols=None if tty else 100, ascii=not tty,
-                             mininterval=0.1 if tty else 5.0, leave=True)
+                             mininterval=0.1 if tty else 5.0, leave=True,
+                             delay=1.0)  # nothing drawn for a command that stops at once
 
     def advance(self, count: int = 1, label: str | None = None) -> None:
         """Count ``count`` more done (and show ``label``, e.g. the run just finished)."""
