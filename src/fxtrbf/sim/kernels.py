@@ -52,6 +52,15 @@ def closed_loop_warm_up() -> None:
                  record_end_effector=False)
 
 
+def dask_setup(worker=None) -> None:
+    """``dask worker ADDRESS --preload fxtrbf.sim.kernels``: compile or load every kernel at start.
+
+    Dask calls this when it preloads the module into a worker, so that the worker's first chunk
+    of a campaign does not wait for the compiler.
+    """
+    warm_up()
+
+
 def main(argv: list[str] | None = None) -> None:
     """``python -m fxtrbf.sim.kernels [--lock FILE]``: compile every kernel (the background compile)."""
     import argparse
