@@ -587,46 +587,42 @@ def gains_for_settling_time(reach: float, slide: float, n: int, base: FixedTimeG
         return _infeasible(gains, n, period, robot, q_d, largest_error)
 
     corner = None if largest_error is None else np.asarray(largest_error, dtype=float)
-    gains = _scaled_for(base, bounds, n, reach - margin, slide, corner)
+    gains, kappa = _scaled_for(base, bounds, n, reach - margin, slide, corner)
     why = check(gains)
     if why is None:
         return gains
-    theta = _shortest(gains, check, why)
 
-    def fits(theta: float) -> bool:  # the exact gains of theta (reach, slide)
+    def about(theta: float) -> FixedTimeGains:
+        """The gains of theta (reach, slide): k exact, c as if settling scaled like (52)."""
+        settle = reach + slide - margin
+        return _scaled(base, bounds.reach / (theta * reach - margin),
+                       kappa * settle / (theta * (reach + slide) - margin))
+
+    def exact(theta: float) -> bool:
         return check(_scaled_for(base, bounds, n, theta * reach - margin, theta * slide,
-                                 corner)) is None
+                                 corner)[0]) is None
 
-    if fits(theta):
-        while theta > 1.0 and fits(theta / 1.02):
-            theta /= 1.02
+    low, high = 1.0, 2.0
+    while check(about(high)) is not None:
+        low, high = high, 2.0 * high
+        if high > 1e9:
+            raise InvalidParameter(f"no gains meet reach {reach:g} s, slide {slide:g} s: {why}")
+    while high / low > 1.001:
+        middle = math.sqrt(low * high)
+        low, high = (low, middle) if check(about(middle)) is None else (middle, high)
+    theta = high
+    if exact(theta):
+        while theta / 1.01 > 1.0 and exact(theta / 1.01):
+            theta /= 1.01
     else:
-        while not fits(theta * 1.02):
-            theta *= 1.02
-        theta *= 1.02
+        theta *= 1.01
+        while not exact(theta):
+            theta *= 1.01
     where = f" on {robot.name}" if robot is not None else ""
     raise InvalidParameter(
         f"no gains meet reach {reach:g} s, slide {slide:g} s{where} at a {period * 1e3:g} ms "
         f"period: {why}; the shortest with this split is reach {theta * reach:.4g} s, slide "
         f"{theta * slide:.4g} s (settling {theta * (reach + slide):.4g} s)")
-
-
-def _shortest(gains: FixedTimeGains, check: Any, why: str) -> float:
-    """The least theta > 1 for which ``gains`` / theta pass ``check`` (to 0.1 %).
-
-    The gains of the times ``theta (reach, slide)`` are about ``gains / theta``; the caller
-    refines on the exact ones.
-    """
-    low, high = 1.0, 2.0
-    while check(_scaled(gains, 1.0 / high, 1.0 / high)) is not None:
-        low, high = high, 2.0 * high
-        if high > 1e9:
-            raise InvalidParameter(f"no gains meet these times: {why}")
-    while high / low > 1.001:
-        middle = math.sqrt(low * high)
-        low, high = (low, middle) if check(_scaled(gains, 1 / middle, 1 / middle)) is None else (
-            middle, high)
-    return high
 
 
 def _scaled(gains: FixedTimeGains, reaching: float, sliding: float) -> FixedTimeGains:
@@ -645,8 +641,8 @@ def _scaled(gains: FixedTimeGains, reaching: float, sliding: float) -> FixedTime
 
 
 def _scaled_for(base: FixedTimeGains, bounds: TightBounds, n: int, reach: float, slide: float,
-                corner: np.ndarray | None) -> FixedTimeGains:
-    """``base`` scaled to the asked times (see :func:`gains_for_settling_time`).
+                corner: np.ndarray | None) -> tuple[FixedTimeGains, float]:
+    """``base`` scaled to the asked times (see :func:`gains_for_settling_time`), and kappa.
 
     k1, k2, k3 by ``bounds.reach / reach`` (exact); c1, c2 by the kappa for which the settling
     bound (over every initial state, or from ``corner`` at rest) is ``reach + slide``.
@@ -661,7 +657,7 @@ def _scaled_for(base: FixedTimeGains, bounds: TightBounds, n: int, reach: float,
         return comparison_times(gains, corner).settle
 
     if corner is not None and np.all(corner <= base.mu):
-        return _scaled(base, factor, 1.0)  # every start is inside |e_i| <= mu: nothing to slide
+        return _scaled(base, factor, 1.0), 1.0  # every start is inside |e_i| <= mu: no sliding
     kappa = bounds.sliding_lub / settle  # the sliding bound scales as 1/kappa
     if corner is not None:
         kappa *= tight_sliding_time(base, n, float(np.max(corner))) / bounds.sliding_lub
@@ -671,7 +667,7 @@ def _scaled_for(base: FixedTimeGains, bounds: TightBounds, n: int, reach: float,
     while settling(high) > settle:
         high *= 2.0
     kappa = optimize.brentq(lambda k: settling(k) - settle, low, high, xtol=1e-12, rtol=1e-7)
-    return _scaled(base, factor, kappa)
+    return _scaled(base, factor, kappa), kappa
 
 
 def _infeasible(gains: FixedTimeGains, n: int, period: float, robot: RobotModel | None,
