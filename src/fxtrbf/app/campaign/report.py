@@ -131,6 +131,24 @@ def _write_figures(results: CampaignResults, folder: OutputFolder) -> list[Path]
 _NUMBER = re.compile(r"[-+]?\d+(\.\d+)?([eE][-+]?\d+)?")
 
 
+def unfinished_section(results: CampaignResults, heading: str = "##") -> list[str]:
+    """The report lines on the runs that did not finish, grouped by reason (none: no lines)."""
+    unfinished = [(c, group_reasons(results.status[c], results.messages[c]))
+                  for c in results.controllers]
+    if not any(groups for _, groups in unfinished):
+        return []
+    lines = ["", f"{heading} Runs that did not finish", "",
+             "Grouped by reason (numbers in the messages aside), with the count and one "
+             "example; every message is in `runs.csv`.", "",
+             "| controller | status | reason | runs | example (sample: message) |",
+             "|---|---|---|---|---|"]
+    for c, groups in unfinished:
+        for state, reason, count, sample, message in groups:
+            lines.append(f"| {results.label(c)} | {state} | {_cell(reason)} | {count} | "
+                         f"{results.samples[sample]}: {_cell(message)} |")
+    return lines
+
+
 def group_reasons(status: np.ndarray, messages: np.ndarray) -> list[tuple[str, str, int, int, str]]:
     """The runs that did not finish, grouped: ``(status, reason, count, first index, message)``.
 
@@ -208,18 +226,7 @@ def render(results: CampaignResults, spec: CampaignSpec,
             f"{_fmt(quantiles(m['tv_rate'][finished])[0])} | "
             f"{_fmt(quantiles(m['saturated_fraction'][finished])[1])} |")
 
-    unfinished = [(c, group_reasons(results.status[c], results.messages[c]))
-                  for c in results.controllers]
-    if any(groups for _, groups in unfinished):
-        lines += ["", "## Runs that did not finish", "",
-                  "Grouped by reason (numbers in the messages aside), with the count and one "
-                  "example; every message is in `runs.csv`.", "",
-                  "| controller | status | reason | runs | example (sample: message) |",
-                  "|---|---|---|---|---|"]
-        for c, groups in unfinished:
-            for state, reason, count, sample, message in groups:
-                lines.append(f"| {results.label(c)} | {state} | {_cell(reason)} | {count} | "
-                             f"{results.samples[sample]}: {_cell(message)} |")
+    lines += unfinished_section(results)
 
     lines += ["", "## Paired win rates", "",
               "How often the row's controller has a lower RMSE than the column's on the same "

@@ -20,6 +20,7 @@ from ...control.sliding import Composition
 from ...control.sliding.compensators import RBF
 from ...errors import CampaignDatabaseError
 from ..campaign import CampaignResults, run_campaign
+from ..campaign.report import unfinished_section
 from ..campaign.run import check_resumable
 from ..campaign.statistics import quantiles, win_rate
 from ..output import OutputFolder
@@ -331,6 +332,7 @@ def render(spec: TuneSpec, study, tuned: ControllerSpec, validation: CampaignRes
                   "Win rates: how often the row's RMSE is lower than the scenario's gains' on "
                   "the same plant, with a bootstrap 95 % CI.", ""]
         lines += validation_rows(validation, spec)
+        lines += unfinished_section(validation, heading="###")
     lines += ["", "Files: `study.sqlite` (optuna), `trials.csv`, `figures/history.png`, "
               "`figures/importances.png`" + (", `figures/pareto.png`" if spec.mode == "pareto" else "")
               + ", `validation/` (a campaign folder), `manifest.json` (written last)."]
