@@ -92,3 +92,10 @@ def test_the_benchmark_script_counts_an_entry_point(tmp_path):
     bad = sum(case.entry == "sensing" and not case.valid for case in CASES)
     assert f"| sensing | {count} ({bad} + {count - bad}) | {bad} | 0 | 0 | 0 | 0 | {count - bad} | 0 |" \
         in report
+
+
+def test_every_refusal_in_the_corpus_names_what_is_wrong():
+    """Each bad case states the words its message must hold (the key, value or file), so that
+    test_case checks that every refusal names the problem, not only its class."""
+    unnamed = [case.id for case in CASES if not case.valid and not case.match]
+    assert unnamed == []

@@ -68,7 +68,8 @@ def _payload_cases() -> list[Case]:
             ("ragged", [[1, 0], [0, 1, 0], [0, 0, 1]], InvalidParameter, "inertia")):
         cases.append(bad(ENTRY, f"add_payload_inertia_{name}", payload(inertia=value), error, match))
     for name, value, error in BAD_LINKS:
-        cases.append(bad(ENTRY, f"add_payload_link_{name}", payload(link=value), error))
+        cases.append(bad(ENTRY, f"add_payload_link_{name}", payload(link=value), error,
+                         "valid links"))
     cases += [
         valid(ENTRY, "add_payload_valid_point_mass", payload()),
         valid(ENTRY, "add_payload_valid_int_mass", payload(mass=2)),
@@ -83,7 +84,7 @@ def _payload_cases() -> list[Case]:
         bad(ENTRY, "payload_plant_mass_negative", lambda d: perturb.payload_plant(arm(), mass=-1.0),
             InvalidParameter, "mass"),
         bad(ENTRY, "payload_plant_link_unknown", lambda d: perturb.payload_plant(arm(), link="nope"),
-            LinkNotFound),
+            LinkNotFound, "nope.*valid links"),
         bad(ENTRY, "payload_plant_com_nan",
             lambda d: perturb.payload_plant(arm(), com=(NAN, 0, 0)), InvalidParameter, "com"),
         valid(ENTRY, "payload_plant_valid", lambda d: perturb.payload_plant(arm())),
@@ -134,7 +135,8 @@ def _ramp_cases() -> list[Case]:
         return call
 
     cases += [
-        bad(ENTRY, "TimeVaryingMass_link_unknown", varying(link="nope"), LinkNotFound),
+        bad(ENTRY, "TimeVaryingMass_link_unknown", varying(link="nope"), LinkNotFound,
+            "nope.*valid links"),
         bad(ENTRY, "TimeVaryingMass_factor_not_callable", varying(factor=1.1), InvalidParameter,
             "factor"),
         bad(ENTRY, "TimeVaryingMass_factor_nan", varying(factor=lambda t: NAN), InvalidParameter,

@@ -137,16 +137,18 @@ def _file_cases() -> list[Case]:
             ModelError, "'j2' mimics another joint"),
         bad(ENTRY, "tree_without_chain", _from_file(TREE), ModelError, "is a tree.*candidate tips"),
         bad(ENTRY, "child_link_missing",
-            _from_file(document('<link name="base"/>', _joint("j", "base", "ghost"))), ModelError),
+            _from_file(document('<link name="base"/>', _joint("j", "base", "ghost"))), ModelError,
+            "ghost"),
         bad(ENTRY, "two_roots",
             _from_file(document('<link name="a"/>', '<link name="b"/>', _link("l1"),
-                                _joint("j", "a", "l1"))), ModelError),
+                                _joint("j", "a", "l1"))), ModelError,
+            "root links"),
         bad(ENTRY, "joint_named_like_a_link", _from_file(edited(text, 'joint name="joint2"',
                                                                'joint name="link1"')),
             ModelError, "names both a joint and a link"),
         bad(ENTRY, "duplicate_link", _from_file(edited(text, '<link name="ee_link"/>',
                                                       '<link name="ee_link"/><link name="ee_link"/>')),
-            ModelError),
+            ModelError, "ee_link"),
     ]
     # inertial parameters of a moving link (the "physically invalid URDFs accepted")
     for name, old, new, match in (
@@ -243,7 +245,8 @@ def _option_cases() -> list[Case]:
         bad(ENTRY, "tip_above_base", chain(base="l2", tip="l1"), ModelError, "not below"),
         bad(ENTRY, "base_equals_tip", chain(base="l1", tip="l1"), ModelError, "no joint between"),
         bad(ENTRY, "base_int", chain(base=5, tip="l2"), LinkNotFound, "no link 5"),
-        bad(ENTRY, "tree_tip_unknown", _from_file(TREE, base="base", tip="nope"), LinkNotFound),
+        bad(ENTRY, "tree_tip_unknown", _from_file(TREE, base="base", tip="nope"), LinkNotFound,
+            "nope.*valid links"),
     ]
 
 
@@ -260,7 +263,8 @@ def _string_cases() -> list[Case]:
             ModelError, "mass"),
         bad(ENTRY, "string_gravity_nan", _from_string(text, gravity=(0, float("nan"), 0)), ModelError,
             "gravity"),
-        bad(ENTRY, "string_ee_frame_unknown", _from_string(text, ee_frame="nope"), LinkNotFound),
+        bad(ENTRY, "string_ee_frame_unknown", _from_string(text, ee_frame="nope"), LinkNotFound,
+            "nope.*valid frames"),
         bad(ENTRY, "string_tree", _from_string(TREE), ModelError, "tree"),
         bad(ENTRY, "string_friction_negative", _from_string(text, friction=[-1, 0]), ModelError,
             "friction"),
