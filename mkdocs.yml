@@ -14,6 +14,7 @@ nav:
   - Model: model.md
   - Controllers:
       - FxTSMC: controllers/fxtsmc.md
+      - Fixed-time bounds: controllers/bounds.md
       - FxTSMC-RBF: controllers/fxtsmc_rbf.md
       - SMC: controllers/smc.md
       - CTC: controllers/ctc.md

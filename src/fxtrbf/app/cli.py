@@ -517,6 +517,9 @@ def build_parser() -> argparse.ArgumentParser:
     from .tune.command import add_parser as add_tune_parser
 
     add_tune_parser(commands)
+    from .bound import add_parser as add_bound_parser
+
+    add_bound_parser(commands)
     return parser
 
 

@@ -50,6 +50,9 @@ from .sliding.surface import switching_constants
 #: comparison system; the time above them is bounded by quadrature and added.
 LARGE_S = 1e8
 LARGE_E = 1e10
+#: Periods :func:`gains_for_settling_time` leaves for the sampled loop by default (it settled
+#: up to 5.7 ms after the continuous-time bound at 1 kHz on Panda, benchmarks/bounds.py).
+MARGIN_PERIODS = 10.0
 
 
 def reaching_time_bound(gains: FixedTimeGains, n: int) -> float:
@@ -308,9 +311,11 @@ class TightBounds:
     """The settling-time bounds of FxTSMC over every initial state [s].
 
     Attributes:
-        reach: Least upper bound of the time to enter ``||s|| <= phi`` (exact for one joint;
-            the comparison system integrated from infinity).
-        settle: Upper bound of the time after which ``|e_i| <= mu`` for good (exact for one joint).
+        reach: Upper bound of the time to enter ``||s|| <= phi`` from any state: the comparison
+            system integrated from infinity (the least bound for one joint; for the default
+            gains within 0.3 % of a time the loop attains for 2, 6 and 7 joints).
+        settle: Upper bound of the time after which ``|e_i| <= mu`` for good, from any state
+            (the least for one joint).
         slide: ``settle - reach``: from entering the layer to settled (the layer's linear decay
             of ``s`` included).
         reaching_lub: ``int_phi^inf dr / F(r)``: the vector comparison system's least upper
@@ -361,8 +366,12 @@ def tight_bounds(gains: FixedTimeGains, n: int) -> TightBounds:
 
     The comparison system starts at ``R = sigma_i = LARGE_S`` and ``E_i = LARGE_E``; the time
     any state takes to get below them is bounded by quadrature (``int_LARGE_S^inf dr / F`` and
-    ``int_LARGE_E^inf de / (g - LARGE_S)``, together < 1e-3 s) and added, which makes ``reach``
-    and ``settle`` upper bounds for every initial state, within that of the least ones.
+    ``int_LARGE_E^inf de / (g - LARGE_S)``, 3e-5 s for the default gains) and added, which makes
+    ``reach`` and ``settle`` upper bounds for every initial state (the comparison system is
+    cooperative: its times grow with its initial state).
+
+    Raises:
+        InvalidParameter: Gains of another type or scaling, or ``n`` not a positive integer.
     """
     law = ComparisonLaw.of(gains, n)
     tail_s = _quad(lambda r: 1.0 / law.vector_rate(r), LARGE_S, math.inf, ())
@@ -532,8 +541,9 @@ def gains_for_settling_time(reach: float, slide: float, n: int, base: FixedTimeG
       kappa is exactly 1/kappa times faster; the closed loop's settling nearly so.
 
     Everything else (exponents, mu, the boundary layer) is ``base``'s. The bounds are of the
-    continuous-time loop; the sampled loop (zero-order hold at ``period``) came out up to a few
-    periods later (docs/controllers/bounds.md), so both are designed ``margin`` earlier.
+    continuous-time loop; the sampled loop (zero-order hold at ``period``) settled up to 6
+    periods later on the paper's arm, UR5 and Panda (docs/controllers/bounds.md), so both are
+    designed ``margin`` earlier.
 
     Args:
         reach: Asked bound on the time to enter the boundary layer ``||s|| <= phi`` [s], > 0.
@@ -548,8 +558,8 @@ def gains_for_settling_time(reach: float, slide: float, n: int, base: FixedTimeG
         largest_error: Largest initial error [rad], one number or one per joint: the gains
             are designed for starts at rest in ``|e_i| <= largest_error`` (None: for every
             initial state) and checked against the sampled loop and the torque there.
-        margin: What the sampled loop may add [s], >= 0 (default: 5 periods); the bounds are
-            ``reach - margin`` and ``reach + slide - margin``.
+        margin: What the sampled loop may add [s], >= 0 (default: :data:`MARGIN_PERIODS`
+            periods); the bounds are ``reach - margin`` and ``reach + slide - margin``.
 
     Raises:
         InvalidParameter: An input of the wrong type or out of range, or no gains meet the
@@ -565,7 +575,7 @@ def gains_for_settling_time(reach: float, slide: float, n: int, base: FixedTimeG
     base = FixedTimeGains() if base is None else base
     ComparisonLaw.of(base, n)  # type, scaling
     period = _positive("period [s]", period)
-    margin = 5.0 * period if margin is None else _non_negative("margin [s]", margin)
+    margin = MARGIN_PERIODS * period if margin is None else _non_negative("margin [s]", margin)
     if reach <= margin:
         raise InvalidParameter(f"reach {reach:g} s leaves nothing after the sampled loop's margin "
                                f"{margin:g} s: ask more than {margin:g} s, or a smaller margin")
