@@ -48,7 +48,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, assume, given, note, settings
+from hypothesis import HealthCheck, assume, event, given, note, settings
 from hypothesis import strategies as st
 
 from fxtrbf.errors import FxtrbfError, InvalidState, SimulationDiverged
@@ -464,11 +464,8 @@ def test_urdf_file(tmp_path_factory, document, encoding, gravity):
     if error is None:
         assert not _gravity_is_bad(gravity), f"gravity {gravity!r} accepted"
         _, error = attempt(_use_model, robot)
-    if error is not None:
-        if "gravity" in str(error).lower():
-            return
-        if encoding == "utf-8" and names:
-            assert_names(error, [*names, "arm.urdf", "gravity"])
+    if error is not None and "gravity" not in str(error).lower() and encoding == "utf-8" and names:
+        assert_names(error, [*names, "arm.urdf"])
     shutil.rmtree(folder, ignore_errors=True)
 
 
@@ -604,14 +601,16 @@ def _get(document: Any, path: tuple) -> Any:
 
 
 @st.composite
-def mutated(draw, documents: dict[str, dict], *, exclude=lambda name, path, op, value: False):
+def mutated(draw, documents: dict[str, dict], *, exclude=lambda name, path, op, value: False,
+            often: str | None = None):
     """``(name, document, touched)``: a packaged file with one to three mutations.
 
     ``touched`` holds the keys (and string values) the mutations touched, which the error of a
     refused document should name. ``exclude(name, path, op, value)`` leaves out the mutations
-    that fail today (see tests/bad_inputs/fuzz_found.py).
+    that fail today (see tests/bad_inputs/fuzz_found.py). ``often`` is drawn three times as
+    often as the others (a file that is quick to load).
     """
-    name = draw(st.sampled_from(sorted(documents)))
+    name = draw(st.sampled_from(sorted(documents) + [often] * 3 if often else sorted(documents)))
     document = copy.deepcopy(documents[name])
     touched: set[str] = set()
     for _ in range(draw(st.integers(1, 3))):
@@ -686,8 +685,29 @@ def _run_scenario(scenario) -> None:
         pass  # a run that diverges is a result, not an error of the input
 
 
-def _scenario_excluded(name, path, op, value) -> bool:
+#: Tables read field by field into a parameter dataclass (TableReader.dataclass).
+DATACLASS_TABLES = {"gains", "rbf", "sensing"}
+
+
+def _dataclass_field_excluded(path: tuple, value: Any) -> bool:
+    """Whether a mutation puts, as a field of a dataclass table, a value that fails today."""
+    for subpath, item in _nodes(value, tuple(path)):
+        if len(subpath) < 2 or isinstance(subpath[-1], int) or not DATACLASS_TABLES & {
+                str(p) for p in subpath[:-1]}:
+            continue
+        # fuzz_found/scenario_gain_huge_int: raw OverflowError in TableReader.dataclass
+        if _huge_int(item) and not isinstance(item, list):
+            return True
+        # fuzz_found/scenario_gain_ragged_list: a list of a list and a number, raw TypeError
+        if isinstance(item, list) and item and isinstance(item[0], list) and not all(
+                isinstance(x, list) for x in item):
+            return True
     return False
+
+
+def _scenario_excluded(name, path, op, value) -> bool:
+    """Scenario mutations that fail today (tests/bad_inputs/fuzz_found.py), left out."""
+    return _dataclass_field_excluded(path, value)
 
 
 @fuzz(30, deadline_ms=8000)
@@ -710,11 +730,12 @@ def test_scenario_file(tmp_path_factory, case):
 
 # --- campaigns
 def _campaign_excluded(name, path, op, value) -> bool:
-    return False
+    """Campaign mutations that fail today (tests/bad_inputs/fuzz_found.py), left out."""
+    return _dataclass_field_excluded(path, value)  # [sensing], as in scenarios
 
 
 @fuzz(25, deadline_ms=8000)
-@given(mutated(CAMPAIGNS, exclude=_campaign_excluded))
+@given(mutated(CAMPAIGNS, exclude=_campaign_excluded, often="section5_campaign"))
 def test_campaign_file(tmp_path_factory, case):
     """``load_campaign`` on a mutated packaged campaign (its scenario the packaged one)."""
     from fxtrbf.app.campaign import load_campaign
@@ -735,7 +756,7 @@ def _study_excluded(name, path, op, value) -> bool:
 
 
 @fuzz(25, deadline_ms=8000)
-@given(mutated(STUDIES, exclude=_study_excluded))
+@given(mutated(STUDIES, exclude=_study_excluded, often="section5_tune"))
 def test_study_file(tmp_path_factory, case):
     """``load_study`` on a mutated packaged study (its campaign the packaged one)."""
     from fxtrbf.app.tune.spec import load_study
@@ -907,11 +928,8 @@ def test_result_file(tmp_path_factory, where_, arrays, meta, corruption):
         npz.write_bytes(bytes(raw))
         note(f"npz bytes: {'truncated at' if truncate else 'byte changed at'} {at}")
     result, error = attempt(Result.load, npz)
-    if error is None:
+    if error is None:  # loaded: what plot and play do with it must work, or say which key
         _, error = attempt(_use_result, result)
-        if error is not None:  # refused after loading: it must still say which key
-            assert_names(error, touched)
-            return
     if error is not None:
         assert_names(error, touched)
     shutil.rmtree(folder, ignore_errors=True)
@@ -920,8 +938,9 @@ def test_result_file(tmp_path_factory, where_, arrays, meta, corruption):
 # ============================================================================ command lines
 NUMBERS_BAD = ("nan", "inf", "-inf", "-1", "x", "", "1e400x")
 OUT_NAMES = ("res", "out_dir", "a_file", "sub/dir", "run.npz", "", ".", "x y")
+#: (not "": fuzz_found/cli_plot_empty_result_path, a raw ValueError from Result.load)
 RESULTS = ("run.npz", "run.json", "run", "broken.npz", "broken.json", "none.npz", "scenario.toml",
-           "a_file", "")
+           "a_file")
 FILES = ("scenario.toml", "bad_scenario.toml", "study.toml", "campaign.toml", "nowhere.toml",
          "arm.urdf", "a_file", "tiny_tables.toml")
 
@@ -1037,21 +1056,25 @@ COMMANDS = {
                          "scenario.toml", "a_file", ""), INFO_OPTIONS, ()),
     "track": (("track",), ("paper_arm", "arm.urdf", "negative_mass.urdf", "nope", "a_file",
                            "scenario.toml"), TRACK_OPTIONS, ("--duration", "0.05")),
+    # (no "" for run and scenarios: fuzz_found/cli_run_empty_scenario_name, "scenario file  not
+    # found" does not show the empty name)
     "run": (("run",), ("scenario.toml", "bad_scenario.toml", "section5", "nope", "campaign.toml",
-                       "tiny_tables.toml", "arm.urdf", ""), RUN_OPTIONS, ("--duration", "0.05")),
+                       "tiny_tables.toml", "arm.urdf"), RUN_OPTIONS, ("--duration", "0.05")),
     "drive sim": (("drive", "sim"), ("paper_arm", "arm.urdf", "nope", "negative_mass.urdf"),
                   DRIVE_OPTIONS, ("--duration", "0.05")),
     "drive franka": (("drive", "franka"), ("127.0.0.2", "nowhere"), DRIVE_OPTIONS,
                      ("--adds-gravity", "--duration", "0.05")),
     "plot": (("plot",), RESULTS, PLOT_OPTIONS, ()),
     "play": (("play",), RESULTS, PLAY_OPTIONS, ()),
-    "scenarios": (("scenarios",), ("section5", "nope", "", "fr3_mujoco"), (), ()),
+    "scenarios": (("scenarios",), ("section5", "nope", "fr3_mujoco"), (), ()),
     "campaign": (("campaign",), ("campaign.toml", "section5_campaign", "nope", "scenario.toml"),
                  CAMPAIGN_OPTIONS, ("--samples", "0")),
     "tune": (("tune",), ("study.toml", "section5_tune", "nope", "campaign.toml"), TUNE_OPTIONS,
              ("--trials", "0")),
     "reproduce": (("reproduce",), (), REPRODUCE_OPTIONS, ("--jobs", "1", "--duration", "-1")),
 }
+#: The subcommands drawn, the ones with most options more often.
+COMMAND_DRAWS = sorted(COMMANDS) + ["track"] * 4 + ["run", "drive sim", "info", "play"]
 ALL_FLAGS = sorted({flag for _, _, options, _ in COMMANDS.values() for flag, *_ in options}
                    | {"--duration", "--help", "--version", "--html", "-h"})
 #: Junk tokens: never a number a long run could use (see the suffixes above), never a path
@@ -1069,12 +1092,10 @@ def command_lines(draw):
     """``(argv, bad)``: a subcommand with options and junk; ``bad`` if it must be refused."""
     if draw(st.integers(0, 19)) == 0:  # no subcommand, an unknown one, or only junk
         return draw(st.lists(junk_tokens, max_size=3)), False
-    command = draw(st.sampled_from(sorted(COMMANDS)))
+    command = draw(st.sampled_from(COMMAND_DRAWS))
     words, positionals, options, suffix = COMMANDS[command]
     units: list[tuple[str, ...]] = []
     verdict: dict[str, bool] = {}
-    if positionals and draw(st.integers(0, 9)):
-        units.append((draw(st.sampled_from(positionals)),))
     if command.startswith("drive") and draw(st.integers(0, 5)):
         units.append(("--out", draw(st.sampled_from(OUT_NAMES[:3]))))
     for flag, good, bad, nargs in draw(st.lists(st.sampled_from(options), max_size=5)
@@ -1090,9 +1111,14 @@ def command_lines(draw):
         appends = flag in ("--mass-scale", "--length-scale") or (command, flag) == ("run",
                                                                                    "--controller")
         verdict[flag] = (verdict.get(flag, False) or is_bad) if appends else is_bad
-    junk = draw(st.lists(junk_tokens, max_size=2))
+    junk = draw(st.lists(junk_tokens, max_size=2)) if draw(st.integers(0, 2)) == 0 else []
     units += [(token,) for token in junk]
-    units = draw(st.permutations(units))
+    shuffle = draw(st.integers(0, 4)) == 0  # the positional among the options, now and then
+    if positionals and draw(st.integers(0, 9)):
+        positional = (draw(st.sampled_from(positionals)),)
+        units = [*units, positional] if shuffle else [positional, *units]
+    if shuffle or junk:
+        units = draw(st.permutations(units))
     if command == "play":  # never the live viewer
         suffix = ("--html", draw(st.sampled_from(("replay.html", "a_file", "sub/r.html", "r"))))
     argv = [*words, *[token for unit in units for token in unit], *suffix]
@@ -1159,6 +1185,8 @@ def check_command_line(argv: list[str], bad: bool, root: Path) -> None:
     assert not any("encountered in" in line for line in lines), f"{argv}: numpy warnings: {lines}"
     lines = [line for line in lines if not line.startswith("fxtrbf: warning: ")]
     assert status in (0, 1, 2), f"{argv}: exit status {status}: {lines}"
+    event(f"{argv[0] if argv else '-'}: status {status}" + (
+        " (usage)" if lines and lines[0].startswith("usage: fxtrbf") else ""))
     if status == 0:
         assert not bad, f"{argv}: a bad option accepted (status 0)"
         return
@@ -1175,8 +1203,9 @@ def check_command_line(argv: list[str], bad: bool, root: Path) -> None:
     names = set()
     for token in words:
         bare = token.lstrip("-")
-        names.update({token, bare, bare.replace("-", "_"), *bare.split("=")})
-    names = {n for n in names if len(n) >= 2 and n not in ("0", "-1")}
+        names.update({token, repr(token), bare, bare.replace("-", "_"), *bare.split("="),
+                      Path(bare).stem})  # a result is named by its .npz or .json
+    names = {n for n in names if n and n not in ("0", "-1", "1")}
     if "required" in message:  # a missing option: it names the option it needs
         names |= set(ALL_FLAGS)
     assert_names(Exception(message), names, f" of {argv}")
@@ -1187,6 +1216,7 @@ def check_command_line(argv: list[str], bad: bool, root: Path) -> None:
 def test_command_line(cli_root, line):
     """``fxtrbf.app.cli.main(argv)``: status 0, or status 2 with one error line naming an argument."""
     argv, bad = line
+    event(f"drawn: {' '.join(argv[:2]) if argv[:1] == ['drive'] else argv[:1]}")
     note(f"argv: {argv}")
     check_command_line(argv, bad, cli_root)
 

@@ -31,6 +31,7 @@ ENTRY_POINTS = (
     ("hardware", "drive, SafetySettings, RobotLimits, SimulatedRobot, MujocoPlant, FrankaRobot, "
                  "with_drive_train, fxtrbf drive"),
     ("cli", "the command line: fxtrbf.app.cli.main for every subcommand"),
+    ("fuzz_found", "cases hypothesis found: tests/test_fuzz.py's failures, minimised"),
 )
 
 
