@@ -61,6 +61,13 @@ else:  # pragma: no cover
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGED = ROOT / "src" / "fxtrbf" / "app"
 
+try:  # hypothesis keeps caches in ./.hypothesis: keep them out of the repository
+    from hypothesis.configuration import set_hypothesis_home_dir
+except ImportError:  # pragma: no cover - an older hypothesis
+    pass
+else:
+    set_hypothesis_home_dir(Path(tempfile.gettempdir()) / "fxtrbf-hypothesis")
+
 # ------------------------------------------------------------------------------ the budget
 #: Examples per test for a long run (0: the short default budget).
 LONG = int(os.environ.get("FXTRBF_FUZZ_EXAMPLES") or 0)
