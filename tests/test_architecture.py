@@ -163,8 +163,8 @@ def test_few_modules_sit_at_the_top():
 
 def test_the_graph_reader_sees_function_level_imports_and_skips_type_checking():
     graph = import_graph(SOURCE)
-    # the named compositions import their gains inside functions: the edge is read
-    assert "fxtrbf.control.fxtsmc" in graph["fxtrbf.control.sliding.composition"]
+    # the command line imports its subcommands inside functions: the edge is read
+    assert "fxtrbf.app.reproduce" in graph["fxtrbf.app.cli"]
     # the public API's TYPE_CHECKING block names every layer; none of it counts
     assert graph["fxtrbf"] == {"fxtrbf.version"}
 

@@ -26,7 +26,8 @@ from fxtrbf import (
     build_controller,
     simulate,
 )
-from fxtrbf.control.sliding import NAMED, compensators, reaching_laws, surfaces
+from fxtrbf.control import PRESETS as NAMED
+from fxtrbf.control.sliding import compensators, reaching_laws, surfaces
 from fxtrbf.errors import InvalidParameter, InvalidScenario
 from fxtrbf.robot.perturb import add_payload, scale_link_mass
 from fxtrbf.sim.reference import QuinticMove, default_sinusoid

@@ -1,9 +1,8 @@
 """What a controller hands the compiled closed loop: its law's kernel and the arrays it works on.
 
-A controller whose law is one compiled tick (:func:`~fxtrbf.control.fxtsmc.fixed_time_tick`,
-:func:`~fxtrbf.control.smc.smc_tick`, :func:`~fxtrbf.control.ctc.ctc_tick`,
-:func:`~fxtrbf.control.composed.composed_tick`) returns a
-:class:`CompiledLaw` from ``compiled_law()``; :mod:`fxtrbf.sim.closed_loop` then runs that very
+A controller whose law is one compiled tick (:func:`~fxtrbf.control.sliding_mode.sliding_mode_tick`
+for every sliding-mode controller, presets included; :func:`~fxtrbf.control.ctc.ctc_tick`)
+returns a :class:`CompiledLaw` from ``compiled_law()``; :mod:`fxtrbf.sim.closed_loop` then runs that very
 kernel on the controller's own arrays (its weights and outputs change in place, as in the
 Python loop). Each kernel writes three rows of ``out``: the sliding variable ``s``, the reference
 acceleration ``a_ref`` and a torque term; the torque is ``rnea(q, v, a_ref) + out[2]`` on the
@@ -17,14 +16,14 @@ from typing import NamedTuple
 import numpy as np
 
 #: Kernel codes of :attr:`CompiledLaw.code`.
-FIXED_TIME, SMC, CTC, COMPOSED = 0, 1, 2, 3
+SLIDING_MODE, CTC = 0, 1
 
 
 class CompiledLaw(NamedTuple):
     """A controller's tick as the compiled loop runs it.
 
     Attributes:
-        code: :data:`FIXED_TIME`, :data:`SMC`, :data:`CTC` or :data:`COMPOSED`.
+        code: :data:`SLIDING_MODE` or :data:`CTC`.
         uses_model: Whether the torque adds the nominal ``rnea(q, v, a_ref)``.
         scalars: The kernel's scalar settings.
         gains: Its per-joint gains, one row each.

@@ -12,13 +12,14 @@ from typing import Any, cast
 
 from ..errors import InvalidParameter
 from ..robot.model import RobotModel
+from . import fxtsmc, fxtsmc_rbf, smc
 from .base import Controller, OperatingPoints
-from .composed import SlidingMode
 from .ctc import ComputedTorque, CTCGains
 from .fxtsmc import FixedTimeGains, FixedTimeSMC
 from .fxtsmc_rbf import FixedTimeSMCRBF
 from .sliding.composition import Composition
 from .sliding.rbf import RBFParameters
+from .sliding_mode import SlidingMode
 from .smc import SlidingModeControl, SMCGains
 
 #: FxTSMC-RBF modes: the network replaces the model (``paper``) or learns its error (``residual``).
@@ -104,6 +105,15 @@ CONTROLLERS: dict[str, ControllerKind] = {
         ControllerKind("sliding_mode", SlidingMode, Composition, "Sliding mode", composed=True),
     )
 }
+
+
+#: The named sliding-mode presets as compositions, by kind: ``PRESETS["fxtsmc"](gains)`` is the
+#: :class:`~fxtrbf.control.sliding.Composition` that ``FixedTimeSMC(model, gains)`` runs (and
+#: ``PRESETS["fxtsmc_rbf"](gains, rbf, mode)``, ``PRESETS["smc"](gains)``), for
+#: :meth:`SlidingMode.from_composition <fxtrbf.control.SlidingMode.from_composition>` or a scenario's
+#: ``sliding_mode`` table.
+PRESETS = {"fxtsmc": fxtsmc.composition, "fxtsmc_rbf": fxtsmc_rbf.composition,
+           "smc": smc.composition}
 
 
 def controller_kind(name: str) -> ControllerKind:

@@ -6,7 +6,9 @@
             - D\\left(K_d s + K\\, \\mathrm{sat}(s / \\Phi)\\right)
 
 (Slotine and Li, *Applied Nonlinear Control*, ch. 7), the textbook reference for comparisons.
-:func:`smc_tick` is the law, compiled (:mod:`fxtrbf.jit`).
+:class:`SlidingModeControl` is the preset of :class:`~fxtrbf.control.SlidingMode` with the
+linear surface, the exponential reaching law ``kd s + k sat(s/Phi)`` and the nominal model,
+built from one :class:`SMCGains` by :func:`composition`.
 """
 
 from __future__ import annotations
@@ -14,14 +16,13 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numpy as np
-
 from ..errors import InvalidParameter
-from ..jit import jit
 from ..robot.model import RobotModel
-from .base import Controller, OperatingPoints
-from .compiled import SMC, CompiledLaw, compiled_law
-from .gains import Gain, Scaling, check_gains_type, check_positive_gain, check_scaling, gain_scale, per_joint
+from .base import OperatingPoints
+from .gains import Gain, Scaling, check_gains_type, check_positive_gain, check_scaling
+from .sliding import reaching_laws, surfaces
+from .sliding.composition import Composition
+from .sliding_mode import Preset
 
 
 @dataclass(frozen=True)
@@ -54,41 +55,28 @@ class SMCGains:
         object.__setattr__(self, "kd", check_positive_gain("kd", self.kd, allow_zero=True))
 
 
-@jit
-def smc_tick(q, v, q_d, qd_d, qdd_d, gains, boundary_layer, through_mass, out):  # pragma: no cover
-    """One tick of the conventional SMC, written into ``out``.
+def composition(gains: SMCGains | None = None) -> Composition:
+    """The conventional SMC as a :class:`~fxtrbf.control.sliding.Composition`.
 
-    ``gains`` rows: lam, kd, k (scaled), friction. ``out`` rows: ``s = e_dot + lam e``; the
-    reference acceleration ``qdd_d - lam e_dot`` (minus the robust term
-    ``kd s + k sat(s / Phi)`` when it goes through M(q)); ``friction * v`` (minus the robust
-    term when it is a torque). The torque is then ``rnea(q, v, out[1]) + out[2]``.
+    Linear surface (``lam``) + exponential law (``kd s + k sat(s/Phi)``) + nominal model, with
+    the gains' scaling (None: the default gains).
     """
-    for i in range(q.shape[0]):
-        e = q[i] - q_d[i]
-        e_dot = v[i] - qd_d[i]
-        s = e_dot + gains[0, i] * e
-        ratio = s / boundary_layer
-        saturated = 1.0 if ratio > 1.0 else (-1.0 if ratio < -1.0 else ratio)
-        robust = gains[1, i] * s + gains[2, i] * saturated
-        out[0, i] = s
-        a_ref = qdd_d[i] - gains[0, i] * e_dot
-        friction = gains[3, i] * v[i]
-        if through_mass:
-            out[1, i] = a_ref - robust
-            out[2, i] = friction
-        else:
-            out[1, i] = a_ref
-            out[2, i] = friction - robust
+    g = gains if gains is not None else SMCGains()
+    return Composition(surfaces.Linear(g.lam),
+                       reaching_laws.Exponential(g.k, g.kd, g.boundary_layer), "nominal",
+                       g.scaling)
 
 
-def warm_up() -> None:
-    """Compile (or load from the cache) :func:`smc_tick`."""
-    one = np.zeros(1)
-    smc_tick(one, one, one, one, one, np.ones((4, 1)), 0.05, True, np.zeros((3, 1)))
+class SlidingModeControl(Preset):
+    """Conventional SMC with a boundary layer: the preset :func:`composition` of SlidingMode.
 
-
-class SlidingModeControl(Controller):
-    """Conventional SMC with a boundary layer (:func:`smc_tick`)."""
+    Args:
+        model: Nominal model.
+        gains: The SMC gains (None: the defaults).
+        period: Nominal control period [s].
+        saturate: Clip at the effort limits.
+        operating_points: Reference samples for the period check (:meth:`check_period`).
+    """
 
     kind = "smc"
 
@@ -101,36 +89,6 @@ class SlidingModeControl(Controller):
         saturate: bool = True,
         operating_points: OperatingPoints | None = None,
     ) -> None:
-        super().__init__(model, period, saturate=saturate)
-        self.gains = g = check_gains_type(type(self).__name__, gains, SMCGains)
-        n = model.n
-        lam = per_joint("lam", g.lam, n)
-        self._through_mass = g.scaling == "mass_matrix"
-        scale = np.ones(n) if self._through_mass else gain_scale(model, g.scaling)
-        kd = scale * per_joint("kd", g.kd, n, allow_zero=True)
-        k = scale * per_joint("k", g.k, n)
-        self._slope = kd + k / g.boundary_layer
-        self._robust_through_mass = self._through_mass
-        self.check_period(operating_points)
-        self._packed = np.vstack([lam, kd, k, model.friction])
-        self._out = np.zeros((3, n))
-
-    def _robust_slope(self) -> np.ndarray:
-        """``kd + k / Phi`` per joint (scaled)."""
-        return self._slope
-
-    def _law(self, q, v, q_d, qd_d, qdd_d, elapsed):
-        out = self._out
-        smc_tick(q, v, q_d, qd_d, qdd_d, self._packed, float(self.gains.boundary_layer),
-                 self._through_mass, out)
-        return self.model.unchecked.rigid_inverse_dynamics(q, v, out[1]) + out[2], out[0], 0.0
-
-    def _state_arrays(self) -> list[np.ndarray]:
-        return [self._out]
-
-    def compiled_law(self) -> CompiledLaw | None:
-        """:func:`smc_tick` for the compiled closed loop (None for a subclass's own law)."""
-        if type(self)._law is not SlidingModeControl._law:
-            return None
-        scalars = np.array([float(self.gains.boundary_layer), float(self._through_mass)])
-        return compiled_law(SMC, True, gains=self._packed, out=self._out, scalars=scalars)
+        self._gains = check_gains_type(type(self).__name__, gains, SMCGains)
+        self._setup(model, composition(self._gains), period, saturate=saturate,
+                    operating_points=operating_points)

@@ -13,8 +13,9 @@ Compiled are: a :class:`~fxtrbf.robot.model.RobotModel` plant or a
 :class:`~fxtrbf.robot.perturb.TimeVaryingMass` with a :class:`~fxtrbf.robot.perturb.LinearRamp` (the
 paper's link-2 ramp); :class:`~fxtrbf.sim.disturbances.SinusoidalDisturbance` and
 :class:`~fxtrbf.sim.disturbances.StepDisturbance`; every :class:`~fxtrbf.sim.sensing.SensorModel`; the
-controllers whose ``compiled_law()`` gives a kernel (FxTSMC, FxTSMC-RBF, SMC, CTC and every
-:class:`~fxtrbf.control.composed.SlidingMode` composition). Anything else
+controllers whose ``compiled_law()`` gives a kernel (CTC, and every
+:class:`~fxtrbf.control.SlidingMode` composition, the presets FxTSMC, FxTSMC-RBF and SMC
+included). Anything else
 (a disturbance or mass schedule of your own, a controller subclass with its own law) runs in
 the Python loop.
 """
@@ -27,12 +28,10 @@ from typing import NamedTuple
 import numpy as np
 
 from ..control.base import Controller
-from ..control.compiled import COMPOSED, FIXED_TIME, SMC, CompiledLaw
-from ..control.composed import composed_tick
+from ..control.compiled import SLIDING_MODE, CompiledLaw
 from ..control.ctc import ctc_tick
-from ..control.fxtsmc import fixed_time_tick
 from ..control.saturation import clip_in_place
-from ..control.smc import smc_tick
+from ..control.sliding_mode import sliding_mode_tick
 from ..jit import ENABLED, jit
 from ..robot.model import RobotModel
 from ..robot.perturb import LinearRamp, TimeVaryingMass
@@ -144,19 +143,11 @@ class Plan(NamedTuple):
 @jit
 def law_tick(law, q, v, q_d, qd_d, qdd_d, elapsed):  # pragma: no cover - compiled
     """The controller kernel of ``law.code`` on its arrays; returns the weights' norm."""
-    if law.code == FIXED_TIME:
-        return fixed_time_tick(q, v, q_d, qd_d, qdd_d, elapsed, law.scalars, law.gains,
-                               law.network_map, law.centres, law.inverse_two_b2, law.weights,
-                               law.phi, law.out)
-    if law.code == COMPOSED:
-        return composed_tick(q, v, q_d, qd_d, qdd_d, elapsed, law.scalars, law.gains,
-                             law.network_map, law.centres, law.inverse_two_b2, law.weights,
-                             law.phi, law.out)
-    if law.code == SMC:
-        smc_tick(q, v, q_d, qd_d, qdd_d, law.gains, law.scalars[0], law.scalars[1] != 0.0,
-                 law.out)
-    else:
-        ctc_tick(q, v, q_d, qd_d, qdd_d, law.gains, law.out)
+    if law.code == SLIDING_MODE:
+        return sliding_mode_tick(q, v, q_d, qd_d, qdd_d, elapsed, law.scalars, law.gains,
+                                 law.network_map, law.centres, law.inverse_two_b2, law.weights,
+                                 law.phi, law.out)
+    ctc_tick(q, v, q_d, qd_d, qdd_d, law.gains, law.out)
     return 0.0
 
 

@@ -12,11 +12,9 @@ from ..control import (
     ComputedTorque,
     FixedTimeSMCRBF,
     SlidingModeControl,
-    composed,
     ctc,
-    fxtsmc,
     saturation,
-    smc,
+    sliding_mode,
 )
 from ..jit import ENABLED
 from ..robot import rigid_body
@@ -31,9 +29,7 @@ def warm_up() -> None:
 
     Without the compiler (``FXTRBF_DISABLE_JIT=1``) it only checks that the kernels run.
     """
-    fxtsmc.warm_up()
-    composed.warm_up()
-    smc.warm_up()
+    sliding_mode.warm_up()
     ctc.warm_up()
     saturation.warm_up()
     integrator.warm_up()

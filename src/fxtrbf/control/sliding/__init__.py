@@ -13,14 +13,14 @@ One concept per module: :mod:`.surfaces`, :mod:`.reaching_laws`, :mod:`.compensa
 :mod:`.composition` (the three together with a gain scaling, and the rules that make a
 combination valid). Each part is a frozen dataclass with its equation and citation and a
 compiled per-joint kernel; the controller's one compiled tick is
-:func:`fxtrbf.control.composed.composed_tick`. See docs/compositions.md.
+:func:`fxtrbf.control.sliding_mode.sliding_mode_tick`. See docs/compositions.md.
 """
 
 from . import compensators, reaching_laws, surfaces
 from .compensators import COMPENSATORS
-from .composition import NAMED, Composition
+from .composition import Composition
 from .reaching_laws import REACHING_LAWS
 from .surfaces import SURFACES
 
-__all__ = ["COMPENSATORS", "NAMED", "REACHING_LAWS", "SURFACES", "Composition", "compensators",
+__all__ = ["COMPENSATORS", "REACHING_LAWS", "SURFACES", "Composition", "compensators",
            "reaching_laws", "surfaces"]

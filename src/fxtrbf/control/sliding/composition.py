@@ -27,17 +27,13 @@ Rules (each refused with :class:`~fxtrbf.errors.InvalidParameter` naming the fix
 from __future__ import annotations
 
 from dataclasses import dataclass, fields
-from typing import TYPE_CHECKING, Any, TypeVar
+from typing import Any, TypeVar
 
 from ...errors import InvalidParameter
 from ..gains import SCALINGS, Scaling, check_scaling
 from .compensators import COMPENSATORS, Compensator, DisturbanceObserver
 from .reaching_laws import REACHING_LAWS, ReachingLaw
 from .surfaces import SURFACES, Surface
-
-if TYPE_CHECKING:
-    from ..fxtsmc_rbf import Mode
-
 
 #: A part type: a surface, a reaching law or a compensator.
 Part = TypeVar("Part", Surface, ReachingLaw, Compensator)
@@ -127,64 +123,3 @@ class Composition:
             return out
         return {"surface": part(self.surface), "reaching": part(self.reaching),
                 "compensator": part(self.compensator), "scaling": self.scaling}
-
-
-# ------------------------------------------------------------------ today's controllers, composed
-def fxtsmc(gains: Any = None) -> Composition:
-    """The paper's FxTSMC (:class:`~fxtrbf.control.FixedTimeSMC`) as a composition.
-
-    Fixed-time surface (19) + fixed-time law (25) + nominal model (26), with the same
-    :class:`~fxtrbf.control.FixedTimeGains` (None: their defaults).
-    """
-    from ..fxtsmc import FixedTimeGains
-
-    g = gains if gains is not None else FixedTimeGains()
-    return Composition(_fixed_time_surface(g), _fixed_time_law(g), "nominal", g.scaling)
-
-
-def fxtsmc_rbf(gains: Any = None, rbf: Any = None, mode: Mode = "residual") -> Composition:
-    """The paper's FxTSMC-RBF (:class:`~fxtrbf.control.FixedTimeSMCRBF`) as a composition.
-
-    Same gains, network and mode; in ``paper`` mode the default gains use ``scaling="inertia"``
-    as FixedTimeSMCRBF's do.
-    """
-    from ..fxtsmc import FixedTimeGains
-    from .compensators import RBF
-    from .rbf import RBFParameters
-
-    g = gains if gains is not None else FixedTimeGains(
-        scaling="inertia" if mode == "paper" else "mass_matrix")
-    return Composition(_fixed_time_surface(g), _fixed_time_law(g),
-                       RBF(mode, rbf if rbf is not None else RBFParameters()), g.scaling)
-
-
-def smc(gains: Any = None) -> Composition:
-    """Today's SMC (:class:`~fxtrbf.control.SlidingModeControl`) as a composition.
-
-    Linear surface + exponential law (``kd s + k sat(s/Phi)``) + nominal model, with the same
-    :class:`~fxtrbf.control.SMCGains` (None: their defaults).
-    """
-    from ..smc import SMCGains
-    from .reaching_laws import Exponential
-    from .surfaces import Linear
-
-    g = gains if gains is not None else SMCGains()
-    return Composition(Linear(g.lam), Exponential(g.k, g.kd, g.boundary_layer), "nominal",
-                       g.scaling)
-
-
-def _fixed_time_surface(g: Any) -> Surface:
-    from .surfaces import FixedTime
-
-    return FixedTime(g.c1, g.c2, g.mu, g.delta)
-
-
-def _fixed_time_law(g: Any) -> ReachingLaw:
-    from .reaching_laws import FixedTime
-
-    return FixedTime(g.k1, g.k2, g.k3, g.v1, g.v2, g.boundary_layer, g.smoothing,
-                     g.linear_fractional)
-
-
-#: Today's controllers as compositions, by their registry kind.
-NAMED = {"fxtsmc": fxtsmc, "fxtsmc_rbf": fxtsmc_rbf, "smc": smc}

@@ -1,24 +1,27 @@
-"""A sliding-mode controller composed of a surface, a reaching law and a compensator.
+"""Sliding-mode control: a surface, a reaching law and a compensator, with one compiled tick.
 
 .. math::  \\tau = \\hat\\eta(q, \\dot q, \\ddot q_d - d) - S\\,r(s)
 
-(:mod:`fxtrbf.control.sliding`; ``S`` the gain scaling of :mod:`.base`). :func:`composed_tick` is the
-one compiled tick of every composition, with the call signature of
-:func:`~fxtrbf.control.fxtsmc.fixed_time_tick` and the same meaning of the rows
-``S_OUT``, ``A_REF_OUT`` and ``TORQUE_OUT`` of ``out``: the torque is
-``rnea(q, v, out[A_REF_OUT]) + out[TORQUE_OUT]`` when the compensator uses the model, else
-``out[TORQUE_OUT]``. Integer codes in ``scalars`` choose the parts; :meth:`SlidingMode._pack`
-gives the packed arguments (as :meth:`FixedTimeSMC._pack` does), so a compiled closed loop can
-run any composition.
+(:mod:`fxtrbf.control.sliding`; ``S`` the gain scaling of :mod:`.base`). This is the library's
+one sliding-mode implementation: :class:`SlidingMode` runs any valid
+:class:`~fxtrbf.control.sliding.Composition`, and the paper's FxTSMC (:mod:`.fxtsmc`),
+FxTSMC-RBF (:mod:`.fxtsmc_rbf`) and the textbook SMC (:mod:`.smc`) are named presets of it:
+subclasses that build their composition from their own gains and keep their names, defaults and
+saved-state format (:data:`fxtrbf.control.registry.PRESETS`).
 
-Today's FxTSMC, FxTSMC-RBF and SMC are compositions (:data:`fxtrbf.control.sliding.NAMED`): the same
-gains give the same torques, tick for tick (tests/test_compositions.py).
+:func:`sliding_mode_tick` is the compiled tick. It writes the rows of ``out``: the sliding
+variable ``s`` (``S_OUT``), the reference acceleration ``a_ref`` (``A_REF_OUT``) and a torque
+term (``TORQUE_OUT``); the torque is ``rnea(q, v, out[A_REF_OUT]) + out[TORQUE_OUT]`` when the
+compensator uses the model, else ``out[TORQUE_OUT]``. Integer codes in ``scalars`` choose the
+parts; :meth:`SlidingMode._pack` gives the packed arguments, so the compiled closed loop
+(:mod:`fxtrbf.sim.closed_loop`) runs every composition with this one kernel.
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
+import math
 from typing import Any
 
 import numpy as np
@@ -27,38 +30,55 @@ from ..errors import InvalidParameter
 from ..jit import jit
 from ..robot.model import RobotModel
 from .base import Controller, OperatingPoints, check_fingerprint
-from .compiled import COMPOSED, CompiledLaw
-from .fxtsmc import (
-    A_REF_OUT,
-    ESTIMATE_OUT,
-    ROBUST_OUT,
-    S_OUT,
-    TORQUE_OUT,
-    torque_terms,
-)
-from .fxtsmc_rbf import FixedTimeSMCRBF
+from .compiled import SLIDING_MODE, CompiledLaw
 from .gains import Scaling, gain_scale
 from .sliding import compensators as comp
 from .sliding import reaching_laws as laws
 from .sliding import surfaces as surf
 from .sliding.composition import Composition
-from .sliding.rbf import INVERSE_SCALE, N_MAP, OFFSET, RBFNetwork, network_advance, network_estimate
+from .sliding.rbf import (
+    DEFAULT_ADAPTATION_GAIN,
+    INVERSE_SCALE,
+    N_MAP,
+    OFFSET,
+    RBFNetwork,
+    network_advance,
+    network_estimate,
+)
 
-#: Entries of the ``scalars`` argument of :func:`composed_tick`.
+#: Entries of the ``scalars`` argument of :func:`sliding_mode_tick`.
 (SURFACE, REACHING, COMPENSATOR, EXPONENT, GUARD, MU, KA, KB, DELTA, V1, V2, BOUNDARY_LAYER,
  SMOOTHING, LINEAR_FRACTIONAL, POWER, ROBUST_AS_ACCELERATION, RATE, LEAK_KIND, SIGMA,
  OBSERVER_GAIN, N_SCALARS) = range(21)
 #: Rows of the ``gains`` argument (one column per joint): the surface's two gains, the reaching
 #: law's three (scaled), the gain scale D and the friction (zero without the model).
 SURFACE_A, SURFACE_B, REACH_A, REACH_B, REACH_C, D_SCALE, FRICTION, N_GAINS = range(8)
-#: Rows of ``out`` after those of :func:`~fxtrbf.control.fxtsmc.fixed_time_tick` (0-4):
-#: ``int e dt`` [rad s], the previous tick's ``e`` [rad], super-twisting's ``nu``, the observer's
-#: ``delta_hat`` [rad/s^2] and the previous tick's ``v`` [rad/s].
-INTEGRAL_OUT, ERROR_OUT, TWIST_OUT, DISTURBANCE_OUT, VELOCITY_OUT, N_OUT = range(5, 11)
+#: Rows of the ``out`` argument (one column per joint): ``s``, ``a_ref``, the torque term, the
+#: network's ``W^T phi`` [N m], the robust term ``S r(s)``, ``int e dt`` [rad s], the previous
+#: tick's ``e`` [rad], super-twisting's ``nu``, the observer's ``delta_hat`` [rad/s^2] and the
+#: previous tick's ``v`` [rad/s].
+(S_OUT, A_REF_OUT, TORQUE_OUT, ESTIMATE_OUT, ROBUST_OUT, INTEGRAL_OUT, ERROR_OUT, TWIST_OUT,
+ DISTURBANCE_OUT, VELOCITY_OUT, N_OUT) = range(11)
 
 
 @jit
-def composed_tick(
+def torque_terms(v, friction, robust, estimate, through_mass, a_ref, torque):  # pragma: no cover
+    """The law's torque terms besides the model's: ``torque = F_v v - robust - estimate``.
+
+    With ``through_mass`` the robust term is an acceleration instead: ``a_ref -= robust`` (it
+    reaches the torque through the nominal ``rnea(q, v, a_ref)``, i.e. through M(q)) and
+    ``torque = F_v v - estimate``.
+    """
+    for i in range(v.shape[0]):
+        if through_mass:
+            a_ref[i] -= robust[i]
+            torque[i] = friction[i] * v[i] - estimate[i]
+        else:
+            torque[i] = friction[i] * v[i] - robust[i] - estimate[i]
+
+
+@jit
+def sliding_mode_tick(
     q, v, q_d, qd_d, qdd_d, elapsed, scalars, gains, network_map, centres, inverse_two_b2,
     weights, phi, out,
 ):  # pragma: no cover - compiled; covered through the controllers' tests
@@ -116,7 +136,7 @@ def composed_tick(
 
 
 def warm_up() -> None:
-    """Compile (or load from the cache) :func:`composed_tick` for every part, on tiny inputs."""
+    """Compile (or load from the cache) :func:`sliding_mode_tick` for every part, on tiny inputs."""
     one = np.zeros(1)
     for surface in surf.SURFACES:
         for reaching in laws.REACHING_LAWS:
@@ -127,7 +147,7 @@ def warm_up() -> None:
                     0.1, 1.5, 1.5, 0.5, 1.5, 0.01, 0.5, 0.05
                 scalars[[SURFACE, REACHING, COMPENSATOR]] = (
                     surf.SURFACES[surface].code, laws.REACHING_LAWS[reaching].code, compensator)
-                composed_tick(one, one, one, one, one, 1e-3, scalars, np.ones((N_GAINS, 1)),
+                sliding_mode_tick(one, one, one, one, one, 1e-3, scalars, np.ones((N_GAINS, 1)),
                               np.ones((N_MAP, 5)), np.zeros((nodes, 5)), np.ones(nodes),
                               np.zeros((nodes, 1)), np.zeros(nodes), np.zeros((N_OUT, 1)))
 
@@ -170,8 +190,14 @@ class SlidingMode(Controller):
         saturate: bool = True,
         operating_points: OperatingPoints | None = None,
     ) -> None:
-        super().__init__(model, period, saturate=saturate)
-        self.composition = c = Composition(surface, reaching, compensator, scaling)
+        self._setup(model, Composition(surface, reaching, compensator, scaling), period,
+                    saturate=saturate, operating_points=operating_points)
+
+    def _setup(self, model: RobotModel, composition: Composition, period: float, *,
+               saturate: bool, operating_points: OperatingPoints | None) -> None:
+        """Build the controller of ``composition`` (what every constructor, presets too, runs)."""
+        Controller.__init__(self, model, period, saturate=saturate)
+        self.composition = c = composition
         n = model.n
         #: The diagonal gain scale D [kg m^2] (:func:`~.base.gain_scale`).
         self.scale = gain_scale(model, c.scaling)
@@ -275,13 +301,68 @@ class SlidingMode(Controller):
         return rates
 
     def _check_adaptation(self, points: OperatingPoints, slope: np.ndarray) -> None:
-        """The RBF adaptation gain check of :class:`FixedTimeSMCRBF` (with a network only)."""
-        if self.network is not None:
-            FixedTimeSMCRBF._check_adaptation(self, points, slope)  # type: ignore[arg-type]
+        """Refuse an RBF adaptation gain F_W too large for the sampled loop (with a network).
 
-    # FixedTimeSMCRBF's check, reused (it reads network, model, period, scale, n only)
-    _adaptation_radius = FixedTimeSMCRBF._adaptation_radius
-    _use_adaptation_gain = FixedTimeSMCRBF._use_adaptation_gain
+        Near s = 0 and with the features ``phi`` of the reference held, the sliding variable
+        and the network's error ``w = W~^T phi`` obey ``s_dot = -A s + M^-1 w``,
+        ``w_dot = -F_W ||phi||^2 D s`` (``A`` the linearised robust term, as in
+        :meth:`check_period`). Sampled at period ``dt`` (zero-order hold, explicit Euler for the
+        weights) this is ``x_(k+1) = T x_k`` with
+        ``T = [[I - dt A, dt M^-1], [-dt F_W ||phi||^2 D, I]]``; it is unstable when the
+        spectral radius of ``T`` exceeds 1 at an operating point. The message gives the largest
+        F_W that passes (bisection). With ``rbf.adaptation_gain = None`` nothing is refused:
+        the gain in use becomes :data:`~fxtrbf.control.sliding.rbf.DEFAULT_ADAPTATION_GAIN`, or
+        half the largest that passes where twice the default does not.
+        """
+        if self.network is None:
+            return
+        automatic = self.network.params.adaptation_gain is None
+        rate = 2.0 * DEFAULT_ADAPTATION_GAIN if automatic else self.network.adaptation_gain
+        if self._adaptation_radius(points, slope, rate) <= 1.0:
+            if automatic:
+                self._use_adaptation_gain(DEFAULT_ADAPTATION_GAIN)
+            return
+        # bisection on a log scale over at most 25 of the points: 0.3 % of the limit is enough
+        every = max(1, len(points[0]) // 25)
+        few = (points[0][::every], points[1][::every], points[2][::every])
+        low, high = rate * 1e-6, rate
+        for _ in range(16):
+            middle = math.sqrt(low * high)
+            low, high = (middle, high) if self._adaptation_radius(few, slope, middle) <= 1.0 \
+                else (low, middle)
+        if automatic:  # half the limit: margin for what the linearisation does not see
+            self._use_adaptation_gain(0.5 * low)
+            return
+        raise InvalidParameter(
+            f"adaptation_gain F_W = {rate:g} is too large for a {self.period * 1e3:g} ms period "
+            f"on {self.model.name}: the sampled loop of the sliding variable and the network "
+            f"output is unstable along the reference; use adaptation_gain below {low:.3g}, a "
+            "shorter period, or a wider boundary layer")
+
+    def _use_adaptation_gain(self, gain: float) -> None:
+        assert self.network is not None
+        self.network.set_adaptation_gain(gain)
+        self._arguments = None  # repacked with the new rate at the next tick
+
+    def _adaptation_radius(self, points: OperatingPoints, slope: np.ndarray, rate: float) -> float:
+        """The largest spectral radius of the sampled (s, w) loop over the operating points."""
+        n, dt, net = self.n, self.period, self.network
+        assert net is not None
+        zero = np.zeros(n)
+        inverse_mass = np.linalg.inv(np.array([self.model.mass(q) for q in points[0]]))
+        phi2 = np.array([float(phi @ phi) for phi in
+                         (net.features(np.concatenate((zero, zero, q, qd, qdd)))
+                          for q, qd, qdd in zip(*points))])
+        a = np.broadcast_to(np.diag(slope), inverse_mass.shape) if self._robust_through_mass \
+            else inverse_mass * slope  # M^-1 diag(slope)
+        loop = np.zeros((len(phi2), 2 * n, 2 * n))
+        loop[:, :n, :n] = np.eye(n) - dt * a
+        loop[:, :n, n:] = dt * inverse_mass
+        loop[:, n:, :n] = -dt * rate * phi2[:, None, None] * np.diag(self.scale)
+        loop[:, n:, n:] = np.eye(n)
+        if not np.all(np.isfinite(loop)):  # a gain so large the loop overflows: unstable
+            return math.inf
+        return float(np.max(np.abs(np.linalg.eigvals(loop))))
 
     @property
     def adaptation_gain(self) -> float | None:
@@ -341,14 +422,14 @@ class SlidingMode(Controller):
     def _law(self, q, v, q_d, qd_d, qdd_d, elapsed):
         if self._arguments is None:
             self._arguments = self._pack()
-        weight_norm = composed_tick(q, v, q_d, qd_d, qdd_d, elapsed, *self._arguments)
+        weight_norm = sliding_mode_tick(q, v, q_d, qd_d, qdd_d, elapsed, *self._arguments)
         if self.uses_model:
             tau = self.model.unchecked.rigid_inverse_dynamics(q, v, self._a_ref) + self._partial
             return tau, self._s, weight_norm
         return self._partial.copy(), self._s, weight_norm
 
     def compiled_law(self) -> CompiledLaw | None:
-        """:func:`composed_tick` on this controller's own arrays, for the compiled closed loop.
+        """:func:`sliding_mode_tick` on this controller's own arrays, for the compiled closed loop.
 
         None for a subclass that brings its own law (the loop then runs it in Python).
         """
@@ -356,7 +437,7 @@ class SlidingMode(Controller):
             return None
         if self._arguments is None:
             self._arguments = self._pack()
-        return CompiledLaw(COMPOSED, self.uses_model, *self._arguments)
+        return CompiledLaw(SLIDING_MODE, self.uses_model, *self._arguments)
 
     def _state_arrays(self) -> list[np.ndarray]:
         arrays = [self._out, self._phi]
@@ -391,12 +472,17 @@ class SlidingMode(Controller):
             "joint_names": self.model.joint_names}
         net = self.network
         if net is not None:
-            layout = hashlib.sha256()
-            for array in (net.centres, net.widths, net.offset, net.inverse_scale):
-                layout.update(np.ascontiguousarray(array, dtype=float).tobytes())
             found.update(nodes=net.nodes, normalise_inputs=net.params.normalise_inputs,
-                         layout=layout.hexdigest())
+                         layout=self._layout_digest())
         return found
+
+    def _layout_digest(self) -> str:
+        """SHA-256 of the network's centres, widths and input normalisation (its layout)."""
+        assert self.network is not None
+        net, layout = self.network, hashlib.sha256()
+        for array in (net.centres, net.widths, net.offset, net.inverse_scale):
+            layout.update(np.ascontiguousarray(array, dtype=float).tobytes())
+        return layout.hexdigest()
 
     def get_state(self) -> dict[str, np.ndarray]:
         """The states of the parts that have one (empty when none has).
@@ -455,3 +541,28 @@ class SlidingMode(Controller):
     def __repr__(self) -> str:
         return (f"SlidingMode({self.model.name!r}, {self.composition.label}, "
                 f"scaling={self.composition.scaling!r}, period={self.period:g} s)")
+
+
+class Preset(SlidingMode):
+    """A named sliding-mode design: a :class:`SlidingMode` built from its own gains dataclass.
+
+    Subclasses (:class:`~fxtrbf.control.FixedTimeSMC`, :class:`~fxtrbf.control.FixedTimeSMCRBF`,
+    :class:`~fxtrbf.control.SlidingModeControl`) set ``kind``, keep the gains they were given in
+    ``_gains`` and call :meth:`SlidingMode._setup` with the composition those gains build; the
+    composition, parts, tick and states are :class:`SlidingMode`'s.
+    """
+
+    _gains: Any
+
+    @property
+    def gains(self) -> Any:
+        """The gains dataclass this controller was built from (not the composition)."""
+        return self._gains
+
+    @property
+    def label(self) -> str:
+        """The preset's kind (``fxtsmc``, ``smc``)."""
+        return self.kind
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self.model.name!r}, period={self.period:g} s)"
