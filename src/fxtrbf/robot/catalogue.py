@@ -4,12 +4,22 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Iterable
+from dataclasses import dataclass
+from os.path import join
+from typing import Any
 
 import pinocchio as pin
 
 from ..errors import ModelError, RobotNotFound
-from .description import BuiltGeometry, Description, ModelSource, gravity_of
-from .loading import GRIPPER_JOINT_MARKERS, chain_joints, check_names, finish, select_joints
+from .description import Description, ModelSource, gravity_of
+from .loading import (
+    GRIPPER_JOINT_MARKERS,
+    chain_joints,
+    check_names,
+    finish,
+    lock_joints,
+    select_joints,
+)
 from .paper_arm import paper_arm_description
 
 #: Robots fxtrbf builds itself, beside those of example-robot-data.
@@ -55,8 +65,8 @@ def load(name: str, *, locked_joints: Iterable[str] | None = None, base: str | N
         raise RobotNotFound(
             f"unknown robot {name!r}; valid names: {', '.join(OWN_ROBOTS + tuple(sorted(erd.ROBOTS)))}"
         )
-    wrapper = _loader(name).robot
-    model = wrapper.model
+    loader = _loader_class(name)
+    model = _kinematic_model(loader)
     where = f"{name} (example-robot-data)"
     if locked_joints is None:
         requested = [str(n) for n in list(model.names)[1:]
@@ -70,15 +80,14 @@ def load(name: str, *, locked_joints: Iterable[str] | None = None, base: str | N
     else:
         requested = list(locked_joints)
     to_lock = select_joints(model, where, base=base, tip=tip, locked_joints=requested)
-    model, (visual, collision) = finish(model, to_lock, where,
-                                        [wrapper.visual_model, wrapper.collision_model])
+    model, _ = finish(model, to_lock, where)
     source = ModelSource("name", name, locked_joints=tuple(to_lock), gravity=gravity_of(model))
     return Description(model, name=name, ee_frame=tip or _default_ee_frame(model), source=source,
-                       geometry_loader=BuiltGeometry(visual, collision))
+                       geometry_loader=ExampleRobotGeometry(name, tuple(to_lock)))
 
 
-def _loader(name: str):
-    """example-robot-data's loader for ``name``, or the right one where its registry is wrong.
+def _loader_class(name: str) -> type:
+    """example-robot-data's loader class for ``name``, or the right one where its registry is wrong.
 
     Its registry maps ``ur3`` to the UR5 loader (a UR5 under the UR3's name). A loader whose
     class and URDF file both fail to mention the name is replaced by the loader class named
@@ -89,13 +98,57 @@ def _loader(name: str):
     cls = robots_loader.ROBOTS[name]
     key = name.replace("_", "").lower()
     if key in cls.__name__.lower() or name in cls.urdf_filename:
-        return cls()
+        return cls
     for candidate in vars(robots_loader).values():
         if (isinstance(candidate, type) and issubclass(candidate, robots_loader.RobotLoader)
                 and candidate.__name__.lower() == f"{key}loader"):
-            return candidate()
+            return candidate
     raise ModelError(f"example-robot-data's loader for {name!r} loads {cls.urdf_filename} "
                      f"({cls.__name__}), another robot; load the URDF you mean with from_urdf")
+
+
+def _kinematic_model(loader: type) -> pin.Model:
+    """The Pinocchio model example-robot-data's ``loader`` builds, without its geometry.
+
+    Instantiating a loader also loads every mesh (0.7 s for the UR5, 1 ms without), which only
+    drawing needs; :class:`ExampleRobotGeometry` loads them when a replay asks. The model is
+    the loader's: the same URDF, and the SRDF's rotor parameters where the loader reads them
+    (Talos's arm). A floating-base robot, one described in SDF, and a loader that changes the
+    model after building it are built by the loader itself (meshes included).
+    """
+    from example_robot_data.robots_loader import RobotLoader
+    from example_robot_data.utils import getModelPath, readParamsFromSrdf
+
+    if not loader.urdf_filename or loader.free_flyer or loader.__init__ is not RobotLoader.__init__:
+        return loader().robot.model
+    path = join(loader.path, loader.urdf_subpath, loader.urdf_filename)
+    folder = loader.model_path or getModelPath(path)
+    model = pin.buildModelFromUrdf(join(folder, path))
+    if loader.srdf_filename and loader.has_rotor_parameters:
+        readParamsFromSrdf(model, join(folder, loader.path, loader.srdf_subpath,
+                                       loader.srdf_filename), False, True, loader.ref_posture)
+    return model
+
+
+@dataclass(frozen=True)
+class ExampleRobotGeometry:
+    """The visual and collision geometry of an example-robot-data arm, loaded when asked.
+
+    Attributes:
+        name: The robot's name in example-robot-data.
+        locked_joints: The joints the model locked (the geometry is reduced alike).
+    """
+
+    name: str
+    locked_joints: tuple[str, ...]
+
+    def __call__(self) -> tuple[Any, Any]:
+        """``(visual_model, collision_model)`` of the reduced model."""
+        wrapper = _loader_class(self.name)().robot
+        geometries = [wrapper.visual_model, wrapper.collision_model]
+        if self.locked_joints:
+            _, geometries = lock_joints(wrapper.model, geometries, list(self.locked_joints))
+        return geometries[0], geometries[1]
 
 
 #: Endings of frame names that mark an end effector, tried after :data:`END_EFFECTOR_FRAMES`.
