@@ -102,6 +102,7 @@ def power_pair_time(a: float, p: float, b: float, q: float, lower: float = 0.0,
     Raises:
         InvalidParameter: Gains not positive, powers out of range, or ends out of order.
     """
+    from scipy import special  # imported on use: scipy is slow to import
     for name, value in (("a", a), ("b", b)):
         if not (finite_real(value) and value > 0):
             raise InvalidParameter(f"{name} must be a finite number > 0, got {value!r}")
@@ -386,6 +387,7 @@ def tight_bounds(gains: FixedTimeGains, n: int) -> TightBounds:
 
 def _integrate(law: ComparisonLaw, r0: float, sigma0: np.ndarray, e0: np.ndarray) -> ComparisonTimes:
     """Integrate the comparison system from ``(r0, sigma0, e0)``; the two crossing times."""
+    from scipy import integrate  # imported on use: scipy is slow to import
     n, mu = law.n, law.gains.mu
     phi = law.phi
     settled_level = law.surface_rate(np.full(n, mu))  # below it, |e_i| <= mu cannot be left
@@ -441,6 +443,7 @@ def _horizon(law: ComparisonLaw, r0: float, e0: np.ndarray) -> float:
 
 def _inverse(function: Any, value: float) -> float:
     """``x >= 0`` with ``function(x) = value`` for an increasing ``function`` with value 0 at 0."""
+    from scipy import optimize  # imported on use: scipy is slow to import
     if value <= 0:
         return 0.0
     high = 1.0
@@ -455,6 +458,7 @@ def _quad(function: Any, lower: float, upper: float, breaks: tuple[float, ...]) 
     A last piece ``[a, inf)`` is integrated as ``int_0^1 function(a / u^2) 2 a / u^3 du``, smooth
     for the power tails here.
     """
+    from scipy import integrate  # imported on use: scipy is slow to import
     if not upper > lower:
         return 0.0
     decades = [10.0**k for k in range(-12, 13)]
@@ -657,6 +661,7 @@ def _scaled_for(base: FixedTimeGains, bounds: TightBounds, n: int, reach: float,
     k1, k2, k3 by ``bounds.reach / reach`` (exact); c1, c2 by the kappa for which the settling
     bound (over every initial state, or from ``corner`` at rest) is ``reach + slide``.
     """
+    from scipy import optimize  # imported on use: scipy is slow to import
     factor = bounds.reach / reach
     settle = reach + slide
 

@@ -12,7 +12,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import stats
 
 from ...errors import InvalidParameter
 
@@ -71,6 +70,8 @@ class Distribution:
         return self.low, self.high
 
     def _frozen(self):
+        from scipy import stats  # 0.7 s to import: paid by a campaign, not by every command
+
         if self.kind == "normal":
             return stats.norm(self.mean, self.std)
         if self.kind == "lognormal":
