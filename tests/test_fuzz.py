@@ -226,26 +226,6 @@ def _huge_int(value: Any) -> bool:
         _as_float(value))
 
 
-def _ragged(value: Any) -> bool:
-    """Whether numpy cannot make an array of ``value`` (a ragged list: ``[1.0, []]``)."""
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            np.asarray(value)
-    except (ValueError, TypeError, OverflowError):
-        return True
-    return False
-
-
-def _text_or_bool(value: Any) -> bool:
-    """Whether ``value`` is or holds a string or a boolean (numpy turns them into floats)."""
-    if isinstance(value, np.ndarray):
-        return value.dtype.kind in "USb"
-    if isinstance(value, (list, tuple)):
-        return any(_text_or_bool(x) for x in value)
-    return isinstance(value, (str, bytes, bool, np.bool_))
-
-
 def gain_is_bad(x: Any, *, allow_zero: bool = False, joints: int = 2) -> bool | None:
     """A diagonal gain: a number or one per joint, each in (0, 1e12] ([0, 1e12] with zero)."""
     if isinstance(x, (list, tuple)) or (isinstance(x, np.ndarray) and x.ndim == 1):
@@ -296,43 +276,6 @@ URDF_TAGS = ("link", "joint", "inertial", "mass", "inertia", "origin", "axis", "
 urdf_values = st.one_of(st.sampled_from(URDF_VALUES),
                         st.floats(allow_nan=True, allow_infinity=True).map(repr),
                         st.text(alphabet=string.ascii_letters + string.digits + " .-+e", max_size=12))
-
-
-def _three_numbers(text: str) -> bool:
-    try:
-        values = [float(x) for x in text.split()]
-    except ValueError:
-        return False
-    return len(values) == 3 and all(math.isfinite(v) for v in values)
-
-
-def _urdf_excluded(root: ET.Element) -> bool:
-    """The documents that fail today (tests/bad_inputs/fuzz_found.py), left out."""
-    for inertial in root.iter("inertial"):
-        # fuzz_found/urdf_mass_without_value: an inertial whose <mass> has no value (or no
-        # <mass>) is dropped by urdfdom and refused with the same misleading message
-        masses = list(inertial.iter("mass"))
-        if not masses or any("value" not in mass.attrib for mass in masses):
-            return True
-        # fuzz_found/urdf_huge_link_mass: a finite mass or inertia so large (1e16) that the mass
-        # matrix is numerically singular: refused as a joint that "carries no mass or inertia"
-        for node in (*inertial.iter("mass"), *inertial.iter("inertia")):
-            for text in node.attrib.values():
-                with contextlib.suppress(ValueError):
-                    if 1e12 < abs(float(text)) < INF:
-                        return True
-        for origin in inertial.iter("origin"):
-            # fuzz_found/urdf_inertial_origin_nan: refused as "the mass matrix ... is not
-            # positive definite", naming neither the link nor the origin
-            if any(not _three_numbers(origin.get(key)) for key in ("xyz", "rpy") if key in
-                   origin.attrib):
-                return True
-    for joint in root.iter("joint"):
-        # fuzz_found/urdf_axis_without_xyz: Pinocchio makes a zero axis, refused as "the mass
-        # matrix ... is not positive definite", naming neither the joint nor the axis
-        if any("xyz" not in axis.attrib for axis in joint.iter("axis")):
-            return True
-    return False
 
 
 @st.composite
@@ -405,7 +348,6 @@ def urdf_documents(draw):
                 ("<", ">", "&", "&bogus;", "]]>", "<!DOCTYPE r>", "<!ENTITY e 'x'>", "\x00",
                  "<link name=\"l1\"/>", "</robot>", "<?xml version='1.0'?>", "\ufeff", "\u00e9",
                  "<robot name='x'>")))))
-    assume(not _urdf_excluded(root))
     text = '<?xml version="1.0"?>\n' + ET.tostring(root, encoding="unicode")
     for op, position, piece in textual:
         at = position % (len(text) + 1)
@@ -692,33 +634,8 @@ def _run_scenario(scenario) -> None:
         pass  # a run that diverges is a result, not an error of the input
 
 
-#: Tables read field by field into a parameter dataclass (TableReader.dataclass).
-DATACLASS_TABLES = {"gains", "rbf", "sensing"}
-
-
-def _dataclass_field_excluded(path: tuple, value: Any) -> bool:
-    """Whether a mutation puts, as a field of a dataclass table, a value that fails today."""
-    for subpath, item in _nodes(value, tuple(path)):
-        if len(subpath) < 2 or isinstance(subpath[-1], int) or not DATACLASS_TABLES & {
-                str(p) for p in subpath[:-1]}:
-            continue
-        # fuzz_found/scenario_gain_huge_int: raw OverflowError in TableReader.dataclass
-        if _huge_int(item) and not isinstance(item, list):
-            return True
-        # fuzz_found/scenario_gain_ragged_list: a list of a list and a number, raw TypeError
-        if isinstance(item, list) and item and isinstance(item[0], list) and not all(
-                isinstance(x, list) for x in item):
-            return True
-    return False
-
-
-def _scenario_excluded(name, path, op, value) -> bool:
-    """Scenario mutations that fail today (tests/bad_inputs/fuzz_found.py), left out."""
-    return _dataclass_field_excluded(path, value)
-
-
 @fuzz(30, deadline_ms=8000)
-@given(mutated(SCENARIOS, exclude=_scenario_excluded))
+@given(mutated(SCENARIOS))
 def test_scenario_file(tmp_path_factory, case):
     """``load_scenario`` on a mutated packaged scenario, then a 20 ms run of its first controller."""
     from fxtrbf.app.scenario import load_scenario
@@ -736,13 +653,8 @@ def test_scenario_file(tmp_path_factory, case):
 
 
 # --- campaigns
-def _campaign_excluded(name, path, op, value) -> bool:
-    """Campaign mutations that fail today (tests/bad_inputs/fuzz_found.py), left out."""
-    return _dataclass_field_excluded(path, value)  # [sensing], as in scenarios
-
-
 @fuzz(25, deadline_ms=8000)
-@given(mutated(CAMPAIGNS, exclude=_campaign_excluded, often="section5_campaign"))
+@given(mutated(CAMPAIGNS, often="section5_campaign"))
 def test_campaign_file(tmp_path_factory, case):
     """``load_campaign`` on a mutated packaged campaign (its scenario the packaged one)."""
     from fxtrbf.app.campaign import load_campaign
@@ -852,16 +764,6 @@ META_KEYS = ("format", "version", "robot", "robot_name", "joint_names", "ee_fram
 ROBOT_KEYS = ("kind", "reference", "package_dirs", "locked_joints", "gravity", "base", "tip")
 
 
-def _metadata_excluded(inner: bool, key: str, op: str, value: Any) -> bool:
-    """Metadata edits that fail today (tests/bad_inputs/fuzz_found.py), left out."""
-    return (
-        # fuzz_found/result_robot_without_reference: playback.robot_of raises a raw KeyError
-        (inner and key == "reference" and op == "drop")
-        # fuzz_found/result_dt_null: loaded, then result.dt (and repr) raise a raw TypeError
-        or (not inner and key == "dt" and op == "replace" and value is None)
-    )
-
-
 @st.composite
 def json_edits(draw):
     """A function that changes the metadata document of a result, and the keys it touches."""
@@ -871,8 +773,6 @@ def json_edits(draw):
         key = draw(st.sampled_from(ROBOT_KEYS if inner else META_KEYS))
         op = draw(st.sampled_from(("drop", "replace", "replace")))
         value = draw(json_values)
-        if _metadata_excluded(inner, key, op, value):
-            continue
         edits.append((inner, key, op, value))
 
     def edit(document: dict) -> dict:
@@ -902,10 +802,7 @@ def _use_result(result) -> None:
 @fuzz(35, deadline_ms=5000)
 @given(where_=st.sampled_from(("npz", "json", "both", "bytes")), arrays=array_edits(),
        meta=json_edits(), corruption=st.tuples(st.integers(0, 10**6), st.integers(0, 255),
-                                                # a changed byte, not only truncation: left out,
-                                                # fuzz_found/result_npz_byte_changed (a raw
-                                                # zlib.error from a corrupted member)
-                                                st.just(True)))
+                                                st.booleans()))
 def test_result_file(tmp_path_factory, where_, arrays, meta, corruption):
     """``Result.load`` on a saved result whose arrays, metadata or bytes are changed."""
     from fxtrbf.sim.result import Result
@@ -945,9 +842,8 @@ def test_result_file(tmp_path_factory, where_, arrays, meta, corruption):
 # ============================================================================ command lines
 NUMBERS_BAD = ("nan", "inf", "-inf", "-1", "x", "", "1e400x")
 OUT_NAMES = ("res", "out_dir", "a_file", "sub/dir", "run.npz", "", ".", "x y")
-#: (not "": fuzz_found/cli_plot_empty_result_path, a raw ValueError from Result.load)
 RESULTS = ("run.npz", "run.json", "run", "broken.npz", "broken.json", "none.npz", "scenario.toml",
-           "a_file")
+           "a_file", "", ".", "..")
 FILES = ("scenario.toml", "bad_scenario.toml", "study.toml", "campaign.toml", "nowhere.toml",
          "arm.urdf", "a_file", "tiny_tables.toml")
 
@@ -1063,17 +959,15 @@ COMMANDS = {
                          "scenario.toml", "a_file", ""), INFO_OPTIONS, ()),
     "track": (("track",), ("paper_arm", "arm.urdf", "negative_mass.urdf", "nope", "a_file",
                            "scenario.toml"), TRACK_OPTIONS, ("--duration", "0.05")),
-    # (no "" for run and scenarios: fuzz_found/cli_run_empty_scenario_name, "scenario file  not
-    # found" does not show the empty name)
     "run": (("run",), ("scenario.toml", "bad_scenario.toml", "section5", "nope", "campaign.toml",
-                       "tiny_tables.toml", "arm.urdf"), RUN_OPTIONS, ("--duration", "0.05")),
+                       "tiny_tables.toml", "arm.urdf", ""), RUN_OPTIONS, ("--duration", "0.05")),
     "drive sim": (("drive", "sim"), ("paper_arm", "arm.urdf", "nope", "negative_mass.urdf"),
                   DRIVE_OPTIONS, ("--duration", "0.05")),
     "drive franka": (("drive", "franka"), ("127.0.0.2", "nowhere"), DRIVE_OPTIONS,
                      ("--adds-gravity", "--duration", "0.05")),
     "plot": (("plot",), RESULTS, PLOT_OPTIONS, ()),
     "play": (("play",), RESULTS, PLAY_OPTIONS, ()),
-    "scenarios": (("scenarios",), ("section5", "nope", "fr3_mujoco"), (), ()),
+    "scenarios": (("scenarios",), ("section5", "nope", "fr3_mujoco", ""), (), ()),
     "campaign": (("campaign",), ("campaign.toml", "section5_campaign", "nope", "scenario.toml"),
                  CAMPAIGN_OPTIONS, ("--samples", "0")),
     "tune": (("tune",), ("study.toml", "section5_tune", "nope", "campaign.toml"), TUNE_OPTIONS,
@@ -1400,55 +1294,16 @@ def _hold_tick(controller) -> None:
     assert np.all(np.isfinite(out.torque))
 
 
-def _unhashable(value: Any) -> bool:
-    try:
-        hash(value)
-    except TypeError:
-        return True
-    return False
-
-
-def _ndarray(value: Any) -> bool:
-    return isinstance(value, np.ndarray)
-
-
-def _beyond_int64(value: Any) -> bool:
-    return isinstance(value, int) and not isinstance(value, bool) and abs(value) >= 2**63
-
-
-#: Field values that fail today (tests/bad_inputs/fuzz_found.py), left out of the draws.
-GAIN_EXCLUDED: tuple = (
-    # fuzz_found/fixed_time_gains_boundary_layer_huge_int, smc_gains_boundary_layer_huge_int:
-    # raw OverflowError from math.isfinite
-    ("boundary_layer", _huge_int),
-    # fuzz_found/fixed_time_gains_delta_huge_int, fixed_time_gains_v1_huge_int: accepted, then a
-    # raw OverflowError at the first update
-    ("delta", _huge_int), ("v1", _huge_int),
-    # fuzz_found/fixed_time_gains_smoothing_list: raw TypeError (unhashable) in smoothing_code
-    ("smoothing", _unhashable),
-    # fuzz_found/rbf_width_huge_int, rbf_sigma_huge_int: raw OverflowError in RBFParameters
-    *[(name, _huge_int) for name in ("width", "adaptation_gain", "sigma", "error_scale",
-                                     "error_rate_scale", "velocity_scale", "acceleration_scale")],
-    # fuzz_found/fixed_time_gains_scaling_array, rbf_leakage_array: raw ValueError ("truth value
-    # of an array is ambiguous") from `value not in (...)`
-    *[(name, _ndarray) for name in ("scaling", "leakage", "sign")],
-    # fuzz_found/rbf_error_scale_beyond_int64: accepted, then numba's raw TypingError when the
-    # controller is built
-    *[(name, _beyond_int64) for name in ("error_scale", "error_rate_scale", "velocity_scale",
-                                         "acceleration_scale")],
-)
-
-
 @st.composite
 def gains_inputs(draw):
     """``(kind, gains kwargs, rbf kwargs, bad fields, all good)`` for one controller kind."""
     kind = draw(st.sampled_from(("fxtsmc_rbf", "fxtsmc", "smc", "ctc")))
     specs = {"fxtsmc_rbf": FIXED_TIME_FIELDS, "fxtsmc": FIXED_TIME_FIELDS, "smc": SMC_FIELDS,
              "ctc": CTC_FIELDS}[kind]
-    kwargs, bad, good = _fields(draw, specs, GAIN_EXCLUDED)
+    kwargs, bad, good = _fields(draw, specs)
     rbf, rbf_bad, rbf_good = ({}, [], True)
     if kind == "fxtsmc_rbf":
-        rbf, rbf_bad, rbf_good = _fields(draw, RBF_FIELDS, GAIN_EXCLUDED)
+        rbf, rbf_bad, rbf_good = _fields(draw, RBF_FIELDS)
     return kind, kwargs, rbf, bad + rbf_bad, good and rbf_good
 
 
@@ -1514,13 +1369,6 @@ SENSING_FIELDS = {
 }
 
 
-#: SensorModel values that fail today (tests/bad_inputs/fuzz_found.py), left out of the draws.
-SENSING_EXCLUDED = (
-    # fuzz_found/sensor_model_velocity_array: raw ValueError from `velocity not in (...)`
-    ("velocity", _ndarray),
-)
-
-
 def _simulate_with(sensing) -> None:
     from fxtrbf import ComputedTorque, RobotModel, simulate
     from tests.bad_inputs.common import hold
@@ -1538,7 +1386,7 @@ def test_sensor_model(data):
     """``SensorModel(**fields)``: built and used in a 20 ms run, or refused naming a field."""
     from fxtrbf.sim.sensing import SensorModel
 
-    kwargs, bad, _ = _fields(data.draw, SENSING_FIELDS, SENSING_EXCLUDED)
+    kwargs, bad, _ = _fields(data.draw, SENSING_FIELDS)
     note(f"SensorModel({kwargs})")
     sensing, error = attempt(SensorModel, **kwargs)
     if error is None:
@@ -1606,24 +1454,12 @@ limit_values = st.one_of(
 )
 
 
-def _limits_excluded(value: Any) -> bool:
-    """RobotLimits values that fail today, left out (tests/bad_inputs/fuzz_found.py)."""
-    return (
-        _ragged(value)  # fuzz_found/robot_limits_ragged_velocity: raw ValueError from np.size
-        or _huge_int(value)  # fuzz_found/robot_limits_huge_int_effort: raw OverflowError
-        or _text_or_bool(value)  # fuzz_found/robot_limits_string_upper: silently accepted
-        # fuzz_found/robot_limits_complex_array_upper: the imaginary part silently dropped
-        or (isinstance(value, np.ndarray) and value.dtype.kind == "c")
-    )
-
-
 @fuzz(30)
 @given(st.lists(limit_values, min_size=5, max_size=5))
 def test_robot_limits(values):
     """``RobotLimits(effort, torque_rate, lower, upper, velocity)``: built, or refused naming one."""
     from fxtrbf.hardware.interface import RobotLimits
 
-    assume(not any(_limits_excluded(v) for v, _ in values))
     kwargs = {name: value for name, (value, _) in zip(LIMIT_FIELDS, values)}
     if values[2][1] == "good":  # a good lower limit is below every good upper one
         kwargs["lower"] = -np.abs(np.asarray(kwargs["lower"], dtype=float))

@@ -4,8 +4,9 @@
 import numpy as np
 import pytest
 
-from fxtrbf.control.sliding.surface import FixedTimeSurface, switching_constants
 from fxtrbf.control.sliding.surface import f_and_h as f_and_h_scalar
+from fxtrbf.control.sliding.surface import switching_constants
+from fxtrbf.control.sliding.surfaces import FixedTime
 from fxtrbf.errors import InvalidParameter
 
 
@@ -40,7 +41,7 @@ def test_h_is_the_derivative_of_f_on_both_branches(mu):
 
 
 def test_surface_derivative_along_a_smooth_trajectory():
-    surface = FixedTimeSurface(np.array([3.0, 1.5]), np.array([2.0, 0.7]), mu=0.1, delta=1.7)
+    surface = FixedTime(np.array([3.0, 1.5]), np.array([2.0, 0.7]), mu=0.1, delta=1.7)
     t = np.linspace(0, 2, 20001)
     e = np.stack([0.4 * np.cos(3 * t), 0.25 * np.sin(2 * t) - 0.05], axis=1)
     e_dot = np.stack([-1.2 * np.sin(3 * t), 0.5 * np.cos(2 * t)], axis=1)
@@ -57,7 +58,7 @@ def test_surface_derivative_along_a_smooth_trajectory():
 
 def test_true_derivative_of_sig_delta_is_used():
     """(20)/(24) as printed drop the factor delta; ours keeps it."""
-    surface = FixedTimeSurface(np.array([1e-9]), np.array([1.0]), mu=0.1, delta=2.0)
+    surface = FixedTime(np.array([1e-9]), np.array([1.0]), mu=0.1, delta=2.0)
     _, d = surface.evaluate(np.array([0.5]), np.array([1.0]))
     h = f_and_h(np.array([0.5]), 0.1, *switching_constants(0.1))[1][0]
     assert d[0] == pytest.approx(2.0 * 0.5 + 1e-9 * h)
@@ -65,7 +66,7 @@ def test_true_derivative_of_sig_delta_is_used():
 
 @pytest.mark.parametrize("e", [0.0, 0.1, -0.1, 1e-300, 5.0])
 def test_surface_is_finite_at_zero_and_at_mu(e):
-    surface = FixedTimeSurface(np.array([2.0]), np.array([1.0]), mu=0.1, delta=1.5)
+    surface = FixedTime(np.array([2.0]), np.array([1.0]), mu=0.1, delta=1.5)
     s, d = surface.evaluate(np.array([e]), np.array([0.3]))  # uncompiled too: test_uncompiled.py
     assert np.all(np.isfinite(s)) and np.all(np.isfinite(d))
 
@@ -76,12 +77,12 @@ def test_surface_is_finite_at_zero_and_at_mu(e):
         ({"mu": 0.0}, "mu must lie"),
         ({"mu": 0.4}, "mu must lie"),
         ({"delta": 1.0}, "delta must be > 1"),
-        ({"c1": np.array([0.0, 1.0])}, "c1 must be positive"),
-        ({"c2": np.array([1.0, -1.0])}, "c2 must be positive"),
+        ({"c1": np.array([0.0, 1.0])}, "c1 must be > 0"),
+        ({"c2": np.array([1.0, -1.0])}, "c2 must be > 0"),
     ],
 )
 def test_invalid_surface_parameters(kwargs, match):
     args = {"c1": np.array([1.0, 1.0]), "c2": np.array([1.0, 1.0]), "mu": 0.1, "delta": 1.5}
     args.update(kwargs)
     with pytest.raises(InvalidParameter, match=match):
-        FixedTimeSurface(**args)
+        FixedTime(**args)

@@ -1,4 +1,10 @@
-"""Checks of user input shared by the layers: state vectors (and lists of them) as finite floats."""
+"""Checks of user input shared by the layers: numbers, names and arrays as finite floats or refused.
+
+One checked conversion per kind of value: :func:`check_number` (a scalar in a range),
+:func:`check_choice` (one of a few names), :func:`real_array` (numbers of any shape),
+:func:`check_vector` and :func:`check_matrix` (states). Each refuses with fxtrbf's own error,
+naming the parameter and what to give instead.
+"""
 
 from __future__ import annotations
 
@@ -8,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import InvalidParameter, InvalidState
+from .errors import FxtrbfError, InvalidParameter, InvalidState
 
 #: Python types accepted as one entry of a state vector (bool, str and complex are refused).
 _REAL = (int, float, np.integer, np.floating)
@@ -65,6 +71,113 @@ def finite_real(x: Any) -> bool:
         return math.isfinite(float(x))
     except OverflowError:
         return False
+
+
+def shown(value: Any, width: int = 80) -> str:
+    """``repr(value)``, cut to ``width`` characters (an int of 400 digits stays readable)."""
+    text = repr(value)
+    return text if len(text) <= width else f"{text[:width - 20]}...({len(text)} characters)"
+
+
+def _bound(low: float, high: float, low_open: bool, high_open: bool) -> str:
+    """``"be > 1"``, ``"be >= 0"``, ``"lie in (0, 1)"``: the range, as messages state it."""
+    above = f"{'>' if low_open else '>='} {low:g}"
+    below = f"{'<' if high_open else '<='} {high:g}"
+    if math.isinf(low) and math.isinf(high):
+        return "be a finite number"
+    if math.isinf(high):
+        return f"be {above}"
+    if math.isinf(low):
+        return f"be {below}"
+    return f"lie in {'(' if low_open else '['}{low:g}, {high:g}{')' if high_open else ']'}"
+
+
+def check_number(name: str, value: Any, *, low: float = -math.inf, high: float = math.inf,
+                 low_open: bool = False, high_open: bool = False, unit: str = "",
+                 error: type[FxtrbfError] = InvalidParameter) -> float:
+    """``value`` as a finite float in the range, or ``error`` naming ``name`` and the range.
+
+    Accepted: Python's and numpy's integers and floats. Refused: booleans, strings, complex
+    numbers, None, arrays, NaN, inf, an integer too large for a float (``10**400``) and a
+    number outside ``low .. high`` (open ends with ``low_open``, ``high_open``). The message
+    reads ``"{name} must be > 1 [unit], got ..."``: the range says how to fix it.
+    """
+    reason = ""
+    number = math.nan
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, _REAL):
+        reason = f" (a {type(value).__name__}, not a real number)"
+    else:
+        try:
+            number = float(value)
+        except OverflowError:
+            reason = " (too large for a float)"
+        else:
+            if not math.isfinite(number):
+                reason = " (not finite)"
+    inside = (number > low if low_open else number >= low) and (
+        number < high if high_open else number <= high)
+    if reason or not inside:
+        units = f" [{unit}]" if unit else ""
+        raise error(f"{name} must {_bound(low, high, low_open, high_open)}{units}, got "
+                    f"{shown(value)}{reason}")
+    return number
+
+
+def check_choice(name: str, value: Any, choices, *, error: type[FxtrbfError] = InvalidParameter,
+                 meaning: str = "") -> str:
+    """``value`` if it is one of the strings ``choices``, or ``error`` listing them.
+
+    Only strings are compared: an array or a list (``value in choices`` would raise numpy's
+    "truth value ... is ambiguous" or "unhashable type") is refused like an unknown name.
+    ``meaning`` follows the list in the message (what the choices do).
+    """
+    if isinstance(value, str) and value in choices:
+        return value
+    extra = f" ({meaning})" if meaning else ""
+    raise error(f"{name} must be one of {', '.join(choices)}{extra}, got {shown(value)}")
+
+
+def _real_leaves(value: Any) -> str:
+    """Why ``value`` (a number, or nested lists, tuples and arrays) is not all real numbers, or ""."""
+    if isinstance(value, np.ndarray):
+        return "" if value.dtype.kind in "iuf" else f"an array of dtype {value.dtype}"
+    if isinstance(value, (list, tuple)):
+        return next((why for why in map(_real_leaves, value) if why), "")
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, _REAL):
+        return f"{shown(value, 40)} is a {type(value).__name__}, not a real number"
+    return ""
+
+
+def real_array(name: str, value: Any, *, ndim: int | None = None, allow_inf: bool = False,
+               error: type[FxtrbfError] = InvalidParameter, fix: str = "") -> np.ndarray:
+    """``value`` (a number, a sequence or a numpy array) as a finite float array, or ``error``.
+
+    The one conversion of a user's numbers to an array: it refuses, naming ``name``, strings,
+    booleans, complex numbers and None anywhere in it (numpy would read ``"2"`` and ``True``
+    as numbers and drop an imaginary part), ragged lists (``[1.0, []]``), integers too large
+    for a float (``10**400``), NaN, inf (unless ``allow_inf``: a limit that is none) and, with
+    ``ndim``, another number of dimensions. ``fix`` ends the message (what to give instead).
+    """
+    why = _real_leaves(value)
+    array = np.zeros(0)
+    if not why:
+        try:
+            array = np.array(value, dtype=float)
+        except OverflowError:
+            why = "an integer too large for a float"
+        except (TypeError, ValueError):
+            why = "a ragged table (rows of different lengths)"
+    if not why and ndim is not None and array.ndim != ndim:
+        why = f"{array.ndim} dimensions instead of {ndim}"
+    if not why and np.isnan(array).any():
+        why = "NaN entries"
+    if not why and not allow_inf and np.isinf(array).any():
+        why = "inf entries"
+    if why:
+        kind = "real numbers" if allow_inf else "finite real numbers"
+        raise error(f"{name} must be {kind}, got {shown(value)}: {why}"
+                    + (f"; {fix}" if fix else ""))
+    return array
 
 
 def check_matrix(name: str, x: Any, n: int, *, owner: str = "robot") -> np.ndarray:

@@ -166,6 +166,20 @@ def _controller_cases() -> list[Case]:
             _parts_of("linear", lambda s, r, c: r.Exponential(k=80.0, boundary_layer=0.01)), m,
             "control period"),
         bad(ENTRY, "period_zero", _controller(period=0.0), m, "period"),
+        # integers too large for a float (fuzz_found): refused naming the setting, not a raw
+        # OverflowError nor accepted
+        bad(ENTRY, "layer_huge_int", _parts_of(
+            "linear", lambda s, r, c: r.ConstantRate(boundary_layer=10**400)), m, "boundary_layer"),
+        bad(ENTRY, "fixed_time_delta_huge_int", _parts_of(
+            lambda s, r, c: s.FixedTime(delta=10**400), "fixed_time"), m, "delta"),
+        bad(ENTRY, "power_rate_power_array", _parts_of(
+            "linear", lambda s, r, c: r.PowerRate(power=__import__("numpy").array([0.5]))), m,
+            "power"),
+        bad(ENTRY, "observer_gain_huge_int", _parts_of(
+            "linear", "exponential", lambda s, r, c: c.DisturbanceObserver(10**400)), m,
+            "observer gain"),
+        bad(ENTRY, "smoothing_unhashable", _parts_of(
+            "fixed_time", lambda s, r, c: r.FixedTime(smoothing={"max": 1})), m, "smoothing"),
         bad(ENTRY, "model_a_name", lambda folder: __import__(
             "fxtrbf").SlidingMode("paper_arm"), m, "RobotModel"),
         bad(ENTRY, "state_of_another_composition", _state_case(), m, "another controller"),

@@ -40,16 +40,15 @@ def _limits_cases() -> list[Case]:
     P = InvalidParameter
     return [
         valid(ENTRY, "robot_limits_valid", _limits()),
-        bad(ENTRY, "robot_limits_ragged_velocity", _limits(velocity=[1.0, []]), P, "velocity",
-            known="hardware/interface.py:78: raw ValueError (inhomogeneous shape) from np.size"),
-        bad(ENTRY, "robot_limits_huge_int_effort", _limits(effort=[10**400, 1.0]), P, "effort",
-            known="hardware/interface.py:85: raw OverflowError (int too large to convert to float)"),
-        bad(ENTRY, "robot_limits_string_upper", _limits(upper=[1.0, "2"]), P, "upper",
-            known="hardware/interface.py: silently accepted, the string '2' read as 2.0"),
-        bad(ENTRY, "robot_limits_bool_effort", _limits(effort=[True, True]), P, "effort",
-            known="hardware/interface.py: silently accepted, True read as 1.0"),
+        bad(ENTRY, "robot_limits_ragged_velocity", _limits(velocity=[1.0, []]), P, "velocity"),
+        bad(ENTRY, "robot_limits_huge_int_effort", _limits(effort=[10**400, 1.0]), P, "effort"),
+        bad(ENTRY, "robot_limits_string_upper", _limits(upper=[1.0, "2"]), P, "upper"),
+        bad(ENTRY, "robot_limits_bool_effort", _limits(effort=[True, True]), P, "effort"),
         bad(ENTRY, "robot_limits_complex_array_upper", _limits(upper=np.array([1 + 1j, 2.0])), P,
-            "upper", known="hardware/interface.py: silently accepted, the imaginary part dropped"),
+            "upper"),
+        bad(ENTRY, "robot_limits_object_array_lower", _limits(lower=np.array([-1.0, None])), P,
+            "lower"),
+        valid(ENTRY, "robot_limits_no_torque_rate", _limits(torque_rate=[np.inf, np.inf])),
     ]
 
 
@@ -100,39 +99,19 @@ def _gains_cases() -> list[Case]:
     array = np.array([1.0, 2.0])
     return [
         bad(ENTRY, "fixed_time_gains_boundary_layer_huge_int", _fixed_time(boundary_layer=huge), P,
-            "boundary_layer", known="control/sliding/reaching.py:62: raw OverflowError from "
-                                    "math.isfinite(10**400) in check_settings"),
+            "boundary_layer"),
         bad(ENTRY, "smc_gains_boundary_layer_huge_int", _smc(boundary_layer=huge), P,
-            "boundary_layer", known="control/smc.py:49: raw OverflowError from math.isfinite"),
-        bad(ENTRY, "fixed_time_gains_delta_huge_int", _fixed_time(delta=huge), P, "delta",
-            known="control/fxtsmc.py: FixedTimeGains accepts delta=10**400 (1 < delta < inf "
-                  "holds for an int); the first update raises a raw OverflowError in _pack "
-                  "(fxtsmc.py:248)"),
-        bad(ENTRY, "fixed_time_gains_v1_huge_int", _fixed_time(v1=huge), P, "v1",
-            known="control/sliding/reaching.py: check_settings accepts v1=10**400; the first "
-                  "update raises a raw OverflowError in _pack (fxtsmc.py:248)"),
-        bad(ENTRY, "fixed_time_gains_smoothing_list", _fixed_time(smoothing=[]), P, "smoothing",
-            known="control/sliding/reaching.py:39: raw TypeError (unhashable type: 'list') in "
-                  "smoothing_code"),
-        bad(ENTRY, "fixed_time_gains_scaling_array", _fixed_time(scaling=array), P, "scaling",
-            known="control/gains.py:90: raw ValueError (truth value of an array is ambiguous) "
-                  "from `scaling not in SCALINGS`"),
-        bad(ENTRY, "rbf_leakage_array", _rbf(leakage=array), P, "leakage",
-            known="control/sliding/rbf.py:107: raw ValueError (truth value of an array is "
-                  "ambiguous); sign= the same at rbf.py:112"),
-        bad(ENTRY, "rbf_width_huge_int", _rbf(width=huge), P, "width",
-            known="control/sliding/rbf.py:350: raw OverflowError from math.isfinite in _positive "
-                  "(every positive field: adaptation_gain, error_scale, ...)"),
-        bad(ENTRY, "rbf_sigma_huge_int", _rbf(sigma=huge), P, "sigma",
-            known="control/sliding/rbf.py:110: raw OverflowError from math.isfinite"),
+            "boundary_layer"),
+        bad(ENTRY, "fixed_time_gains_delta_huge_int", _fixed_time(delta=huge), P, "delta"),
+        bad(ENTRY, "fixed_time_gains_v1_huge_int", _fixed_time(v1=huge), P, "v1"),
+        bad(ENTRY, "fixed_time_gains_smoothing_list", _fixed_time(smoothing=[]), P, "smoothing"),
+        bad(ENTRY, "fixed_time_gains_scaling_array", _fixed_time(scaling=array), P, "scaling"),
+        bad(ENTRY, "rbf_leakage_array", _rbf(leakage=array), P, "leakage"),
+        bad(ENTRY, "rbf_width_huge_int", _rbf(width=huge), P, "width"),
+        bad(ENTRY, "rbf_sigma_huge_int", _rbf(sigma=huge), P, "sigma"),
         # a finite positive scale: absurd but well defined, so it is accepted (as a float)
-        valid(ENTRY, "rbf_error_scale_beyond_int64", _rbf(error_scale=2**64),
-              known="control/sliding/rbf.py:254: RBFParameters keeps the int 2**64; building the "
-                    "controller raises numba's raw TypingError (an object array); also "
-                    "error_rate_scale, velocity_scale, acceleration_scale"),
-        bad(ENTRY, "sensor_model_velocity_array", _sensing(velocity=array), P, "velocity",
-            known="sim/sensing.py:90: raw ValueError (truth value of an array is ambiguous) from "
-                  "`velocity not in VELOCITY_SOURCES`"),
+        valid(ENTRY, "rbf_error_scale_beyond_int64", _rbf(error_scale=2**64)),
+        bad(ENTRY, "sensor_model_velocity_array", _sensing(velocity=array), P, "velocity"),
     ]
 
 
@@ -147,34 +126,22 @@ def _urdf(text: str):
     return call
 
 
-MISLEADING = ("robot/description.py:165: refused as 'the mass matrix at the neutral pose is not "
-              "positive definite: a moving joint carries no mass or inertia', naming neither ")
-
-
 def _urdf_cases() -> list[Case]:
     M = ModelError
     l2 = '<link name="l2"><inertial><origin xyz="0.1 0 0"/><mass value="1.0"/>'
     return [
         bad(ENTRY, "urdf_inertial_origin_nan",
-            _urdf(edited(CHAIN, l2, l2.replace('xyz="0.1 0 0"', 'xyz="nan"'))), M, "l2.*xyz",
-            known=MISLEADING + "the link nor its inertial origin (urdfdom drops the inertial; "
-                               "also xyz='1 2', 'x', '' and a bad rpy)"),
+            _urdf(edited(CHAIN, l2, l2.replace('xyz="0.1 0 0"', 'xyz="nan"'))), M, "l2.*xyz"),
         bad(ENTRY, "urdf_axis_without_xyz",
             _urdf(edited(CHAIN, '<child link="l1"/><origin xyz="0.2 0 0"/><axis xyz="0 0 1"/>',
-                         '<child link="l1"/><origin xyz="0.2 0 0"/><axis/>')), M, "j1.*axis",
-            known=MISLEADING + "the joint nor its axis (Pinocchio builds a zero axis; the axis "
-                               "check skips an <axis> without xyz)"),
+                         '<child link="l1"/><origin xyz="0.2 0 0"/><axis/>')), M, "j1.*axis"),
         bad(ENTRY, "urdf_mass_without_value",
-            _urdf(edited(paper_urdf(), '<mass value="9.0"/>', "<mass/>")), M, "link2.*mass",
-            known=MISLEADING + "the link nor its mass (also an <inertial> without <mass>)"),
+            _urdf(edited(paper_urdf(), '<mass value="9.0"/>', "<mass/>")), M, "link2.*mass"),
         bad(ENTRY, "urdf_huge_link_mass",
             _urdf(edited(CHAIN, l2, l2.replace('value="1.0"', 'value="1.0606427367340464e+16"'))),
-            M, "l2", known=MISLEADING + "the link whose mass (1e16 kg beside 0.01 kg m^2) makes "
-                                       "the mass matrix numerically singular"),
+            M, "l2"),
         bad(ENTRY, "urdf_inertia_missing_ixx",
-            _urdf(edited(paper_urdf(), 'ixx="0.007200000000000001" ', "")), M, "link2.*ixx",
-            known="robot/loading.py: silently accepted; urdfdom zeroes link2's whole rotational "
-                  "inertia (izz 0.313 lost) when one of the six attributes is missing"),
+            _urdf(edited(paper_urdf(), 'ixx="0.007200000000000001" ', "")), M, "link2.*ixx"),
     ]
 
 
@@ -224,6 +191,10 @@ def _dt_null(document: dict) -> None:
     document["dt"] = None
 
 
+def _dt_huge(document: dict) -> None:
+    document["dt"] = 10**400
+
+
 def _result_on_disk(edit):
     """``prepare`` of a command line: the files of the cli corpus, ``run.json`` edited."""
 
@@ -255,20 +226,14 @@ def _empty_path(method: str):
 def _result_cases() -> list[Case]:
     R = ResultFileError
     return [
-        bad(ENTRY, "result_npz_byte_changed", _byte_changed, R, r"run\.npz",
-            known="sim/result.py:250: raw zlib.error (Error -3 while decompressing data) escapes "
-                  "_read_arrays, which catches BadZipFile, OSError, EOFError, ValueError, KeyError"),
-        bad(ENTRY, "result_robot_without_reference", _metadata(_no_reference), R, "reference",
-            known="analysis/playback.py:65: raw KeyError 'reference' in robot_of (fxtrbf play "
-                  "shows a traceback)"),
-        bad(ENTRY, "result_dt_null", _metadata(_dt_null), R, "dt",
-            known="sim/result.py:78: loaded, then result.dt and repr(result) raise a raw "
-                  "TypeError (float(None)); _check_metadata lets dt = null through"),
-        bad(ENTRY, "result_load_empty_path", _empty_path("load"), R, "path|''",
-            known="sim/result.py:344: raw ValueError (PosixPath('.') has an empty name) from "
-                  "result_paths; also '.' and '/'"),
-        bad(ENTRY, "result_save_empty_path", _empty_path("save"), FxtrbfError, "path|''",
-            known="sim/result.py:344: raw ValueError (PosixPath('.') has an empty name)"),
+        bad(ENTRY, "result_npz_byte_changed", _byte_changed, R, r"run\.npz"),
+        bad(ENTRY, "result_robot_without_reference", _metadata(_no_reference), R, "reference"),
+        bad(ENTRY, "result_dt_null", _metadata(_dt_null), R, "dt"),
+        bad(ENTRY, "result_dt_huge_int", _metadata(_dt_huge), R, "dt"),
+        bad(ENTRY, "result_load_empty_path", _empty_path("load"), R, "path|''"),
+        bad(ENTRY, "result_save_empty_path", _empty_path("save"), FxtrbfError, "path|''"),
+        bad(ENTRY, "result_load_parent_folder", lambda folder: __import__(
+            "fxtrbf.sim.result").sim.result.Result.load(".."), R, "path|'..'"),
     ]
 
 
@@ -289,13 +254,18 @@ def _scenario_cases() -> list[Case]:
     return [
         bad(ENTRY, "scenario_gain_huge_int",
             _scenario(changed(SCENARIO, controllers__ctc__gains={**gains, "kp": 10**400})), S,
-            r"controllers\.ctc\.gains.*kp|kp",
-            known="app/scenario/reader.py:243: raw OverflowError from float(10**400) in "
-                  "TableReader.dataclass (every gains, rbf and sensing table, also in campaigns)"),
+            r"controllers\.ctc\.gains.*kp|kp"),
         bad(ENTRY, "scenario_gain_ragged_list",
             _scenario(changed(SCENARIO, controllers__ctc__gains={**gains, "kp": [[], 20.0]})), S,
-            "kp", known="app/scenario/reader.py:236: raw TypeError ('float' object is not "
-                        "iterable): a list whose first item is a list is read as a table"),
+            "kp"),
+        bad(ENTRY, "scenario_gain_list_of_tables_of_lists",
+            _scenario(changed(SCENARIO, controllers__ctc__gains={**gains, "kp": [[[20.0]]]})), S,
+            "kp"),
+        bad(ENTRY, "scenario_drive_train_empty_name",
+            _scenario(changed(SCENARIO, robot__drive_train="")), S, "drive_train.*empty"),
+        bad(ENTRY, "scenario_gain_list_huge_int",
+            _scenario(changed(SCENARIO, controllers__ctc__gains={**gains, "kp": [20.0, 10**400]})),
+            S, "kp"),
     ]
 
 
@@ -312,18 +282,26 @@ def _files(folder: Path) -> None:
     files(folder)
 
 
+def _reproduce_bad_duration(folder: Path):
+    """``reproduce`` with a negative duration: refused before ``out`` exists or a worker starts."""
+    from fxtrbf.app.reproduce import reproduce
+
+    out = folder / "rep"
+    try:
+        return reproduce(out, duration=-1.0, jobs=2, progress=False, html=False)
+    finally:
+        if out.exists():  # a raw error: the case fails (not a clear refusal)
+            raise RuntimeError(f"{out} was created before the arguments were checked")
+
+
 def _cli_cases() -> list[Case]:
     return [
-        _cli("cli_plot_empty_result_path", ["plot", ""], "result|''",
-             known="sim/result.py:344 via app/cli.py _plot: raw ValueError (PosixPath('.') has an "
-                   "empty name), a traceback; play '' --html r.html the same"),
+        bad(ENTRY, "reproduce_duration_checked_before_out", _reproduce_bad_duration,
+            InvalidParameter, "duration"),
+        _cli("cli_plot_empty_result_path", ["plot", ""], "result|''"),
         _cli("cli_play_result_robot_without_reference", "play run.npz --html replay.html",
-             "reference", prepare=_result_on_disk(_no_reference),
-             known="analysis/playback.py:65 via app/cli.py _play: raw KeyError 'reference', a "
-                   "traceback"),
-        _cli("cli_run_empty_scenario_name", ["run", "", "--duration", "0.05"], "''",
-             known="app/scenario/reader.py:49 (find_file): 'scenario file  not found' does not "
-                   "show the empty name (tune '' --print: 'study file  not found')"),
+             "reference", prepare=_result_on_disk(_no_reference)),
+        _cli("cli_run_empty_scenario_name", ["run", "", "--duration", "0.05"], "''"),
         _cli("cli_track_valid_short", "track paper_arm --controller ctc --duration 0.05", ok=True),
     ]
 

@@ -116,7 +116,10 @@ def _limits_cases() -> list[Case]:
              valid(ENTRY, "limits_valid_infinite_rate", limits(torque_rate=[INF, INF]))]
     for field in ("effort", "torque_rate", "velocity"):
         for name, value in (("zero", [0.0, 1.0]), ("negative", [-1.0, 1.0]), ("nan", [NAN, 1.0]),
-                            ("short", [1.0]), ("strings", ["a", "b"])):
+                            ("short", [1.0]), ("strings", ["a", "b"]),
+                            ("huge_int", [10**400, 1.0]), ("bools", [True, True]),
+                            ("ragged", [1.0, [1.0]]), ("complex", [1.0, 1j]),
+                            ("a_table", [[1.0, 1.0]])):
             cases.append(bad(ENTRY, f"limits_{field}_{name}", limits(**{field: value}),
                              InvalidParameter, field if name != "short" else "sizes"))
     cases.append(bad(ENTRY, "limits_lower_above_upper", limits(lower=[2.0, -1.0]),

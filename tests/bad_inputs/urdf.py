@@ -173,6 +173,13 @@ def _file_cases() -> list[Case]:
          "inertia ixy='zero'"),
         ("inertia_indefinite", LINK2_INERTIA, LINK2_INERTIA.replace('ixy="0"', 'ixy="5"'),
          "principal moments"),
+        ("inertia_missing", "<inertia " + LINK2_INERTIA + "/>", "", "link2.*no <inertia>"),
+        ("inertia_missing_izz", LINK2_INERTIA, LINK2_INERTIA.replace(' izz="0.313"', ""),
+         "link2.*izz"),
+        ("mass_missing", LINK2_MASS, "", "link2.*no <mass>"),
+        ("mass_grams_as_kg", LINK2_MASS, '<mass value="9e9"/>', "link2.*units"),
+        ("inertial_origin_two_numbers", '"link2">\n    <inertial>\n      <origin xyz="0.25 0 0"',
+         '"link2">\n    <inertial>\n      <origin xyz="0.25 0"', "link2.*inertial origin xyz"),
         ("inertia_triangle", LINK2_INERTIA, LINK2_INERTIA.replace('ixx="0.007200000000000001"',
                                                                   'ixx="5.0"'), "triangle inequality"),
     ):

@@ -301,6 +301,11 @@ class Controller(ABC):
         slope = self._robust_slope()
         if slope is None:  # no finite slope at s = 0 (no boundary layer): nothing to linearise
             return
+        if not np.all(np.isfinite(slope)):  # k / phi overflowed: a boundary layer of 1e-308
+            raise InvalidParameter(
+                f"the slope of the robust term at s = 0 (gain / boundary_layer) is not finite "
+                f"for these gains ({slope}): no control period can sample it; give a "
+                "boundary_layer of a physical size (e.g. 0.01 to 1) or smaller gains")
         rates = self._mode_rates(slope, points[0])
         rate = float(np.max(rates))
         self.fastest_rate = rate

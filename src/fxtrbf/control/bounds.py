@@ -36,7 +36,6 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
-from scipy import integrate, optimize, special
 
 from ..errors import InvalidParameter
 from ..robot.model import RobotModel

@@ -18,13 +18,18 @@ sliding-mode tick (:func:`~fxtrbf.control.sliding_mode.sliding_mode_tick`).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
-from ..errors import InvalidParameter
 from ..robot.model import RobotModel
 from .base import OperatingPoints
-from .gains import Gain, Scaling, check_gains_type, check_positive_gain, check_scaling
+from .gains import (
+    Gain,
+    Scaling,
+    check_gains_type,
+    check_number,
+    check_positive_gain,
+    check_scaling,
+)
 from .sliding import compensators, reaching_laws, surfaces
 from .sliding.composition import Composition
 from .sliding.reaching import Smoothing, check_settings
@@ -77,9 +82,8 @@ class FixedTimeGains:
 
     def __post_init__(self) -> None:
         check_mu(self.mu)
-        if isinstance(self.delta, bool) or not (isinstance(self.delta, (int, float))
-                                                and 1.0 < self.delta < math.inf):
-            raise InvalidParameter(f"delta must be > 1, got {self.delta!r}")
+        object.__setattr__(self, "delta", check_number("delta", self.delta, low=1.0,
+                                                       low_open=True))
         check_settings(self.v1, self.v2, self.boundary_layer, self.smoothing,
                        self.linear_fractional)
         check_scaling(self.scaling)

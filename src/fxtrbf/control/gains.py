@@ -1,8 +1,10 @@
 """Gains as users give them: diagonal gains per joint, their checks, and the gain scaling.
 
-Every law of :mod:`fxtrbf.control` takes its gains through these checks, and every gain given as an
-acceleration goes through :func:`gain_scale` (see :mod:`fxtrbf.control.base` for the three
-scalings and why raw torque gains do not transfer between robots).
+Every law of :mod:`fxtrbf.control` takes its gains through these checks (a scalar setting
+through :func:`check_number`, a named option through :func:`check_choice`, both from
+:mod:`fxtrbf.validation`), and every gain given as an acceleration goes through
+:func:`gain_scale` (see :mod:`fxtrbf.control.base` for the three scalings and why raw torque
+gains do not transfer between robots).
 """
 
 from __future__ import annotations
@@ -13,6 +15,10 @@ import numpy as np
 
 from ..errors import InvalidParameter
 from ..robot.model import RobotModel
+from ..validation import check_choice, check_number
+
+__all__ = ["MAX_GAIN", "SCALINGS", "Gain", "Scaling", "check_choice", "check_gains_type",
+           "check_number", "check_positive_gain", "check_scaling", "gain_scale", "per_joint"]
 
 Scaling = Literal["none", "inertia", "mass_matrix"]
 SCALINGS = ("none", "inertia", "mass_matrix")
@@ -86,9 +92,8 @@ def check_gains_type(owner: str, gains: Any, cls: type) -> Any:
 
 
 def check_scaling(scaling: str) -> None:
-    """Raise unless ``scaling`` is one of :data:`SCALINGS`."""
-    if scaling not in SCALINGS:
-        raise InvalidParameter(f"scaling must be one of {', '.join(SCALINGS)}; got {scaling!r}")
+    """Raise unless ``scaling`` is one of :data:`SCALINGS` (a string: an array is refused too)."""
+    check_choice("scaling", scaling, SCALINGS)
 
 
 def gain_scale(model: RobotModel, scaling: Scaling, configuration=None) -> np.ndarray:

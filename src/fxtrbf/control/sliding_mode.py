@@ -177,6 +177,8 @@ class SlidingMode(Controller):
     """
 
     kind = "sliding_mode"
+    #: The packed arguments of :func:`sliding_mode_tick` (built on first use, see :meth:`_pack`).
+    _arguments: tuple | None
 
     def __init__(
         self,
@@ -376,7 +378,7 @@ class SlidingMode(Controller):
     def _bind_rows(self) -> None:
         self._a_ref, self._partial, self._s = (
             self._out[A_REF_OUT], self._out[TORQUE_OUT], self._out[S_OUT])
-        self._arguments: tuple | None = None
+        self._arguments = None
 
     def __getstate__(self) -> dict:
         """A pickle keeps the arrays, not the views of them (rebuilt on unpickling)."""

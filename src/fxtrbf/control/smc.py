@@ -13,13 +13,18 @@ built from one :class:`SMCGains` by :func:`composition`.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
-from ..errors import InvalidParameter
 from ..robot.model import RobotModel
 from .base import OperatingPoints
-from .gains import Gain, Scaling, check_gains_type, check_positive_gain, check_scaling
+from .gains import (
+    Gain,
+    Scaling,
+    check_gains_type,
+    check_number,
+    check_positive_gain,
+    check_scaling,
+)
 from .sliding import reaching_laws, surfaces
 from .sliding.composition import Composition
 from .sliding_mode import Preset
@@ -45,10 +50,8 @@ class SMCGains:
     scaling: Scaling = "mass_matrix"
 
     def __post_init__(self) -> None:
-        if isinstance(self.boundary_layer, bool) or not (
-                isinstance(self.boundary_layer, (int, float))
-                and math.isfinite(self.boundary_layer) and self.boundary_layer > 0):
-            raise InvalidParameter(f"boundary_layer must be > 0, got {self.boundary_layer!r}")
+        object.__setattr__(self, "boundary_layer", check_number(
+            "boundary_layer", self.boundary_layer, low=0.0, low_open=True, unit="rad/s"))
         check_scaling(self.scaling)
         object.__setattr__(self, "lam", check_positive_gain("lam", self.lam))
         object.__setattr__(self, "k", check_positive_gain("k", self.k))

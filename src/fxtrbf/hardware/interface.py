@@ -25,6 +25,7 @@ from numpy.typing import ArrayLike
 
 from ..errors import InvalidParameter
 from ..robot.model import RobotModel
+from ..validation import real_array
 
 
 class RobotState(NamedTuple):
@@ -75,22 +76,15 @@ class RobotLimits:
 
     def __post_init__(self) -> None:
         fields = ("effort", "torque_rate", "lower", "upper", "velocity")
-        sizes = {name: np.size(getattr(self, name)) for name in fields}
+        for name in fields:
+            value = real_array(f"limits.{name}", getattr(self, name), ndim=1, allow_inf=True,
+                               fix="give one number per joint (inf: no limit)")
+            value.setflags(write=False)
+            object.__setattr__(self, name, value)
+        sizes = {name: len(getattr(self, name)) for name in fields}
         if len(set(sizes.values())) != 1:
             raise InvalidParameter(f"limits need one number per joint in every field, got the "
                                    f"sizes {sizes}")
-        n = sizes["effort"]
-        for name in fields:
-            try:
-                value = np.asarray(getattr(self, name), dtype=float)
-            except (TypeError, ValueError):
-                value = np.full(n, np.nan)
-            if value.shape != (n,) or np.any(np.isnan(value)):
-                raise InvalidParameter(f"limits.{name} must be {n} numbers (one per joint), got "
-                                       f"{getattr(self, name)!r}")
-            value = value.copy()
-            value.setflags(write=False)
-            object.__setattr__(self, name, value)
         for name in ("effort", "torque_rate", "velocity"):
             if np.any(getattr(self, name) <= 0):
                 raise InvalidParameter(f"limits.{name} must be > 0 on every joint, got "

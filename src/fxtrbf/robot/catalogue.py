@@ -86,7 +86,7 @@ def load(name: str, *, locked_joints: Iterable[str] | None = None, base: str | N
                        geometry_loader=ExampleRobotGeometry(name, tuple(to_lock)))
 
 
-def _loader_class(name: str) -> type:
+def _loader_class(name: str) -> Any:
     """example-robot-data's loader class for ``name``, or the right one where its registry is wrong.
 
     Its registry maps ``ur3`` to the UR5 loader (a UR5 under the UR3's name). A loader whose
@@ -107,7 +107,7 @@ def _loader_class(name: str) -> type:
                      f"({cls.__name__}), another robot; load the URDF you mean with from_urdf")
 
 
-def _kinematic_model(loader: type) -> pin.Model:
+def _kinematic_model(loader: Any) -> pin.Model:
     """The Pinocchio model example-robot-data's ``loader`` builds, without its geometry.
 
     Instantiating a loader also loads every mesh (0.7 s for the UR5, 1 ms without), which only

@@ -123,6 +123,13 @@ def check_joints(model: pin.Model) -> None:
             )
 
 
+#: The heaviest link and the largest inertia a model accepts [kg], [kg m^2]: beyond them a value
+#: is a unit error (grams given as kg), and beside an inertia of a physical size the mass matrix
+#: is numerically singular.
+MAX_LINK_MASS = 1e6
+MAX_LINK_INERTIA = 1e6
+
+
 def check_physics(model: pin.Model, *, triangle: bool = False) -> None:
     """Raise :class:`ModelError` for inertial parameters or limits no physical arm has.
 
@@ -130,8 +137,10 @@ def check_physics(model: pin.Model, *, triangle: bool = False) -> None:
     positive semi-definite; with ``triangle`` (what a URDF describes: real bodies) also the
     triangle inequality of its principal moments (models built on purpose otherwise, like the
     paper's convention that moves link 2's inertia to a rotor, skip it). Every joint:
-    lower <= upper (equal means "no limit given"), no NaN limit. Then M at the neutral
-    configuration must be finite and positive definite (a moving joint carries some inertia).
+    lower <= upper (equal means "no limit given"), no NaN limit; masses and inertias at most
+    :data:`MAX_LINK_MASS`, :data:`MAX_LINK_INERTIA`. Then M at the neutral configuration must be
+    finite and positive definite (a moving joint carries some inertia); if not, the message
+    names the joint of the weakest mode.
     """
     def body(joint: int) -> str:
         names = [f.name for f in model.frames if f.parentJoint == joint and f.type == pin.FrameType.BODY]
@@ -142,6 +151,12 @@ def check_physics(model: pin.Model, *, triangle: bool = False) -> None:
         mass, rotational = float(inertia.mass), np.array(inertia.inertia, dtype=float)
         if not (math.isfinite(mass) and mass >= 0):
             raise ModelError(f"link {body(j)!r} has mass {mass!r} kg: give a finite mass >= 0")
+        if mass > MAX_LINK_MASS or np.abs(rotational).max(initial=0.0) > MAX_LINK_INERTIA:
+            raise ModelError(
+                f"link {body(j)!r} has mass {mass:g} kg and inertia up to "
+                f"{np.abs(rotational).max():g} kg m^2, beyond any arm (at most "
+                f"{MAX_LINK_MASS:g} kg, {MAX_LINK_INERTIA:g} kg m^2; the mass matrix would be "
+                "numerically singular): check the units of its <mass> and <inertia>")
         if not np.all(np.isfinite(rotational)) or np.abs(rotational - rotational.T).max() > 1e-9 * (
                 1 + np.abs(rotational).max()):
             raise ModelError(f"link {body(j)!r} has an inertia tensor that is not finite and "
@@ -161,9 +176,17 @@ def check_physics(model: pin.Model, *, triangle: bool = False) -> None:
     data = model.createData()
     mass_matrix = pin.crba(model, data, pin.neutral(model))
     mass_matrix = np.triu(mass_matrix) + np.triu(mass_matrix, 1).T
-    if not np.all(np.isfinite(mass_matrix)) or np.linalg.eigvalsh(mass_matrix).min() <= 0:
-        raise ModelError("the mass matrix at the neutral pose is not positive definite: a moving "
-                         "joint carries no mass or inertia (give its link a mass and inertia)")
+    if not np.all(np.isfinite(mass_matrix)):
+        weakest = int(np.argmin(np.isfinite(mass_matrix).all(axis=0)))
+    else:
+        moments, modes = np.linalg.eigh(mass_matrix)
+        weakest = int(np.argmax(np.abs(modes[:, 0]))) if moments[0] <= 0 else -1
+    if weakest >= 0:
+        joint = next(j for j in range(1, model.njoints) if model.joints[j].idx_v == weakest)
+        raise ModelError(f"the mass matrix at the neutral pose is not positive definite: a moving "
+                         f"joint carries no mass or inertia, here joint {model.names[joint]!r} "
+                         f"(give link {body(joint)!r} or the links it moves a mass and inertia, "
+                         "and the joint a non-zero axis)")
 
 
 def gravity_of(model: pin.Model) -> tuple[float, float, float]:

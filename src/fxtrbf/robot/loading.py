@@ -173,22 +173,7 @@ def build_from_xml(text: str, where: str, *, locked: Iterable[str] = (),
             )
         _vet_joint(joint, where)
     for link in root.iter("link"):
-        for element, attributes in (("inertial/mass", ("value",)),
-                                    ("inertial/inertia", ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"))):
-            node = link.find(element)
-            if node is None:
-                continue
-            for attribute in attributes:
-                text_value = node.get(attribute, "0")
-                try:
-                    value = float(text_value)
-                except ValueError:
-                    value = math.nan
-                if not math.isfinite(value) or (attribute == "value" and value < 0):
-                    raise ModelError(
-                        f"{where}: link {link.get('name')!r} has {element.split('/')[-1]} "
-                        f"{attribute}={text_value!r}: give a finite number"
-                        + (" >= 0 [kg]" if attribute == "value" else " [kg m^2]"))
+        _vet_link(link, where)
     joints = {str(j.get("name")) for j in root.iter("joint")}
     clash = sorted(n for n in joints if n in {str(link.get("name")) for link in root.iter("link")})
     if clash:
@@ -218,18 +203,71 @@ _JOINT_ATTRIBUTES = (
 )
 
 
+#: The six attributes of a URDF ``<inertia>``, all required (urdfdom zeroes the whole tensor
+#: when one is missing).
+_INERTIA = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+
+
+def _numbers(text: str | None, count: int) -> list[float] | None:
+    """``count`` finite numbers read from ``text`` (space separated), or None."""
+    try:
+        values = [float(x) for x in (text or "").split()]
+    except ValueError:
+        return None
+    return values if len(values) == count and all(map(math.isfinite, values)) else None
+
+
+def _vet_link(link: ET.Element, where: str) -> None:
+    """Refuse a link whose ``<inertial>`` urdfdom would drop, zero, or read as NaN.
+
+    urdfdom drops an inertial without ``<mass value>`` or ``<inertia>`` (the link becomes
+    massless), zeroes the rotational inertia when one of its six attributes is missing, and
+    Pinocchio turns a bad ``<origin>`` into NaN: each would be refused later as a singular
+    mass matrix, naming neither the link nor the element.
+    """
+    inertial = link.find("inertial")
+    if inertial is None:
+        return
+    name = link.get("name")
+    mass, inertia, origin = (inertial.find(tag) for tag in ("mass", "inertia", "origin"))
+    if mass is None or mass.get("value") is None or inertia is None:
+        what = ("<mass> without a value" if mass is not None and inertia is not None
+                else "no <mass>" if mass is None else "no <inertia>")
+        raise ModelError(f"{where}: link {name!r} has an <inertial> with {what}, which urdfdom "
+                         "drops (the link would carry no mass): give <mass value=\"...\"/> [kg] "
+                         "and <inertia ixx=\"...\" ... izz=\"...\"/> [kg m^2]")
+    missing = [key for key in _INERTIA if inertia.get(key) is None]
+    if missing:
+        raise ModelError(f"{where}: link {name!r} has an <inertia> without {', '.join(missing)}, "
+                         "which urdfdom reads as a zero rotational inertia: give all six of "
+                         f"{', '.join(_INERTIA)} (0 for a product of inertia that is zero)")
+    for node, key, unit in ((mass, "value", "kg"), *((inertia, k, "kg m^2") for k in _INERTIA)):
+        text = str(node.get(key))
+        value = (_numbers(text, 1) or [math.nan])[0]
+        if not math.isfinite(value) or (key == "value" and value < 0):
+            raise ModelError(f"{where}: link {name!r} has {node.tag} {key}={text!r}: give a finite "
+                             f"number{' >= 0' if key == 'value' else ''} [{unit}]")
+    for key in ("xyz", "rpy"):
+        given = None if origin is None else origin.get(key)
+        if given is not None and _numbers(given, 3) is None:
+            raise ModelError(f"{where}: link {name!r} has inertial origin {key}={given!r}: give 3 "
+                             "finite numbers [m, rad] (the centre of mass and the axes of its "
+                             "inertia)")
+
+
 def _vet_joint(joint: ET.Element, where: str) -> None:
     """Refuse a joint whose limits, axis, origin or dynamics are not finite numbers in range."""
     for element, attribute, count, rule in _JOINT_ATTRIBUTES:
         node = joint.find(element)
         text = None if node is None else node.get(attribute)
+        if text is None and element == "axis" and node is not None:
+            raise ModelError(f"{where}: joint {joint.get('name')!r} has an <axis> without xyz, "
+                             "which Pinocchio reads as a zero axis: give <axis xyz=\"0 0 1\"/> "
+                             "(the joint's axis), or remove the element (the axis is then x)")
         if text is None:
             continue
-        try:
-            values = [float(x) for x in text.split()]
-        except ValueError:
-            values = []
-        ok = len(values) == count and all(math.isfinite(v) for v in values)
+        values = _numbers(text, count) or []
+        ok = bool(values)
         if ok and rule == ">= 0":
             ok = values[0] >= 0
         if ok and rule == "axis":

@@ -26,7 +26,7 @@ import numpy as np
 
 from ..errors import InvalidParameter
 from ..jit import jit
-from ..validation import finite_real
+from ..validation import check_choice, finite_real
 from .velocity import (
     LEVANT,
     MEASURED,
@@ -87,9 +87,7 @@ class SensorModel:
             if isinstance(value, bool) or not (isinstance(value, int) and 0 <= value <= high):
                 raise InvalidParameter(f"sensing {name} must be an integer in [0, {high}], "
                                        f"got {value!r}")
-        if self.velocity not in VELOCITY_SOURCES:
-            raise InvalidParameter(f"sensing velocity must be one of {', '.join(VELOCITY_SOURCES)},"
-                                   f" got {self.velocity!r}")
+        check_choice("sensing velocity", self.velocity, VELOCITY_SOURCES)
         if self.velocity_noise > 0 and self.velocity != "measured":
             raise InvalidParameter(
                 f"velocity_noise applies to a measured velocity; with velocity={self.velocity!r} "

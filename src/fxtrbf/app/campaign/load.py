@@ -61,7 +61,7 @@ def load_campaign(name_or_path: str | Path, *, samples: int | None = None,
     top = TableReader(data, "", file)
     name = file_name_part(top, "name", top.string("name", path.stem))
     description = top.string("description", "")
-    scenario_file = top.string("scenario")
+    scenario_file = top.file_name("scenario")
     local = path.parent / scenario_file
     try:
         scenario = load_scenario(local if local.is_file() else scenario_file)

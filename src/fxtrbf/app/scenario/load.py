@@ -136,7 +136,7 @@ def _read_robot(table: TableReader, path: Path) -> RobotSpec:
     elif table.has("urdf"):
         gravity = table.numbers("gravity", (0.0, 0.0, -9.81), length=3)
         spec = RobotSpec(
-            urdf=resource(path, table.string("urdf")),
+            urdf=resource(path, table.file_name("urdf")),
             gravity=(gravity[0], gravity[1], gravity[2]),
             package_dirs=tuple(_resolve(path, p) for p in table.strings("package_dirs", ())),
             locked_joints=table.strings("locked_joints", ()),
@@ -146,7 +146,7 @@ def _read_robot(table: TableReader, path: Path) -> RobotSpec:
         raise table.error("name", "give either robot.name (ur5, panda, paper_arm, ...) or "
                                   "robot.urdf (a path)")
     if table.has("drive_train"):
-        spec = dataclasses.replace(spec, drive_train=resource(path, table.string("drive_train")))
+        spec = dataclasses.replace(spec, drive_train=resource(path, table.file_name("drive_train")))
     table.done()
     return spec
 
@@ -218,7 +218,7 @@ def resource(path: Path, value: str) -> str:
 def _read_plant(table: TableReader, path: Path) -> PlantSpec:
     mujoco = None
     if table.has("mujoco"):
-        value = table.string("mujoco")
+        value = table.file_name("mujoco")
         mujoco = "urdf" if value == "urdf" else resource(path, value)
     armature = _read_factor_map(table, "armature_scale", zero=True)
     coulomb = _read_factor_map(table, "coulomb_scale", zero=True)

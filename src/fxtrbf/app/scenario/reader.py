@@ -16,7 +16,8 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from ...errors import FxtrbfError, InvalidScenario
+from ...errors import FxtrbfError, InvalidParameter, InvalidScenario
+from ...validation import real_array
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -37,8 +38,12 @@ def find_file(name_or_path: str | Path, folder: str, what: str) -> Path:
     """An existing file: the path itself, or the packaged ``fxtrbf/app/FOLDER/NAME.toml``.
 
     Raises:
-        InvalidScenario: Neither exists; the message lists the packaged names.
+        InvalidScenario: An empty name, or neither exists; the message lists the packaged names.
     """
+    if not str(name_or_path).strip():
+        raise InvalidScenario(f"the {what} file name is empty ({str(name_or_path)!r}); give a path "
+                              f"to a .toml file or one of the packaged {folder}: "
+                              f"{', '.join(packaged_files(folder))}")
     path = Path(name_or_path)
     if path.is_file():
         return path
@@ -166,6 +171,14 @@ class TableReader:
             raise self.error(key, f"must be one of {', '.join(choices)}; got {value!r}")
         return value
 
+    def file_name(self, key: str, default: Any = REQUIRED) -> str:
+        """A file name: a string that is not empty (the caller resolves it)."""
+        value = self.string(key, default)
+        if isinstance(value, str) and not value.strip():
+            raise self.error(key, f"is an empty file name ({value!r}); give the path of the file "
+                                  "(relative to this file's folder, absolute, or PACKAGE:PATH)")
+        return value
+
     def boolean(self, key: str, default: Any = REQUIRED) -> bool:
         """``true`` or ``false``."""
         value, given = self._value(key, default)
@@ -232,21 +245,31 @@ class TableReader:
             if name not in fields:
                 raise sub.error(name, f"unknown key; valid keys: {', '.join(fields)}")
             if isinstance(value, list):
-                if value and isinstance(value[0], list):
-                    value = tuple(tuple(_number(sub, name, x) for x in row) for row in value)
-                else:
-                    value = tuple(_number(sub, name, x) for x in value)
+                value = _number_lists(sub, name, value)
             elif isinstance(value, dict):
                 raise sub.error(name, f"must be a number, a string or a list, got a table {value!r}")
             elif isinstance(value, int) and not isinstance(value, bool) and fields[name].type not in (
                     "int", int):
-                value = float(value)
+                value = _number(sub, name, value)
             values[name] = value
             sub.used.add(name)
         try:
             return cls(**values)
         except (FxtrbfError, TypeError, ValueError) as error:
             raise InvalidScenario(f"{self.file}: {sub.where}: {error}") from error
+
+
+def _number_lists(table: TableReader, key: str, value: list) -> tuple:
+    """A list of numbers, or a table of rows of numbers, as tuples of floats."""
+    try:
+        array = real_array(key, value, fix="write a list of numbers, or a list of rows of as "
+                                           "many numbers each")
+    except InvalidParameter as error:
+        raise table.error(key, f"must be a finite number or a list of them: {error}") from error
+    if array.ndim > 2:
+        raise table.error(key, f"must be a finite number or a list of them (or rows of them), got "
+                               f"{array.ndim} levels of lists: {value!r}")
+    return tuple(tuple(row) for row in array.tolist()) if array.ndim == 2 else tuple(array.tolist())
 
 
 def _number(table: TableReader, key: str, x: Any) -> float:

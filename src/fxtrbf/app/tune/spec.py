@@ -149,7 +149,7 @@ def load_study(name_or_path: str | Path, *, trials: int | None = None,
     _, data = read_toml(path)
     top = TableReader(data, "", file)
     name = file_name_part(top, "name", top.string("name", path.stem))
-    campaign_name = top.string("campaign")
+    campaign_name = top.file_name("campaign")
     local = path.parent / campaign_name
     campaign_file = local if local.is_file() else campaign_name
     training_samples = top.integer("training_samples", 8, low=1, high=10_000)

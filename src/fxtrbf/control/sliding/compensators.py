@@ -38,12 +38,12 @@ M(q): it requires ``scaling="mass_matrix"``.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from typing import ClassVar, Literal
 
 from ...errors import InvalidParameter
 from ...jit import jit
+from ...validation import finite_real
 from .rbf import RBFParameters
 
 #: Codes of the compensators in the compiled tick.
@@ -156,8 +156,7 @@ class DisturbanceObserver(Compensator):
     gain: float = 50.0
 
     def __post_init__(self) -> None:
-        if isinstance(self.gain, bool) or not (isinstance(self.gain, (int, float))
-                                               and math.isfinite(self.gain) and self.gain > 0):
+        if not finite_real(self.gain) or not self.gain > 0:
             raise InvalidParameter(f"observer gain must be a positive number [1/s], got "
                                    f"{self.gain!r}")
 

@@ -36,6 +36,7 @@ import numpy as np
 
 from ...errors import InvalidParameter
 from ...jit import jit
+from ...validation import check_choice, check_number, real_array
 
 Leakage = Literal["none", "sigma", "e"]
 #: ``F_W`` when ``RBFParameters.adaptation_gain`` is None and the sampled loop allows twice it.
@@ -97,29 +98,27 @@ class RBFParameters:
             raise InvalidParameter(
                 f"RBF nodes must be an integer in [1, {MAX_NODES}], got {self.nodes!r} (each tick "
                 "evaluates every node: at 1 kHz a few hundred is the practical limit)")
-        _positive("RBF width", self.width)
-        if self.adaptation_gain is not None:
-            _positive("RBF adaptation_gain (F_W)", self.adaptation_gain)
-        for name in ("error_scale", "error_rate_scale", "acceleration_scale"):
-            _positive(f"RBF {name}", getattr(self, name))
-        if self.velocity_scale is not None:
-            _positive("RBF velocity_scale", self.velocity_scale)
-        if self.leakage not in ("none", "sigma", "e"):
-            raise InvalidParameter(f"RBF leakage must be 'none', 'sigma' or 'e', got {self.leakage!r}")
-        if isinstance(self.sigma, bool) or not (isinstance(self.sigma, (int, float))
-                                                and math.isfinite(self.sigma) and self.sigma >= 0):
-            raise InvalidParameter(f"RBF sigma must be a finite number >= 0, got {self.sigma!r}")
-        if self.sign not in ("lyapunov", "printed"):
-            raise InvalidParameter(f"RBF sign must be 'lyapunov' or 'printed', got {self.sign!r}")
+        optional = ("adaptation_gain", "velocity_scale")  # None: a default
+        for name in ("width", "error_scale", "error_rate_scale", "acceleration_scale", *optional):
+            value = getattr(self, name)
+            if not (value is None and name in optional):  # kept as floats (2**64 included)
+                object.__setattr__(self, name, check_number(f"RBF {name}", value, low=0.0,
+                                                            low_open=True))
+        check_choice("RBF leakage", self.leakage, LEAKAGES)
+        object.__setattr__(self, "sigma", check_number("RBF sigma", self.sigma, low=0.0))
+        check_choice("RBF sign", self.sign, ("lyapunov", "printed"),
+                     meaning="the update sign: corrected, or eq. (34) as printed")
         if self.widths is not None:
-            widths = _real_array("widths", self.widths)
-            if widths.ndim != 1 or np.any(~np.isfinite(widths)) or np.any(widths <= 0):
+            widths = real_array("RBF widths", self.widths, ndim=1, fix="give one positive width "
+                                "per node")
+            if np.any(widths <= 0):
                 raise InvalidParameter(f"RBF widths must be positive numbers, got {self.widths!r}")
         if self.centres is not None:
-            centres = _real_array("centres", self.centres)
-            if centres.ndim != 2 or not np.all(np.isfinite(centres)) or len(centres) > MAX_NODES:
+            centres = real_array("RBF centres", self.centres, ndim=2, fix="give a (nodes x 5n) "
+                                 "table, one row per node")
+            if len(centres) > MAX_NODES:
                 raise InvalidParameter(f"RBF centres must be a finite (nodes x 5n) table of at "
-                                       f"most {MAX_NODES} rows, got {self.centres!r}")
+                                       f"most {MAX_NODES} rows, got {len(centres)} rows")
 
 
 class RBFNetwork:
@@ -333,20 +332,3 @@ def network_estimate(q, v, q_d, qd_d, qdd_d, network_map, centres, inverse_two_b
     network_input(q, v, q_d, qd_d, qdd_d, x)
     features(x, network_map[OFFSET], network_map[INVERSE_SCALE], centres, inverse_two_b2, phi)
     network_output(weights, phi, estimate)
-
-
-def _real_array(name: str, value) -> np.ndarray:
-    """``value`` as a float array, or :class:`InvalidParameter` (strings and ragged lists)."""
-    if isinstance(value, (str, bytes)):
-        raise InvalidParameter(f"RBF {name} must be numbers, got {value!r}")
-    try:
-        return np.asarray(value, dtype=float)
-    except (TypeError, ValueError, OverflowError) as error:
-        raise InvalidParameter(f"RBF {name} must be numbers in a regular table, got {value!r} "
-                               f"({error})") from error
-
-
-def _positive(name: str, value: float) -> None:
-    if isinstance(value, bool) or not (isinstance(value, (int, float)) and math.isfinite(value)
-                                       and value > 0):
-        raise InvalidParameter(f"{name} must be a positive finite number, got {value!r}")

@@ -27,6 +27,7 @@ import numpy as np
 
 from ...errors import InvalidParameter
 from ...jit import jit
+from ...validation import check_choice, check_number
 from .surface import sign_of
 
 Smoothing = Literal["max", "add"]
@@ -36,32 +37,23 @@ SMOOTHINGS: dict[str, int] = {"max": 0, "add": 1}
 
 def smoothing_code(smoothing: str) -> int:
     """The compiled code of a smoothing name; raises :class:`InvalidParameter` if unknown."""
-    if smoothing not in SMOOTHINGS:
-        raise InvalidParameter(
-            f"smoothing must be one of {', '.join(SMOOTHINGS)} (s/max(||s||, phi) or "
-            f"s/(||s|| + phi)), got {smoothing!r}"
-        )
-    return SMOOTHINGS[smoothing]
+    return SMOOTHINGS[check_choice("smoothing", smoothing, SMOOTHINGS,
+                                   meaning="s/max(||s||, phi) or s/(||s|| + phi)")]
 
 
 def check_settings(v1: float, v2: float, boundary_layer: float, smoothing: str,
                    linear_fractional: bool) -> None:
     """Refuse settings of the law (25) out of range.
 
-    They are ``v1 > 1``, ``0 < v2 < 1``, a finite boundary layer ``phi >= 0``, a known
-    smoothing, and ``linear_fractional`` true or false.
+    They are finite numbers ``v1 > 1``, ``0 < v2 < 1``, a boundary layer ``phi >= 0``, a
+    known smoothing, and ``linear_fractional`` true or false.
 
     Raises:
         InvalidParameter: Naming the setting and its range.
     """
-    for name, value, low, high in (("v1", v1, 1.0, math.inf), ("v2", v2, 0.0, 1.0)):
-        if isinstance(value, bool) or not (isinstance(value, (int, float)) and low < value < high):
-            bound = f"be > {low:g}" if high == math.inf else f"lie in ({low:g}, {high:g})"
-            raise InvalidParameter(f"{name} must {bound}, got {value!r}")
-    if isinstance(boundary_layer, bool) or not (isinstance(boundary_layer, (int, float))
-                                                and math.isfinite(boundary_layer)
-                                                and boundary_layer >= 0):
-        raise InvalidParameter(f"boundary_layer must be >= 0 [rad/s], got {boundary_layer!r}")
+    check_number("v1", v1, low=1.0, low_open=True)
+    check_number("v2", v2, low=0.0, high=1.0, low_open=True, high_open=True)
+    check_number("boundary_layer", boundary_layer, low=0.0, unit="rad/s")
     smoothing_code(smoothing)
     if not isinstance(linear_fractional, bool):
         raise InvalidParameter(f"linear_fractional must be true or false, got {linear_fractional!r}")

@@ -38,9 +38,8 @@ from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 
-from ...errors import InvalidParameter
 from ...jit import jit
-from ..gains import Gain, check_positive_gain, per_joint
+from ..gains import Gain, check_number, check_positive_gain, per_joint
 from .reaching import (
     Smoothing,
     check_settings,
@@ -132,12 +131,10 @@ def reaching_value(code, s, nu, ka, kb, kc, v1, v2, boundary_layer, smoothing, l
 
 
 # ---------------------------------------------------------------------------------- parts
-def _layer(value: float, *, positive: bool = False) -> None:
-    ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value) \
-        and (value > 0 if positive else value >= 0)
-    if not ok:
-        raise InvalidParameter(f"boundary_layer must be {'> 0' if positive else '>= 0'} (units "
-                               f"of s), got {value!r}")
+def _layer(law: ReachingLaw) -> None:
+    """Check ``law.boundary_layer`` (a finite number >= 0) and keep it as a float."""
+    object.__setattr__(law, "boundary_layer", check_number(
+        "boundary_layer", law.boundary_layer, low=0.0, unit="units of s"))
 
 
 @dataclass(frozen=True)
@@ -207,7 +204,7 @@ class ConstantRate(ReachingLaw):
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "k", check_positive_gain("k", self.k))
-        _layer(self.boundary_layer)
+        _layer(self)
 
     def rows(self, n):
         """``(k, 0, 0)``."""
@@ -240,7 +237,7 @@ class Exponential(ReachingLaw):
     def __post_init__(self) -> None:
         object.__setattr__(self, "k", check_positive_gain("k", self.k))
         object.__setattr__(self, "kd", check_positive_gain("kd", self.kd, allow_zero=True))
-        _layer(self.boundary_layer)
+        _layer(self)
 
     def rows(self, n):
         """``(k, kd, 0)``."""
@@ -272,10 +269,9 @@ class PowerRate(ReachingLaw):
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "k", check_positive_gain("k", self.k))
-        if isinstance(self.power, bool) or not (isinstance(self.power, (int, float))
-                                                and 0.0 < self.power < 1.0):
-            raise InvalidParameter(f"power must lie in (0, 1), got {self.power!r}")
-        _layer(self.boundary_layer)
+        object.__setattr__(self, "power", check_number("power", self.power, low=0.0, high=1.0,
+                                                       low_open=True, high_open=True))
+        _layer(self)
 
     def rows(self, n):
         """``(k, 0, 0)``."""
@@ -369,7 +365,7 @@ class SuperTwisting(ReachingLaw):
     def __post_init__(self) -> None:
         object.__setattr__(self, "k1", check_positive_gain("k1", self.k1))
         object.__setattr__(self, "k2", check_positive_gain("k2", self.k2))
-        _layer(self.boundary_layer)
+        _layer(self)
 
     def rows(self, n):
         """``(k1, k2, 0)``."""

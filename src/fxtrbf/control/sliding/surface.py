@@ -8,16 +8,14 @@
 with ``e = q - q_d`` (13). The printed (20)/(24) writes ``N^{delta-1}`` without the factor
 ``delta``: the derivative of ``sig^delta(e)`` is ``delta |e|^(delta-1)``, used here.
 
-:func:`surface_joint` is the equation for one joint; the controllers' ticks call it in their
-loop over joints, and :class:`FixedTimeSurface` evaluates it for a whole arm.
+:func:`surface_joint` is the equation for one joint; the sliding-mode tick calls it in its loop
+over joints, and :class:`fxtrbf.control.sliding.surfaces.FixedTime` (the part of a composition,
+with its gains) evaluates it for a whole arm.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
-
-import numpy as np
 
 from ...errors import InvalidParameter
 from ...jit import jit
@@ -82,62 +80,3 @@ def surface_joint(e, e_dot, c1, c2, mu, ka, kb, delta):  # pragma: no cover - co
     s = e_dot + c1 * f + c2 * a**delta * sign_of(e)
     d = (c1 * h + c2 * delta * a ** (delta - 1.0)) * e_dot
     return s, d
-
-
-@jit
-def surface(e, e_dot, c1, c2, mu, ka, kb, delta, s_out, d_out):  # pragma: no cover - compiled
-    """:func:`surface_joint` for every joint, written into ``s_out`` and ``d_out``."""
-    for i in range(e.shape[0]):
-        s_out[i], d_out[i] = surface_joint(e[i], e_dot[i], c1[i], c2[i], mu, ka, kb, delta)
-
-
-@dataclass(frozen=True)
-class FixedTimeSurface:
-    """The surface (19) with its parameters, for ``n`` joints.
-
-    Attributes:
-        c1: Gain of F(e), diagonal of C1, one per joint [1/s], > 0.
-        c2: Gain of E^delta(e), diagonal of C2, one per joint [1/s], > 0.
-        mu: Switching threshold of (16), in (0, exp(-1)) [rad].
-        delta: Exponent of E^delta, > 1.
-        ka: ``K_a`` of (18), derived from mu.
-        kb: ``K_b`` of (18), derived from mu.
-    """
-
-    c1: np.ndarray
-    c2: np.ndarray
-    mu: float
-    delta: float
-    ka: float = field(init=False, default=0.0)
-    kb: float = field(init=False, default=0.0)
-
-    def __post_init__(self) -> None:
-        check_mu(self.mu)
-        if isinstance(self.delta, bool) or not (isinstance(self.delta, (int, float))
-                                                and self.delta > 1.0):
-            raise InvalidParameter(f"delta must be > 1, got {self.delta!r}")
-        for name in ("c1", "c2"):
-            value = np.asarray(getattr(self, name), dtype=float)
-            if value.ndim != 1 or not np.all(np.isfinite(value)) or np.any(value <= 0):
-                raise InvalidParameter(
-                    f"{name} must be positive (a positive definite diagonal matrix), got {value}"
-                )
-            object.__setattr__(self, name, value)
-        if self.c1.shape != self.c2.shape:
-            raise InvalidParameter(f"c1 and c2 need the same length, got {self.c1} and {self.c2}")
-        ka, kb = switching_constants(self.mu)
-        object.__setattr__(self, "ka", ka)
-        object.__setattr__(self, "kb", kb)
-
-    def evaluate(self, e: np.ndarray, e_dot: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The surface and the known part of its derivative, ``(s, d)`` (see :func:`surface_joint`).
-
-        Args:
-            e: Position error ``q - q_d`` [rad], one per joint.
-            e_dot: Velocity error ``qd - qd_d`` [rad/s], one per joint.
-        """
-        e = np.asarray(e, dtype=float)
-        e_dot = np.asarray(e_dot, dtype=float)
-        s, d = np.empty_like(e), np.empty_like(e)
-        surface(e, e_dot, self.c1, self.c2, self.mu, self.ka, self.kb, float(self.delta), s, d)
-        return s, d

@@ -31,12 +31,11 @@ remove with the nonsingular form). Here ``sig^gamma`` is made linear inside ``|e
 
 Each surface is a frozen dataclass (its gains, checked at construction) and a compiled
 per-joint kernel (:mod:`fxtrbf.jit`); :func:`surface_value` dispatches on the surface's
-:attr:`Surface.code` inside the composed tick (:mod:`fxtrbf.control.composed`).
+:attr:`Surface.code` inside the sliding-mode tick (:mod:`fxtrbf.control.sliding_mode`).
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import ClassVar
 
@@ -44,7 +43,8 @@ import numpy as np
 
 from ...errors import InvalidParameter
 from ...jit import jit
-from ..gains import Gain, check_positive_gain, per_joint
+from ...validation import finite_real
+from ..gains import Gain, check_number, check_positive_gain, per_joint
 from .reaching import fractional_power
 from .surface import check_mu, sign_of, surface_joint, switching_constants
 
@@ -135,7 +135,7 @@ def surface_value(code, e, e_dot, integral, a, b, exponent, guard, mu, ka, kb,
 # ---------------------------------------------------------------------------------- parts
 @dataclass(frozen=True)
 class Surface:
-    """Base class of the surfaces: what the composed tick needs to know about one.
+    """Base class of the surfaces: what the sliding-mode tick needs to know about one.
 
     Attributes:
         name: The surface as scenario files spell it (``surface.type``).
@@ -185,13 +185,11 @@ class Surface:
 
 
 def _exponent(name: str, value: float, low: float, high: float) -> None:
-    if isinstance(value, bool) or not (isinstance(value, (int, float)) and low < value < high):
-        raise InvalidParameter(f"{name} must lie in ({low:g}, {high:g}), got {value!r}")
+    check_number(name, value, low=low, high=high, low_open=True, high_open=True)
 
 
 def _guard(value: float) -> None:
-    if isinstance(value, bool) or not (isinstance(value, (int, float)) and math.isfinite(value)
-                                       and value > 0):
+    if not finite_real(value) or not value > 0:
         raise InvalidParameter(
             f"guard must be a positive number of radians, got {value!r}: a terminal surface with "
             "guard = 0 has d = beta gamma |e|^(gamma-1) e_dot, infinite at e = 0 (use a small "
@@ -389,9 +387,8 @@ class FixedTime(Surface):
         object.__setattr__(self, "c1", check_positive_gain("c1", self.c1))
         object.__setattr__(self, "c2", check_positive_gain("c2", self.c2))
         check_mu(self.mu)
-        if isinstance(self.delta, bool) or not (isinstance(self.delta, (int, float))
-                                                and 1.0 < self.delta < math.inf):
-            raise InvalidParameter(f"delta must be > 1, got {self.delta!r}")
+        object.__setattr__(self, "delta", check_number("delta", self.delta, low=1.0,
+                                                       low_open=True))
 
     def rows(self, n: int) -> tuple[np.ndarray, np.ndarray]:
         """``(c1, c2)``."""
