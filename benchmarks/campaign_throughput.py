@@ -9,13 +9,18 @@ CTC), each a 10 s run at 1 kHz. Measured in one run, on the same samples:
 - a local pool of 2 spawned processes, and a Dask LocalCluster of 2 worker processes: samples
   per minute and scaling efficiency ``rate(2) / (2 rate(1))``, start-up included.
 
-    python benchmarks/campaign_throughput.py [--samples 32] [--out benchmarks/results/campaign_throughput.md]
+Peak memory: the largest resident set of this process and of any worker process it started
+(``getrusage``), for the packaged campaign's 64 samples.
+
+    python benchmarks/campaign_throughput.py [--samples 64] [--out benchmarks/results/campaign_throughput.md]
 """
 
 from __future__ import annotations
 
 import argparse
 import shutil
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -48,9 +53,32 @@ def campaign(spec, folder: Path, **kwargs) -> float:
     return time.perf_counter() - started
 
 
+PEAK = """
+import resource, sys, tempfile
+from pathlib import Path
+from fxtrbf.app.campaign import load_campaign, run_campaign
+spec = load_campaign("ur5_payload_campaign", samples=int(sys.argv[1]))
+run_campaign(spec, Path(tempfile.mkdtemp()) / "c", workers=2, report=True, progress=False)
+print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss,
+      resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)
+"""
+
+
+def peak_memory(samples: int) -> dict[str, float]:
+    """Peak resident sets [MB] of a fresh campaign run on 2 local workers (driver, a worker)."""
+    done = subprocess.run([sys.executable, "-c", PEAK, str(samples)], capture_output=True,
+                          text=True, check=True)
+    driver, worker = (int(x) / 1024 for x in done.stdout.split()[-2:])
+    python = subprocess.run([sys.executable, "-c", "import resource; print(resource.getrusage("
+                             "resource.RUSAGE_SELF).ru_maxrss)"], capture_output=True, text=True,
+                            check=True)
+    return {"driver_mb": driver, "worker_mb": worker, "total_mb": driver + 2 * worker,
+            "python_mb": int(python.stdout) / 1024}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--samples", type=int, default=32)
+    parser.add_argument("--samples", type=int, default=64, help="the packaged campaign has 64")
     parser.add_argument("--out", default="benchmarks/results/campaign_throughput.md")
     args = parser.parse_args()
     spec = load_campaign("ur5_payload_campaign", samples=args.samples)
@@ -79,6 +107,7 @@ def main() -> None:
         shutil.rmtree(scratch, ignore_errors=True)
 
     one = times["campaign, 1 worker (this process)"]
+    memory = peak_memory(args.samples)
     lines = [
         f"# Campaign throughput: {args.samples} samples of `ur5_payload_campaign` "
         f"(4 controllers x 10 s at 1 kHz per sample)", "",
@@ -104,7 +133,11 @@ def main() -> None:
               f"- Scaling efficiency at 2 Dask workers: {100 * one / (2 * (cold + cluster_up)):.0f} % "
               f"with the cluster's start ({cluster_up:.1f} s) and the workers' first imports, "
               f"{100 * one / (2 * times['campaign, Dask LocalCluster 2 workers (workers warm)']):.0f} % "
-              "on a warm cluster (a second campaign on it)"]
+              "on a warm cluster (a second campaign on it)",
+              f"- Peak memory of a {args.samples}-sample campaign on 2 local workers, each process "
+              f"measured in a fresh interpreter: driver {memory['driver_mb']:.0f} MB, largest "
+              f"worker {memory['worker_mb']:.0f} MB, at most {memory['total_mb']:.0f} MB in all "
+              f"(`python -c pass`: {memory['python_mb']:.0f} MB)"]
     text = "\n".join(lines) + "\n"
     print(text)
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
