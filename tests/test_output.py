@@ -203,7 +203,7 @@ def test_force_replaces_an_earlier_reproduction_whole(reproduced, tmp_path):
     assert listed == set(names) - {LEDGER, MANIFEST}
 
 
-@pytest.mark.parametrize("jobs,where", [(1, "run"), (2, "run"), (2, "figure")])
+@pytest.mark.parametrize("jobs,where", [(1, "run"), (2, "run"), (1, "figure"), (2, "figure")])
 def test_ctrl_c_mid_reproduce_leaves_no_manifest_and_no_truncated_file(tmp_path, monkeypatch,
                                                                        jobs, where):
     calls = {"count": 0}
@@ -217,17 +217,18 @@ def test_ctrl_c_mid_reproduce_leaves_no_manifest_and_no_truncated_file(tmp_path,
             advance(self, count, label)
 
         monkeypatch.setattr(reproduce_module.Progress, "advance", interrupted)
-    else:  # in the middle of writing the third figure
-        save = plots.save
+    else:  # in the middle of writing the third figure (drawn by a worker, written here)
+        write_bytes = OutputFolder.write_bytes
 
-        def interrupted(figure, path):
+        def interrupted(self, name, data):
             calls["count"] += 1
             if calls["count"] == 3:
-                path.write_bytes(b"\x89PNG half a figure")
-                raise KeyboardInterrupt
-            return save(figure, path)
+                with self.atomic(name) as temporary:
+                    temporary.write_bytes(data[:len(data) // 2])
+                    raise KeyboardInterrupt
+            return write_bytes(self, name, data)
 
-        monkeypatch.setattr(plots, "save", interrupted)
+        monkeypatch.setattr(OutputFolder, "write_bytes", interrupted)
     out = tmp_path / "rep"
     with pytest.raises(KeyboardInterrupt):
         reproduce(out, duration=SHORT, jobs=jobs, progress=False, html=False)

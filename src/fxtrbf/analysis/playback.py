@@ -7,20 +7,28 @@ optionally a translucent "ghost" arm at the reference configuration.
 
 The replay is sampled at ``fps`` frames per second of simulated time (30 by default), not at the
 control rate: a 25 s run at 1 kHz becomes 750 frames. The replay page is titled and captioned
-with the robot, controller, plant and timing of the run, and a clock of simulated time. meshcat
-and Pinocchio's visualizer are imported here only.
+with the robot, controller, plant and timing of the run, and a clock of simulated time. It is
+written in this process, without a server: :class:`_PageWindow` keeps the scene meshcat's
+server would keep and writes the page its ``static_html`` would, and the animation's key frames
+are computed for all frames at once (:func:`quaternions`, :func:`_packb`), the same bytes as
+meshcat's ``Animation``. meshcat and Pinocchio's visualizer are imported here only.
 """
 
 from __future__ import annotations
 
+import base64
+import contextlib
 import html
+import importlib.util
 import math
 import numbers
 import re
+import struct
+import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -59,13 +67,18 @@ def _rebuilt(result: Result) -> RobotModel:
     source = result.metadata.get("robot")
     if not isinstance(source, dict):
         raise ResultFileError("the result names no robot (metadata 'robot' is missing)")
+    reference = source.get("reference")
+    if source.get("kind") in ("name", "urdf") and not (isinstance(reference, str) and reference):
+        raise ResultFileError(f"the result's robot has no reference (metadata robot.reference is "
+                              f"{reference!r}, not a robot name or URDF path): the file was "
+                              "edited or truncated; write it again with fxtrbf run")
     try:
         if source.get("kind") == "name":
             locked = source.get("locked_joints") or None
-            return RobotModel.load(source["reference"], locked_joints=locked)
+            return RobotModel.load(str(reference), locked_joints=locked)
         if source.get("kind") == "urdf":
             return RobotModel.from_urdf(
-                source["reference"], package_dirs=source.get("package_dirs", ()),
+                str(reference), package_dirs=source.get("package_dirs", ()),
                 gravity=source.get("gravity", (0, 0, -9.81)),
                 locked_joints=source.get("locked_joints", ()),
                 ee_frame=result.metadata.get("ee_frame"),
@@ -111,8 +124,8 @@ class _Scene:
 
     def __init__(self, viewer, robot: RobotModel, result: Result, geometry: str, ghost: bool):
         import pinocchio as pin
-        from pinocchio.visualize import MeshcatVisualizer
 
+        MeshcatVisualizer = _meshcat_visualizer()  # noqa: N806 - a class
         self.viewer = viewer
         self.robot = robot
         visual, collision = robot.visual_and_collision_models()
@@ -161,31 +174,72 @@ class _Scene:
         self.viewer["/Cameras/default/rotated/<object>"].set_property(
             "position", [float(eye[0]), float(eye[2]), float(-eye[1])])
 
+    def _geometries(self, visualizer) -> list[tuple[str, int, np.ndarray]]:
+        """Node name, geometry index and mesh scale ``(1, 3)`` of every geometry drawn."""
+        model = visualizer.visual_model
+        return [(visualizer.getViewerNodeName(obj, self.geometry_type),
+                 model.getGeometryId(obj.name), np.asarray(obj.meshScale, float).reshape(1, 3))
+                for obj in model.geometryObjects]
+
     def placements(self, visualizer, q: np.ndarray) -> list[tuple[str, np.ndarray]]:
-        """Node names and 4x4 transforms of every geometry of ``visualizer`` at ``q``."""
+        """Node names and 4x4 transforms of every geometry of ``visualizer`` at ``q``.
+
+        The rotation block is scaled column by column by the mesh scale, as meshcat expects.
+        """
         import pinocchio as pin
 
         pin.forwardKinematics(visualizer.model, visualizer.data, q)
         pin.updateGeometryPlacements(visualizer.model, visualizer.data, visualizer.visual_model,
                                      visualizer.visual_data)
         out = []
-        for obj in visualizer.visual_model.geometryObjects:
-            index = visualizer.visual_model.getGeometryId(obj.name)
+        for name, index, scale in self._geometries(visualizer):
             transform = visualizer.visual_data.oMg[index].homogeneous.copy()
-            transform[:3, :3] = transform[:3, :3] * np.asarray(obj.meshScale).reshape(1, 3)
-            out.append((visualizer.getViewerNodeName(obj, self.geometry_type), transform))
+            transform[:3, :3] = transform[:3, :3] * scale
+            out.append((name, transform))
         return out
+
+    def _arms(self, result: Result) -> list[tuple[Any, np.ndarray]]:
+        """The visualizers drawn and the joint positions each follows (actual, then reference)."""
+        arms = [(self.arm, result.q)]
+        if self.ghost is not None:
+            arms.append((self.ghost, result.q_d))
+        return arms
 
     def show(self, target, result: Result, k: int) -> None:
         """Place everything at sample ``k`` on ``target`` (the viewer or an animation frame)."""
-        for name, transform in self.placements(self.arm, result.q[k]):
-            target[name].set_transform(transform)
-        if self.ghost is not None:
-            for name, transform in self.placements(self.ghost, result.q_d[k]):
+        for visualizer, q in self._arms(result):
+            for name, transform in self.placements(visualizer, q[k]):
                 target[name].set_transform(transform)
         marker = np.eye(4)
         marker[:3, 3] = result.ee_reference[k]
         target["overlays/target"].set_transform(marker)
+
+    def tracks(self, result: Result, indices: np.ndarray) -> list[tuple[str, np.ndarray]]:
+        """What :meth:`show` places at each sample of ``indices``, node by node.
+
+        Returns:
+            ``(node name, transforms)`` in the order :meth:`show` sets them, ``transforms`` of
+            shape ``(len(indices), 4, 4)``.
+        """
+        import pinocchio as pin
+
+        out = []
+        for visualizer, q in self._arms(result):
+            geometries = self._geometries(visualizer)
+            transforms = np.empty((len(geometries), len(indices), 4, 4))
+            for frame, k in enumerate(indices):
+                pin.forwardKinematics(visualizer.model, visualizer.data, q[k])
+                pin.updateGeometryPlacements(visualizer.model, visualizer.data,
+                                             visualizer.visual_model, visualizer.visual_data)
+                for g, (_, index, _) in enumerate(geometries):
+                    transforms[g, frame] = visualizer.visual_data.oMg[index].homogeneous
+            for g, (name, _, scale) in enumerate(geometries):
+                transforms[g, :, :3, :3] *= scale
+                out.append((name, transforms[g]))
+        marker = np.broadcast_to(np.eye(4), (len(indices), 4, 4)).copy()
+        marker[:, :3, 3] = result.ee_reference[indices]
+        out.append(("overlays/target", marker))
+        return out
 
 
 def stl_with_normals(path: str) -> bytes | None:
@@ -232,6 +286,282 @@ def _reload_stl_with_normals(visualizer, colour) -> None:
                                        transparent=float(rgba[3]) < 1.0, opacity=float(rgba[3]))
         node = visualizer.viewer[visualizer.getViewerNodeName(obj, pin.GeometryType.VISUAL)]
         node.set_object(g.StlMeshGeometry.from_stream(io.BytesIO(contents)), material)
+
+
+@contextlib.contextmanager
+def _without_unused_trimesh() -> Iterator[None]:
+    """Keep ``import pinocchio.visualize`` from importing trimesh when viser is not installed.
+
+    The package imports every visualizer; Viser's imports trimesh (0.7 s) and then viser, and
+    gives up on an ImportError. Without viser it gives up either way: trimesh is refused up
+    front (``sys.modules["trimesh"] = None``) for the length of that import only. Nothing is
+    changed when trimesh is already imported or viser is installed.
+    """
+    if "trimesh" in sys.modules or importlib.util.find_spec("viser") is not None:
+        yield
+        return
+    sys.modules["trimesh"] = None  # type: ignore[assignment]
+    try:
+        yield
+    finally:
+        if sys.modules.get("trimesh", 0) is None:
+            del sys.modules["trimesh"]
+
+
+def _meshcat_visualizer():
+    """Pinocchio's ``MeshcatVisualizer`` class (imported with :func:`_without_unused_trimesh`)."""
+    if "pinocchio.visualize" not in sys.modules:
+        with _without_unused_trimesh():
+            import pinocchio.visualize  # noqa: F401
+    from pinocchio.visualize import MeshcatVisualizer
+
+    return MeshcatVisualizer
+
+
+def quaternions(transforms: np.ndarray) -> np.ndarray:
+    """The unit quaternions ``(w, x, y, z)`` meshcat's animations key, of a stack of transforms.
+
+    The same numbers as ``meshcat.transformations.quaternion_from_matrix`` (not its
+    ``isprecise`` branch) gives one matrix at a time: the eigenvector of the largest eigenvalue
+    of the symmetric matrix ``K`` of the 3x3 block (Bar-Itzhack's method, which tolerates the
+    mesh scale in that block), with ``w >= 0``; here for all matrices in one ``eigh`` call.
+
+    Args:
+        transforms: ``(..., 4, 4)`` homogeneous transforms.
+
+    Returns:
+        ``(..., 4)`` quaternions, scalar first.
+    """
+    m = np.asarray(transforms, dtype=np.float64)
+    m00, m01, m02 = m[..., 0, 0], m[..., 0, 1], m[..., 0, 2]
+    m10, m11, m12 = m[..., 1, 0], m[..., 1, 1], m[..., 1, 2]
+    m20, m21, m22 = m[..., 2, 0], m[..., 2, 1], m[..., 2, 2]
+    k = np.zeros(m.shape[:-2] + (4, 4))  # lower triangle, as meshcat fills it and eigh reads it
+    k[..., 0, 0] = m00 - m11 - m22
+    k[..., 1, 0], k[..., 1, 1] = m01 + m10, m11 - m00 - m22
+    k[..., 2, 0], k[..., 2, 1], k[..., 2, 2] = m02 + m20, m12 + m21, m22 - m00 - m11
+    k[..., 3, 0], k[..., 3, 1], k[..., 3, 2] = m21 - m12, m02 - m20, m10 - m01
+    k[..., 3, 3] = m00 + m11 + m22
+    k /= 3.0
+    values, vectors = np.linalg.eigh(k)
+    largest = np.argmax(values, axis=-1)[..., None, None]
+    q = np.take_along_axis(vectors, largest, axis=-1)[..., 0][..., [3, 0, 1, 2]]
+    return np.where(q[..., :1] < 0.0, -q, q)
+
+
+class _KeyFrames(NamedTuple):
+    """The keys of one animation track: frame numbers ``(F,)`` and values ``(F, d)``."""
+
+    frames: np.ndarray
+    values: np.ndarray
+
+
+def _packb(value: Any) -> bytes:
+    """MessagePack bytes of ``value``, the same as ``umsgpack.packb`` (which meshcat uses).
+
+    For the types meshcat's commands are made of (dict, list, str, bool, int, float, None), and
+    :class:`_KeyFrames`, which stands for the list ``[{"time": frame, "value": [...]}, ...]``
+    and is packed for all its keys at once.
+    """
+    out: list[bytes] = []
+    _pack_into(value, out)
+    return b"".join(out)
+
+
+def _pack_length(length: int, fixed: int, marks: bytes, out: list[bytes]) -> None:
+    """The header of a MessagePack string (``fixed`` 0xa0), array (0x90) or map (0x80)."""
+    if length < (32 if fixed == 0xA0 else 16):
+        out.append(bytes([fixed | length]))
+    elif fixed == 0xA0 and length < 2**8:
+        out.append(b"\xd9" + struct.pack("B", length))
+    elif length < 2**16:
+        out.append(marks[:1] + struct.pack(">H", length))
+    else:
+        out.append(marks[1:] + struct.pack(">I", length))
+
+
+def _pack_int(value: int) -> bytes:
+    if 0 <= value < 128 or -32 <= value < 0:
+        return struct.pack("b" if value < 0 else "B", value)
+    for low, high, mark, code in ((0, 2**8, b"\xcc", "B"), (0, 2**16, b"\xcd", ">H"),
+                                  (0, 2**32, b"\xce", ">I"), (0, 2**64, b"\xcf", ">Q"),
+                                  (-2**7, 0, b"\xd0", "b"), (-2**15, 0, b"\xd1", ">h"),
+                                  (-2**31, 0, b"\xd2", ">i"), (-2**63, 0, b"\xd3", ">q")):
+        if low <= value < high:
+            return mark + struct.pack(code, value)
+    raise ValueError(f"{value} does not fit in 64 bits")
+
+
+def _pack_into(value: Any, out: list[bytes]) -> None:
+    if value is None:
+        out.append(b"\xc0")
+    elif isinstance(value, bool):
+        out.append(b"\xc3" if value else b"\xc2")
+    elif isinstance(value, int):
+        out.append(_pack_int(value))
+    elif isinstance(value, float):
+        out.append(b"\xcb" + struct.pack(">d", value))
+    elif isinstance(value, str):
+        encoded = value.encode("utf-8")
+        _pack_length(len(encoded), 0xA0, b"\xda\xdb", out)
+        out.append(encoded)
+    elif isinstance(value, _KeyFrames):
+        _pack_keys(value, out)
+    elif isinstance(value, (list, tuple)):
+        _pack_length(len(value), 0x90, b"\xdc\xdd", out)
+        for item in value:
+            _pack_into(item, out)
+    elif isinstance(value, dict):
+        _pack_length(len(value), 0x80, b"\xde\xdf", out)
+        for key, item in value.items():
+            _pack_into(key, out)
+            _pack_into(item, out)
+    else:
+        raise TypeError(f"cannot pack {type(value).__name__} as a meshcat command")
+
+
+def _pack_keys(keys: _KeyFrames, out: list[bytes]) -> None:
+    """``[{"time": frame, "value": [v0, v1, ...]}, ...]``, every key at once (numpy)."""
+    frames = np.asarray(keys.frames, dtype=np.int64)
+    values = np.asarray(keys.values, dtype=np.float64)
+    count, width = values.shape
+    if count and (np.any(np.diff(frames) <= 0) or frames[0] < 0 or frames[-1] >= 2**32
+                  or width >= 16):
+        raise ValueError("key frames must be increasing frame numbers in [0, 2^32), "
+                         "with fewer than 16 values each")
+    _pack_length(count, 0x90, b"\xdc\xdd", out)
+    tail = np.frombuffer(b"\xa5value" + bytes([0x90 | width]), np.uint8)
+    doubles = np.empty((count, width, 9), np.uint8)
+    doubles[:, :, 0] = 0xCB
+    doubles[:, :, 1:] = np.ascontiguousarray(values, ">f8").view(np.uint8).reshape(count, width, 8)
+    # a frame number packs in 1, 2, 3 or 5 bytes: one block of fixed-size keys per size
+    for low, high, mark, dtype in ((0, 128, b"", ">u1"), (128, 2**8, b"\xcc", ">u1"),
+                                   (2**8, 2**16, b"\xcd", ">u2"), (2**16, 2**32, b"\xce", ">u4")):
+        chosen = (frames >= low) & (frames < high)
+        n = int(np.count_nonzero(chosen))
+        if not n:
+            continue
+        head = np.frombuffer(b"\x82\xa4time" + mark, np.uint8)
+        number = frames[chosen].astype(dtype).view(np.uint8).reshape(n, -1)
+        block = np.concatenate([np.broadcast_to(head, (n, head.size)), number,
+                                np.broadcast_to(tail, (n, tail.size)),
+                                doubles[chosen].reshape(n, -1)], axis=1)
+        out.append(block.tobytes())
+
+
+#: meshcat's page around the scene (meshcat 0.3.2, ``servers/zmqserver.py``, ``get_scene``).
+_PAGE = """
+                <!DOCTYPE html>
+                <html>
+                    <head> <meta charset=utf-8> <title>MeshCat</title> </head>
+                    <body>
+                        <div id="meshcat-pane">
+                        </div>
+                        <script>
+                            {mainminjs}
+                        </script>
+                        <script>
+                            var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
+                            {commands}
+                        </script>
+                         <style>
+                            body {{margin: 0; }}
+                            #meshcat-pane {{
+                                width: 100vw;
+                                height: 100vh;
+                                overflow: hidden;
+                            }}
+                        </style>
+                        <script id="embedded-json"></script>
+                    </body>
+                </html>
+            """
+
+#: One drawing command of the page (meshcat 0.3.2, ``servers/zmqserver.py``, ``create_command``).
+_COMMAND = """
+fetch("data:application/octet-binary;base64,{}")
+    .then(res => res.arrayBuffer())
+    .then(buffer => viewer.handle_command_bytearray(new Uint8Array(buffer)));
+    """
+
+
+class _PageWindow:
+    """A meshcat window with no server behind it, for a self-contained page.
+
+    ``meshcat.Visualizer(window=_PageWindow())`` takes commands as usual; the window keeps the
+    scene tree meshcat's server keeps (the last object, transform and animation of each node,
+    its properties since its object) and :meth:`get_scene` (what ``Visualizer.static_html``
+    calls) writes the page the server writes from it.
+    """
+
+    def __init__(self) -> None:
+        from meshcat.servers.tree import SceneTree
+
+        self.tree = SceneTree()
+
+    def send(self, command) -> None:
+        """Keep a meshcat command (``SetObject``, ``SetTransform``, ...), as the server does."""
+        import umsgpack
+
+        data = command.lower()
+        self.record(data["type"], data["path"], umsgpack.packb(data))
+
+    def record(self, kind: str, path: str, packed: bytes) -> None:
+        """Keep the packed command ``kind`` for the node at ``path``."""
+        from meshcat.servers.tree import SceneTree, find_node
+
+        parts = [part for part in path.split("/") if part]
+        if kind == "delete":
+            if parts:
+                find_node(self.tree, parts[:-1]).pop(parts[-1], None)
+            else:
+                self.tree = SceneTree()
+            return
+        node = find_node(self.tree, parts)
+        if kind == "set_transform":
+            node.transform = packed
+        elif kind == "set_object":
+            node.object, node.properties = packed, []
+        elif kind == "set_property":
+            node.properties.append(packed)
+        elif kind == "set_animation":
+            node.animation = packed
+        else:
+            raise ValueError(f"a static page cannot hold the meshcat command {kind!r}")
+
+    def get_scene(self) -> str:
+        """The self-contained page of the scene: meshcat's viewer and every command, inlined."""
+        import meshcat
+        from meshcat.servers.tree import walk
+
+        commands = []
+        for node in walk(self.tree):
+            for packed in (node.object, *node.properties, node.transform, node.animation):
+                if packed is not None:
+                    commands.append(_COMMAND.format(base64.b64encode(packed).decode("utf-8")))
+        script = Path(meshcat.__file__).parent / "viewer" / "dist" / "main.min.js"
+        return _PAGE.format(mainminjs=script.read_text(), commands="".join(commands))
+
+
+def _animation(viewer, tracks: list[tuple[str, np.ndarray]], fps: float) -> bytes:
+    """The packed ``set_animation`` command meshcat's ``Animation`` would send for ``tracks``.
+
+    Each node's clip has a position and a quaternion track, one key per frame, played once.
+    """
+    frames = None
+    animations = []
+    for name, transforms in tracks:
+        if frames is None:
+            frames = np.arange(len(transforms))
+        rotation = quaternions(transforms)[:, [1, 2, 3, 0]]  # three.js: (x, y, z, w)
+        animations.append({"path": viewer[name].path.lower(), "clip": {
+            "fps": fps, "name": "default", "tracks": [
+                {"name": ".position", "type": "vector3",
+                 "keys": _KeyFrames(frames, transforms[:, :3, 3])},
+                {"name": ".quaternion", "type": "quaternion",
+                 "keys": _KeyFrames(frames, rotation)}]}})
+    return _packb({"type": "set_animation", "animations": animations,
+                   "options": {"play": True, "repetitions": 1}, "path": ""})
 
 
 def _viewer(host: str = viewer_server.LOCALHOST):
@@ -310,25 +640,24 @@ def replay_html(result: Result, *, fps: float = 30.0, geometry: str | None = Non
 
     Args: as :func:`export_html`.
     """
-    import meshcat.animation
-
-    check_fps(fps)
+    fps = check_fps(fps)
     robot = robot_of(result)
-    viewer = _viewer()
-    try:
-        scene = _Scene(viewer, robot, result, geometry or default_geometry(robot), ghost)
-        indices = frame_indices(result, fps)
-        scene.show(viewer, result, int(indices[0]))
-        animation = meshcat.animation.Animation(default_framerate=fps)
-        for frame, k in enumerate(indices):
-            with animation.at_frame(viewer, frame) as target:
-                scene.show(target, result, int(k))
-        viewer.set_animation(animation, play=True, repetitions=1)
-        page = viewer.static_html()
-    finally:
-        _close(viewer)
+    page = _page(result, robot, fps, geometry or default_geometry(robot), ghost)
     title, lines = caption(result, result.metadata.get("robot_name") or robot.name, ghost=ghost)
     return with_caption(page, title, lines, start=float(result.t[0]))
+
+
+def _page(result: Result, robot: RobotModel, fps: float, geometry: str, ghost: bool) -> str:
+    """The static page of the replay (before the caption), as meshcat writes it; no server."""
+    import meshcat
+
+    window = _PageWindow()
+    viewer = meshcat.Visualizer(window=window)
+    scene = _Scene(viewer, robot, result, geometry, ghost)
+    indices = frame_indices(result, fps)
+    scene.show(viewer, result, int(indices[0]))
+    window.record("set_animation", "", _animation(viewer, scene.tracks(result, indices), fps))
+    return viewer.static_html()
 
 
 def _seconds(value: float) -> str:

@@ -41,6 +41,15 @@ def _pyplot():
     return plt
 
 
+def prepare() -> None:
+    """Import matplotlib (Agg backend) now, as the first figure of a process would.
+
+    A command that draws in worker processes calls it before they fork, so that they share one
+    import instead of paying one each.
+    """
+    _pyplot()
+
+
 def _figure(rows: int = 1, cols: int = 1, **options):
     """A new figure and its axes, laid out so that no label or title overlaps another panel."""
     return _pyplot().subplots(rows, cols, layout="constrained", **options)
@@ -54,10 +63,25 @@ def save(figure, path: str | Path) -> Path:
     return path
 
 
+#: Resolution of the PNG files [dots per inch].
+DPI = 110
+
+
 def png(figure) -> bytes:
-    """``figure`` as the bytes of a PNG file; the figure is closed."""
+    """``figure`` as the bytes of a PNG file; the figure is closed.
+
+    The figure is laid out once, at the resolution it is written at, then drawn once: the same
+    pixels as ``savefig`` with its layout engine on, without the extra pass ``savefig`` makes
+    to lay it out (a whole draw into a renderer that paints nothing). Its constrained layout
+    already keeps every label inside the figure, so no ``bbox_inches="tight"`` (a third pass).
+    """
+    engine = figure.get_layout_engine()
+    if engine is not None:
+        figure.set_dpi(DPI)
+        engine.execute(figure)
+        figure.set_layout_engine(None)  # no engine (not "none", a placeholder savefig lays out)
     buffer = io.BytesIO()
-    figure.savefig(buffer, format="png", dpi=110, bbox_inches="tight")
+    figure.savefig(buffer, format="png", dpi=DPI)
     _pyplot().close(figure)
     return buffer.getvalue()
 

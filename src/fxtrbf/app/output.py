@@ -141,6 +141,12 @@ class OutputFolder:
             temporary.write_text(text)
         return self.path(name)
 
+    def write_bytes(self, name: str, data: bytes) -> Path:
+        """Write a binary file (a PNG drawn elsewhere) atomically; returns its path."""
+        with self.atomic(name) as temporary:
+            temporary.write_bytes(data)
+        return self.path(name)
+
     def save_figure(self, figure, name: str, dpi: int = 110) -> Path:
         """Save a matplotlib figure as the PNG ``name`` atomically and close it; returns its path."""
         import matplotlib.pyplot as plt

@@ -7,6 +7,11 @@ paper's printed values (:mod:`.paper_tables`), ``summary.md``, the metric suite 
 5.1 runs (``metrics.csv``, ``metrics.json``), and the Section 5.1 results (``.npz`` +
 ``.json``) for ``fxtrbf plot`` and ``fxtrbf play``.
 
+The worker processes draw too: each figure and the HTML replay is an :class:`Output`, queued
+behind the runs as soon as the runs it shows are in, so that both cores stay busy to the end;
+this process saves the results and writes what the workers send back. ``manifest.json`` gives
+the time each phase ended (``"phases"``, seconds from the start of the work).
+
 The folder is an :class:`~.output.OutputFolder`: checked (and an earlier reproduction replaced
 whole with ``force``) before the first run, every file written under a temporary name and
 renamed, and ``manifest.json`` written last, only when everything else is written. An
@@ -23,8 +28,8 @@ import multiprocessing
 import sys
 import time
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -32,6 +37,7 @@ import numpy as np
 from ..analysis import metrics
 from ..errors import InvalidParameter, SimulationDiverged
 from ..sim.result import Result
+from ..validation import check_number
 from . import paper_tables
 from .output import OutputFolder
 from .progress import Progress
@@ -63,7 +69,11 @@ class RunOutcome:
 
 @dataclass
 class Report:
-    """What :func:`reproduce` did: its outcomes, claim counts and total wall time."""
+    """What :func:`reproduce` did: its outcomes, claim counts and total wall time.
+
+    ``phases`` gives, for each phase, when it ended [s from the start of the work]: workers
+    started, Section 5.1 runs, all runs, all outputs, tables and summary (they overlap).
+    """
 
     out: Path
     section51: dict[str, RunOutcome]
@@ -72,6 +82,7 @@ class Report:
     rows: int
     wall_time: float
     files: list[Path]
+    phases: dict[str, float] = field(default_factory=dict)
 
 
 @functools.lru_cache(maxsize=4)
@@ -131,12 +142,77 @@ def reproduce(
         OutputExists: ``out`` is a file, holds files fxtrbf did not write, or holds an earlier
             output and ``force`` is false.
         OutputNotWritable: ``out`` cannot be written (found before the first run).
+        InvalidParameter: ``duration``, ``jobs`` or a flag out of range (before ``out`` is
+            created).
     """
+    # every argument is checked before ``out`` is created or a worker starts
     if isinstance(jobs, bool) or not isinstance(jobs, int) or not 1 <= jobs <= 256:
         raise InvalidParameter(f"jobs (--jobs) must be an integer in [1, 256], got {jobs!r}")
+    if duration is not None:
+        duration = check_number("duration (--duration)", duration, low=0.0, low_open=True,
+                                unit="s")
+    for name, flag in (("force", force), ("progress", progress), ("html", html)):
+        if not isinstance(flag, bool):
+            raise InvalidParameter(f"{name} must be True or False, got {flag!r}")
     sc = load_scenario(scenario)
     folder = OutputFolder(out, "reproduce", force=force)
     out = folder.root
+    requests = _requests(sc)
+    outputs = _outputs(sc, requests, html)
+    started = time.perf_counter()
+    phases: dict[str, float] = {}
+
+    def mark(phase: str) -> None:
+        phases[phase] = time.perf_counter() - started
+
+    bar = Progress(len(requests) + len(outputs), progress, what="steps", title="reproduce")
+    files: list[Path] = []
+    section51: dict[str, RunOutcome] = {}
+    first = len(sc.controllers)
+
+    def run_done(index: int, outcomes: dict[int, RunOutcome]) -> None:
+        bar.advance(1, _label(requests[index]))
+        if not section51 and all(i in outcomes for i in range(first)):
+            mark("Section 5.1 runs")
+            section51.update({outcomes[i].request.controller: outcomes[i] for i in range(first)})
+            bar.show("saving the Section 5.1 results ...")
+            files.extend(_write_results(folder, section51))
+            files.extend(_write_metrics(folder, section51, sc.metric_window if duration is None
+                                        else None))
+
+    written: dict[int, Path] = {}
+
+    def output_done(index: int, content: bytes | str) -> None:
+        written[index] = _write_output(folder, outputs[index].name, content)
+        bar.advance(1, outputs[index].name)
+
+    outcomes = _run_all(str(sc.path), requests, duration, jobs, outputs, run_done, output_done,
+                        mark)
+    files += [written[i] for i in sorted(written)]  # in the plan's order, however they finished
+    tables: dict[tuple[str | None, float | None, str], RunOutcome] = {
+        (o.request.row, o.request.factor, o.request.controller): o
+        for o in outcomes if o.request.row is not None}
+    wins, rows = _claim(sc, tables)
+    if sc.tables is not None:
+        files += _write_tables(folder, sc, tables)
+    wall = time.perf_counter() - started
+    report = Report(out, section51, tables, wins, rows, wall, files, phases)
+    files.append(_write_summary(folder, sc, report, duration))
+    mark("tables and summary")
+    diverged = [_label(o.request) for o in outcomes if o.diverged]
+    folder.finish(scenario=str(sc.path), duration=duration, runs=len(outcomes), diverged=diverged,
+                  phases={name: round(value, 3) for name, value in phases.items()})
+    if log:
+        for path in files:
+            log(str(path))
+    return report
+
+
+def _requests(sc: Scenario) -> list[RunRequest]:
+    """Every run: the Section 5.1 plant first, then every table row at every factor.
+
+    The last row of the tables (drawn in Figs. 14-17) keeps its results.
+    """
     requests = [RunRequest(c.name, sc.plant, keep_result=True) for c in sc.controllers]
     if sc.tables is not None:
         last_row = sc.tables.rows[-1].label if sc.tables.rows else None
@@ -144,42 +220,7 @@ def reproduce(
             for name in sc.tables.controllers:
                 requests.append(RunRequest(name, plant, row.label, factor,
                                            keep_result=row.label == last_row))
-    started = time.perf_counter()
-    bar = Progress(len(requests), progress, title="reproduce")
-    files: list[Path] = []
-    section51: dict[str, RunOutcome] = {}
-
-    def section51_done(outcomes: list[RunOutcome]) -> None:
-        # drawn while the workers run the table cases
-        bar.show("drawing Figs. 4-13 and the replay ...")
-        section51.update({o.request.controller: o for o in outcomes})
-        files.extend(_write_results(folder, section51))
-        files.extend(_write_metrics(folder, section51, sc.metric_window if duration is None
-                                    else None))
-        files.extend(_write_section51_figures(folder, sc, section51))
-        if html:
-            files.extend(_write_replay(folder, sc, section51))
-
-    outcomes = _run_all(str(sc.path), requests, duration, jobs, bar, len(sc.controllers),
-                        section51_done)
-    tables: dict[tuple[str | None, float | None, str], RunOutcome] = {
-        (o.request.row, o.request.factor, o.request.controller): o
-        for o in outcomes if o.request.row is not None}
-    if progress:
-        sys.stderr.write("writing the tables, Figs. 14-17 and the summary ...\n")
-    files += _write_table_figures(folder, sc, tables)
-    wins, rows = _claim(sc, tables)
-    if sc.tables is not None:
-        files += _write_tables(folder, sc, tables)
-    wall = time.perf_counter() - started
-    report = Report(out, section51, tables, wins, rows, wall, files)
-    files.append(_write_summary(folder, sc, report, duration))
-    diverged = [_label(o.request) for o in outcomes if o.diverged]
-    folder.finish(scenario=str(sc.path), duration=duration, runs=len(outcomes), diverged=diverged)
-    if log:
-        for path in files:
-            log(str(path))
-    return report
+    return requests
 
 
 def _label(request: RunRequest) -> str:
@@ -189,39 +230,74 @@ def _label(request: RunRequest) -> str:
 
 
 def _run_all(path: str, requests: list[RunRequest], duration: float | None, jobs: int,
-             bar: Progress, first: int,
-             first_done: Callable[[list[RunOutcome]], None]) -> list[RunOutcome]:
-    """Run every request, in worker processes when ``jobs > 1``.
+             outputs: list[Output], run_done: Callable[[int, dict[int, RunOutcome]], None],
+             output_done: Callable[[int, bytes | str], None],
+             mark: Callable[[str], None]) -> list[RunOutcome]:
+    """Run every request and draw every output, in worker processes when ``jobs > 1``.
 
-    ``first_done`` gets the first ``first`` outcomes as soon as they are in (the parent process
-    draws with them while the workers go on).
+    An output is drawn as soon as the runs it needs are in: queued behind the runs, so that
+    the workers go from the last run to the figures and no core waits. This process gets
+    ``run_done(index, outcomes so far)`` after each run and ``output_done(index, PNG bytes or
+    HTML text)`` after each output (it writes them), in the order they finish; ``mark(phase)``
+    when the workers are started, the runs are all in and the outputs are all drawn.
     """
     from ..sim.kernels import warm_up
 
     warm_up()  # compile or load the kernels once, before the workers fork
     work = [(path, request, duration) for request in requests]
-    outcomes: list[RunOutcome] = []
+    outcomes: dict[int, RunOutcome] = {}
+    drawn: set[int] = set()
 
-    def collect(outcome: RunOutcome) -> None:
-        outcomes.append(outcome)
-        bar.advance(1, _label(outcome.request))
-        if len(outcomes) == first:
-            first_done(list(outcomes))
+    def ready() -> list[tuple[int, tuple[Output, list[Result]]]]:
+        """The outputs not yet started whose runs are all in, with what they are drawn from."""
+        new = [i for i, output in enumerate(outputs)
+               if i not in drawn and all(k in outcomes for k in output.runs)]
+        drawn.update(new)
+        return [(i, (outputs[i], [_result_of(outcomes[k]) for k in outputs[i].runs]))
+                for i in new]
 
     if jobs <= 1:
-        for item in work:
-            collect(_run(item))
-        return outcomes
+        mark("workers started")
+        for index, item in enumerate(work):
+            outcomes[index] = _run(item)
+            run_done(index, outcomes)
+            for i, job in ready():
+                output_done(i, _render(job))
+        mark("all runs")
+        mark("all outputs")
+        return [outcomes[i] for i in range(len(work))]
+    if outputs:
+        from ..analysis import plots
+
+        plots.prepare()  # import matplotlib once here: the workers fork with it
     context = multiprocessing.get_context("fork" if sys.platform.startswith("linux") else "spawn")
     with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
-        futures = [pool.submit(_run, item) for item in work]
+        runs = {pool.submit(_run, item): index for index, item in enumerate(work)}
+        mark("workers started")
+        pending: dict[Future, int] = {}  # the outputs being drawn
         try:
-            for future in futures:  # in submission order: the Section 5.1 runs come first
-                collect(future.result())
-        except BaseException:  # Ctrl-C or a failure: drop the queued runs, do not wait for them
+            while runs or pending:
+                done, _ = wait([*runs, *pending], return_when=FIRST_COMPLETED)
+                for future in sorted((f for f in done if f in runs), key=runs.__getitem__):
+                    index = runs.pop(future)
+                    outcomes[index] = future.result()
+                    run_done(index, outcomes)
+                    if len(outcomes) == len(work):
+                        mark("all runs")
+                    pending.update({pool.submit(_render, job): i for i, job in ready()})
+                for future in [f for f in done if f in pending]:
+                    output_done(pending.pop(future), future.result())
+            mark("all outputs")
+        except BaseException:  # Ctrl-C or a failure: drop the queued work, do not wait for it
             pool.shutdown(wait=False, cancel_futures=True)
             raise
-    return outcomes
+    return [outcomes[i] for i in range(len(work))]
+
+
+def _result_of(outcome: RunOutcome) -> Result:
+    if outcome.result is None:  # pragma: no cover - the plan draws only from kept results
+        raise RuntimeError(f"{_label(outcome.request)} kept no result to draw")
+    return outcome.result
 
 
 # ---------------------------------------------------------------------- outputs
@@ -247,45 +323,133 @@ def _write_results(folder: OutputFolder, section51: dict[str, RunOutcome]) -> li
     return files
 
 
-def _save_figure(folder: OutputFolder, figure, name: str) -> Path:
-    """Write ``figure`` as ``figures/NAME.png`` (atomically) and close it."""
-    from ..analysis import plots
+@dataclass(frozen=True)
+class Output:
+    """A file drawn from runs once they are in: a figure (PNG) or the HTML replay.
 
-    with folder.atomic(f"figures/{name}.png") as temporary:
-        plots.save(figure, temporary)
-    return folder.path(f"figures/{name}.png")
+    Attributes:
+        name: Its path in the output folder (``figures/fig06_x_position.png``).
+        runs: The requests it is drawn from (indices into the list of runs).
+        labels: The legend label of each of those runs.
+        draw: A module-level function ``draw(runs, *args)`` of the runs by label, returning
+            the file's content; module-level, so that a worker process can be sent it.
+        args: What else ``draw`` takes.
+    """
+
+    name: str
+    runs: tuple[int, ...]
+    labels: tuple[str, ...]
+    draw: Callable[..., bytes | str]
+    args: tuple = ()
 
 
-def _write_section51_figures(folder: OutputFolder, sc: Scenario, section51) -> list[Path]:
-    """Figs. 4-13 from the Section 5.1 runs."""
-    from ..analysis import plots
+def _render(job: tuple[Output, list[Result]]) -> bytes | str:
+    """The content of an output, drawn from its results (in a worker process, or here)."""
+    output, results = job
+    return output.draw(dict(zip(output.labels, results)), *output.args)
 
+
+def _outputs(sc: Scenario, requests: list[RunRequest], html: bool) -> list[Output]:
+    """Figs. 4-17 and the replay, each with the runs it is drawn from.
+
+    Figs. 4-13 and the replay draw from the Section 5.1 runs (the first requests): the
+    FxTSMC-RBF variants where there are any, else every controller. Figs. 14-17 draw from the
+    last table row, per factor: the paper's factors 0.9 and 1.1 give Figs. 14-15 and 16-17;
+    other factors get figures named after the factor.
+    """
     labels = _labels(sc)
-    files = []
-    runs = {labels[n]: o.result for n, o in section51.items() if o.result is not None}
+    section51 = {c.name: i for i, c in enumerate(sc.controllers)}
     rbf = [n for n in section51 if sc.controller(n).kind == "fxtsmc_rbf"]
-    main = section51[rbf[0]].result if rbf else next(iter(runs.values()))
-    learned = {labels[n]: section51[n].result for n in rbf} or runs
+    learned = rbf or list(section51)
+    main = learned[0]
+
+    def output(name: str, names: list[str], draw: Callable[..., bytes | str], *args) -> Output:
+        return Output(name, tuple(section51[n] for n in names), tuple(labels[n] for n in names),
+                      draw, args)
+
+    plan = []
     ramp = sc.plant.mass_ramp
     if ramp:
-        files.append(_save_figure(folder, plots.mass_variation(main.t, ramp.factor(), ramp.link),
-                                  "fig04_mass_variation"))
-    files.append(_save_figure(folder, plots.end_effector_path(learned), "fig05_end_effector_path"))
-    panels = [("fig06_x_position", "ee", 0, "X-axis position of the end effector"),
-              ("fig07_y_position", "ee", 1, "Y-axis position of the end effector"),
-              ("fig08_q1", "q", 0, "First arm - angular position"),
-              ("fig09_q2", "q", 1, "Second arm - angular position"),
-              ("fig10_v1", "v", 0, "First arm - angular velocity"),
-              ("fig11_v2", "v", 1, "Second arm - angular velocity")]
-    for name, quantity, index, title in panels:
-        files.append(_save_figure(folder, plots.time_series(learned, quantity, index, title=title),
-                                  name))
-    main_label = main.metadata.get("controller_label", "")
-    files.append(_save_figure(folder, plots.torques(main, title=f"Control signal, {main_label}"),
-                              "fig12_torque"))
-    files.append(_save_figure(folder, plots.sliding_surface(main, title=main_label),
-                              "fig13_sliding_surface"))
-    return files
+        plan.append(output("figures/fig04_mass_variation.png", [main], _mass_variation, ramp))
+    plan.append(output("figures/fig05_end_effector_path.png", learned, _end_effector_path))
+    for name, quantity, index, title in (
+            ("fig06_x_position", "ee", 0, "X-axis position of the end effector"),
+            ("fig07_y_position", "ee", 1, "Y-axis position of the end effector"),
+            ("fig08_q1", "q", 0, "First arm - angular position"),
+            ("fig09_q2", "q", 1, "Second arm - angular position"),
+            ("fig10_v1", "v", 0, "First arm - angular velocity"),
+            ("fig11_v2", "v", 1, "Second arm - angular velocity")):
+        plan.append(output(f"figures/{name}.png", learned, _time_series, quantity, index, title))
+    plan.append(output("figures/fig12_torque.png", [main], _torques))
+    plan.append(output("figures/fig13_sliding_surface.png", [main], _sliding_surface))
+    if html and rbf:
+        plan.append(output("replay.html", [rbf[0]], _replay))
+    if sc.tables is None or not sc.tables.rows:
+        return plan
+    last = sc.tables.rows[-1].label
+    for factor in sc.tables.factors:
+        compared = [(i, labels[r.controller]) for i, r in enumerate(requests)
+                    if r.row == last and r.factor == factor]
+        number = {0.9: 14, 1.1: 16}.get(factor)
+        word = "decrease" if factor < 1 else "increase"
+        for joint in (0, 1):
+            title = f"A {_describe_factor(factor)} in {last}: q{joint + 1}"
+            name = (f"fig{number + joint}_q{joint + 1}_{word}" if number
+                    else f"fig_q{joint + 1}_x{factor:g}")
+            plan.append(Output(f"figures/{name}.png", tuple(i for i, _ in compared),
+                               tuple(label for _, label in compared), _time_series,
+                               ("q", joint, title)))
+    return plan
+
+
+def _write_output(folder: OutputFolder, name: str, content: bytes | str) -> Path:
+    """Write an output's content as ``name`` (atomically)."""
+    if isinstance(content, str):
+        return folder.write_text(name, content)
+    return folder.write_bytes(name, content)
+
+
+# The drawing functions of the outputs: the runs by label -> the file's content.
+def _mass_variation(runs: dict[str, Result], ramp) -> bytes:
+    """Fig. 4: the link's mass over the time of the (first) run."""
+    from ..analysis import plots
+
+    first = next(iter(runs.values()))
+    return plots.png(plots.mass_variation(first.t, ramp.factor(), ramp.link))
+
+
+def _end_effector_path(runs: dict[str, Result]) -> bytes:
+    from ..analysis import plots
+
+    return plots.png(plots.end_effector_path(runs))
+
+
+def _time_series(runs: dict[str, Result], quantity: str, index: int, title: str) -> bytes:
+    from ..analysis import plots
+
+    return plots.png(plots.time_series(runs, quantity, index, title=title))
+
+
+def _torques(runs: dict[str, Result]) -> bytes:
+    from ..analysis import plots
+
+    main = next(iter(runs.values()))
+    label = main.metadata.get("controller_label", "")
+    return plots.png(plots.torques(main, title=f"Control signal, {label}"))
+
+
+def _sliding_surface(runs: dict[str, Result]) -> bytes:
+    from ..analysis import plots
+
+    main = next(iter(runs.values()))
+    return plots.png(plots.sliding_surface(main, title=main.metadata.get("controller_label", "")))
+
+
+def _replay(runs: dict[str, Result]) -> str:
+    """The self-contained HTML replay of the (first) run."""
+    from ..analysis.playback import replay_html
+
+    return replay_html(next(iter(runs.values())))
 
 
 def table_name(factor: float) -> str:
@@ -297,33 +461,6 @@ def table_name(factor: float) -> str:
 def _describe_factor(factor: float) -> str:
     word = "decrease" if factor < 1 else "increase"
     return f"{abs(factor - 1) * 100:.0f} % {word}"
-
-
-def _write_table_figures(folder: OutputFolder, sc: Scenario, tables) -> list[Path]:
-    """Figs. 14-17: q1 and q2 of the last table row (all of m1, m2, l1, l2), per factor.
-
-    The paper's factors 0.9 and 1.1 give Figs. 14-15 and 16-17; other factors get figures named
-    after the factor.
-    """
-    from ..analysis import plots
-
-    if sc.tables is None or not sc.tables.rows:
-        return []
-    labels = _labels(sc)
-    files = []
-    last = sc.tables.rows[-1].label
-    for factor in sc.tables.factors:
-        compared = {labels[c]: tables[(last, factor, c)].result for c in sc.tables.controllers
-                    if tables[(last, factor, c)].result is not None}
-        number = {0.9: 14, 1.1: 16}.get(factor)
-        word = "decrease" if factor < 1 else "increase"
-        for joint in (0, 1):
-            title = f"A {_describe_factor(factor)} in {last}: q{joint + 1}"
-            name = (f"fig{number + joint}_q{joint + 1}_{word}" if number
-                    else f"fig_q{joint + 1}_x{factor:g}")
-            files.append(_save_figure(folder, plots.time_series(compared, "q", joint, title=title),
-                                      name))
-    return files
 
 
 def _paper(sc: Scenario, row: TableRowSpec, factor: float,
@@ -447,18 +584,6 @@ def _write_tables(folder: OutputFolder, sc: Scenario, tables) -> list[Path]:
         writer.writerows(rows_csv)
         files += [md, folder.write_text(f"{name}.csv", buffer.getvalue())]
     return files
-
-
-def _write_replay(folder: OutputFolder, sc: Scenario, section51) -> list[Path]:
-    rbf = [n for n in section51
-           if sc.controller(n).kind == "fxtsmc_rbf" and section51[n].result is not None]
-    if not rbf:
-        return []
-    try:
-        from ..analysis.playback import replay_html
-    except ImportError:  # pragma: no cover - meshcat is a dependency
-        return []
-    return [folder.write_text("replay.html", replay_html(section51[rbf[0]].result))]
 
 
 def _fmt(value: float) -> str:

@@ -5,7 +5,9 @@ from __future__ import annotations
 import json
 import math
 import os
+import struct
 import zipfile
+import zlib
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
@@ -13,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import InvalidParameter, OutputExists, OutputNotWritable, ResultFileError
+from ..validation import check_number
 
 #: Version of the result file format; files of another version are refused.
 FORMAT_VERSION = 1
@@ -155,7 +158,7 @@ class Result:
                                    "keep to numbers, strings, lists and dicts") from error
         try:
             npz.parent.mkdir(parents=True, exist_ok=True)
-            np.savez_compressed(npz, **{name: getattr(self, name) for name in _ARRAYS})
+            _write_npz(npz, {name: getattr(self, name) for name in _ARRAYS})
             meta.write_text(text)
         except OSError as error:
             raise OutputNotWritable(f"cannot write the result {npz} ({error}): choose a folder "
@@ -189,6 +192,23 @@ class Result:
         return cls(**arrays, metadata=metadata)
 
 
+#: zlib level of the arrays in a ``.npz``: 1 compresses trajectories of floats as well as
+#: ``np.savez_compressed``'s 6 (within 1 %) in two thirds of the time.
+NPZ_COMPRESSLEVEL = 1
+
+
+def _write_npz(npz: Path, arrays: dict[str, np.ndarray]) -> None:
+    """Write ``arrays`` as the ``.npz`` file ``np.savez_compressed`` would, at ``NPZ_COMPRESSLEVEL``.
+
+    One ``NAME.npy`` member per array (``np.load`` reads it), deflated; no pickles.
+    """
+    with zipfile.ZipFile(npz, "w", compression=zipfile.ZIP_DEFLATED,
+                         compresslevel=NPZ_COMPRESSLEVEL) as archive:
+        for name, array in arrays.items():
+            with archive.open(f"{name}.npy", "w", force_zip64=True) as member:
+                np.lib.format.write_array(member, np.asanyarray(array), allow_pickle=False)
+
+
 #: Largest ``.json`` metadata file read [bytes].
 MAX_METADATA_BYTES = 100_000_000
 #: Largest record a result file may hold: samples and joints.
@@ -202,6 +222,9 @@ _POINT_ARRAYS = ("ee", "ee_reference")
 def _check_path(path: Any, error: type[Exception]) -> Path:
     if not isinstance(path, (str, os.PathLike)):
         raise error(f"path must be a file path (str or Path), got {path!r}")
+    if Path(path).name in ("", ".."):  # "", ".", "/", "..": a folder, not a file's name
+        raise error(f"path must name a result file (e.g. results/run.npz), got {str(path)!r}, "
+                    "which names no file")
     return Path(path)
 
 
@@ -275,8 +298,12 @@ def _read_arrays(npz: Path) -> dict[str, np.ndarray]:
             return {name: archive[name] for name in _ARRAYS}
     except ResultFileError:
         raise
-    except (zipfile.BadZipFile, OSError, EOFError, ValueError, KeyError) as error:
-        raise ResultFileError(f"{npz} cannot be read ({error}); is it truncated?") from error
+    # what zipfile and zlib raise for changed bytes: a bad header or CRC, a corrupt stream,
+    # flags that read as an unsupported feature (RuntimeError: "encrypted", "patched data")
+    except (zipfile.BadZipFile, zlib.error, struct.error, OSError, EOFError, ValueError, KeyError,
+            OverflowError, RuntimeError) as error:
+        raise ResultFileError(f"{npz} cannot be read ({error}); is it truncated or "
+                              "corrupted? Write it again (fxtrbf run, Result.save)") from error
 
 
 def _check_arrays(npz: Path, arrays: dict[str, np.ndarray]) -> None:
@@ -312,11 +339,9 @@ def _check_arrays(npz: Path, arrays: dict[str, np.ndarray]) -> None:
 
 def _check_metadata(meta: Path, metadata: dict[str, Any], joints: int) -> None:
     """Refuse metadata that readers of a result would trip on: ``dt``, ``joint_names``."""
-    dt = metadata.get("dt")
-    if dt is not None and not (isinstance(dt, (int, float)) and not isinstance(dt, bool)
-                               and math.isfinite(dt) and dt > 0):
-        raise ResultFileError(f"{meta}: dt must be the control period in seconds (> 0), got "
-                              f"{dt!r}")
+    if "dt" in metadata:  # null too: Result.dt reads it
+        metadata["dt"] = check_number(f"{meta}: dt (the control period)", metadata["dt"],
+                                      low=0.0, low_open=True, unit="s", error=ResultFileError)
     names = metadata.get("joint_names")
     if names is not None and not (isinstance(names, list) and len(names) == joints
                                   and all(isinstance(x, str) for x in names)):
