@@ -116,8 +116,10 @@ def main(argv: list[str] | None = None) -> int:
     repeat = 1 if args.quick else 3
     measured: dict[str, object] = {}
     pass_times = [run("pass", None)[0] for _ in range(3)]
-    with tempfile.TemporaryDirectory() as empty:
-        cold = [run(FIRST.format(loop="auto"), empty)[0] for _ in range(repeat)]
+    cold = []
+    for _ in range(repeat):  # a new empty cache each time: a machine that just installed fxtrbf
+        with tempfile.TemporaryDirectory() as empty:
+            cold.append(run(FIRST.format(loop="auto"), empty)[0])
     run(FIRST.format(loop="compiled"), None)  # the default cache filled
     warm = [run(FIRST.format(loop="auto"), None)[0] for _ in range(3)]
     reproduce = reproduce_wall(repeat)

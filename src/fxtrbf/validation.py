@@ -224,7 +224,8 @@ PHYSICAL_LIMITS = {"rad": 1e4, "rad/s": 1e4, "rad/s^2": 1e7}
 def check_physical(name: str, vector: np.ndarray, unit: str, *, owner: str = "robot") -> np.ndarray:
     """``vector`` unless an entry is beyond :data:`PHYSICAL_LIMITS` for ``unit`` (:class:`InvalidState`)."""
     limit = PHYSICAL_LIMITS[unit]
-    if np.any(np.abs(vector) > limit):
+    values = vector.tolist()  # a joint vector is short: Python's max is ~10x numpy's here
+    if values and max(map(abs, values)) > limit:
         j = int(np.argmax(np.abs(vector)))
         raise InvalidState(f"{owner}: {name}[{j}] = {vector[j]:g} {unit} is beyond anything an arm "
                            f"does (|{name}| <= {limit:g} {unit}); check the units and the source "
