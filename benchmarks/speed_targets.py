@@ -1,6 +1,6 @@
 """Issue 24's targets, each measured in this one run, with ``python -c pass`` beside them.
 
-    python benchmarks/speed_targets.py            # ~6 minutes on 2 cores
+    python benchmarks/speed_targets.py            # ~7 minutes on 2 cores
     python benchmarks/speed_targets.py --quick    # fewer repeats, fewer samples (~3 minutes)
 
 Rows (medians where repeated; every command in a fresh interpreter):
@@ -123,7 +123,8 @@ def main(argv: list[str] | None = None) -> int:
     run(FIRST.format(loop="compiled"), None)  # the default cache filled
     warm = [run(FIRST.format(loop="auto"), None)[0] for _ in range(3)]
     reproduce = reproduce_wall(repeat)
-    rates = campaign_rates(32 if args.quick else 64, 4 if args.quick else 8)
+    samples = 16 if args.quick else 64
+    rates = campaign_rates(samples, samples)  # the Python loop on the same runs
     tune_folder = Path(tempfile.mkdtemp(prefix="fxtrbf-tune-"))
     try:
         tune = command(["fxtrbf", "tune", "section5_tune", "--workers", "2", "--no-validation",
