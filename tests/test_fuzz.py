@@ -52,6 +52,7 @@ from hypothesis import HealthCheck, assume, event, given, note, settings
 from hypothesis import strategies as st
 
 from fxtrbf.errors import FxtrbfError, InvalidState, SimulationDiverged
+from tests.bad_inputs.common import toml
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -419,60 +420,6 @@ def test_urdf_file(tmp_path_factory, document, encoding, gravity):
 
 
 # ============================================================================== TOML files
-def write_toml(document: dict) -> str:
-    """``document`` as TOML text (scalars and inline values first, then tables)."""
-    lines: list[str] = []
-    _write_table(document, [], lines)
-    return "\n".join(lines) + "\n"
-
-
-def _toml_key(key: str) -> str:
-    if key and all(c in string.ascii_letters + string.digits + "_-" for c in key):
-        return key
-    return json.dumps(key, ensure_ascii=False)
-
-
-def _toml_value(value: Any) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, int):
-        return str(value)
-    if isinstance(value, float):
-        if math.isnan(value):
-            return "nan"
-        if math.isinf(value):
-            return "inf" if value > 0 else "-inf"
-        return repr(value)
-    if isinstance(value, str):
-        return json.dumps(value, ensure_ascii=False)
-    if isinstance(value, (datetime.datetime, datetime.date, datetime.time)):
-        return value.isoformat()
-    if isinstance(value, list):
-        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
-    if isinstance(value, dict):
-        return "{" + ", ".join(f"{_toml_key(k)} = {_toml_value(v)}" for k, v in value.items()) + "}"
-    raise TypeError(f"test bug: no TOML for {value!r}")
-
-
-def _tables(value: Any) -> bool:
-    return isinstance(value, list) and bool(value) and all(isinstance(v, dict) for v in value)
-
-
-def _write_table(table: dict, path: list[str], lines: list[str]) -> None:
-    for key, value in table.items():
-        if not isinstance(value, dict) and not _tables(value):
-            lines.append(f"{_toml_key(key)} = {_toml_value(value)}")
-    for key, value in table.items():
-        name = ".".join(_toml_key(k) for k in [*path, key])
-        if isinstance(value, dict):
-            lines.append(f"\n[{name}]")
-            _write_table(value, [*path, key], lines)
-        elif _tables(value):
-            for item in value:
-                lines.append(f"\n[[{name}]]")
-                _write_table(item, [*path, key], lines)
-
-
 def _packaged(folder: str) -> dict[str, dict]:
     return {p.stem: tomllib.loads(p.read_text()) for p in sorted((PACKAGED / folder).glob("*.toml"))}
 
@@ -550,14 +497,12 @@ def _get(document: Any, path: tuple) -> Any:
 
 
 @st.composite
-def mutated(draw, documents: dict[str, dict], *, exclude=lambda name, path, op, value: False,
-            often: str | None = None):
+def mutated(draw, documents: dict[str, dict], *, often: str | None = None):
     """``(name, document, touched)``: a packaged file with one to three mutations.
 
     ``touched`` holds the keys (and string values) the mutations touched, which the error of a
-    refused document should name. ``exclude(name, path, op, value)`` leaves out the mutations
-    that fail today (see tests/bad_inputs/fuzz_found.py). ``often`` is drawn three times as
-    often as the others (a file that is quick to load).
+    refused document should name. ``often`` is drawn three times as often as the others (a
+    file that is quick to load).
     """
     name = draw(st.sampled_from(sorted(documents) + [often] * 3 if often else sorted(documents)))
     document = copy.deepcopy(documents[name])
@@ -570,8 +515,6 @@ def mutated(draw, documents: dict[str, dict], *, exclude=lambda name, path, op, 
             if not isinstance(value, dict):
                 continue
             key, new = draw(toml_keys), draw(toml_values)
-            if exclude(name, (*path, key), op, new):
-                continue
             value[key] = new
             touched.add(key)
             continue
@@ -590,8 +533,6 @@ def mutated(draw, documents: dict[str, dict], *, exclude=lambda name, path, op, 
                                         {"x": [1, {"y": 2}]}, [[[[]]]])))
         else:
             new = draw(st.sampled_from(("", [], {}, [""], [[]])))
-        if exclude(name, path, op, new):
-            continue
         if op == "drop":
             del parent[last]
         else:
@@ -603,13 +544,13 @@ def mutated(draw, documents: dict[str, dict], *, exclude=lambda name, path, op, 
 
 
 def _write_document(folder: Path, file_name: str, document: dict) -> Path:
-    text = write_toml(document)
+    text = toml(document)
     try:
         parsed = tomllib.loads(text)
     except tomllib.TOMLDecodeError:
         parsed = None
     # a document this writer cannot express (a key or string TOML refuses) is not a test
-    assume(parsed is not None and write_toml(parsed) == text)
+    assume(parsed is not None and toml(parsed) == text)
     path = folder / file_name
     path.write_text(text, encoding="utf-8")
     return path
@@ -652,6 +593,18 @@ def test_scenario_file(tmp_path_factory, case):
     shutil.rmtree(folder, ignore_errors=True)
 
 
+def _check_loader(tmp_path_factory, kind: str, load, case) -> None:
+    """``load`` on a mutated packaged file: it loads, or refuses naming a touched key or the file."""
+    name, document, touched = case
+    folder = tmp_path_factory.mktemp(kind)
+    path = _write_document(folder, f"fz_{name}.toml", document)
+    note(path.read_text())
+    _, error = attempt(load, path)
+    if error is not None:
+        _check_file_error(error, touched, path.name)
+    shutil.rmtree(folder, ignore_errors=True)
+
+
 # --- campaigns
 @fuzz(25, deadline_ms=8000)
 @given(mutated(CAMPAIGNS, often="section5_campaign"))
@@ -659,35 +612,17 @@ def test_campaign_file(tmp_path_factory, case):
     """``load_campaign`` on a mutated packaged campaign (its scenario the packaged one)."""
     from fxtrbf.app.campaign import load_campaign
 
-    name, document, touched = case
-    folder = tmp_path_factory.mktemp("campaign")
-    path = _write_document(folder, f"fz_{name}.toml", document)
-    note(path.read_text())
-    _, error = attempt(load_campaign, path)
-    if error is not None:
-        _check_file_error(error, touched, path.name)
-    shutil.rmtree(folder, ignore_errors=True)
+    _check_loader(tmp_path_factory, "campaign", load_campaign, case)
 
 
 # --- studies
-def _study_excluded(name, path, op, value) -> bool:
-    return False
-
-
 @fuzz(25, deadline_ms=8000)
-@given(mutated(STUDIES, exclude=_study_excluded, often="section5_tune"))
+@given(mutated(STUDIES, often="section5_tune"))
 def test_study_file(tmp_path_factory, case):
     """``load_study`` on a mutated packaged study (its campaign the packaged one)."""
     from fxtrbf.app.tune.spec import load_study
 
-    name, document, touched = case
-    folder = tmp_path_factory.mktemp("study")
-    path = _write_document(folder, f"fz_{name}.toml", document)
-    note(path.read_text())
-    _, error = attempt(load_study, path)
-    if error is not None:
-        _check_file_error(error, touched, path.name)
-    shutil.rmtree(folder, ignore_errors=True)
+    _check_loader(tmp_path_factory, "study", load_study, case)
 
 
 # ============================================================================= result files

@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import copy
+import datetime
 import functools
 import json
 import math
+import string
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -81,8 +83,12 @@ def _pruned(value: Any) -> Any:
     return value
 
 
+#: The characters of a bare TOML key (ASCII only: any other key is quoted).
+_BARE = frozenset(string.ascii_letters + string.digits + "_-")
+
+
 def _key(key: str) -> str:
-    return key if key and all(c.isalnum() or c in "_-" for c in key) else json.dumps(key)
+    return key if key and all(c in _BARE for c in key) else json.dumps(key, ensure_ascii=False)
 
 
 def _value(value: Any) -> str:
@@ -97,12 +103,14 @@ def _value(value: Any) -> str:
             return "inf" if value > 0 else "-inf"
         return repr(value)
     if isinstance(value, str):
-        return json.dumps(value)
+        return json.dumps(value, ensure_ascii=False)
+    if isinstance(value, (datetime.datetime, datetime.date, datetime.time)):
+        return value.isoformat()
     if isinstance(value, (list, tuple)):
         return "[" + ", ".join(_value(v) for v in value) + "]"
     if isinstance(value, dict):
         return "{" + ", ".join(f"{_key(k)} = {_value(v)}" for k, v in value.items()) + "}"
-    raise TypeError(f"corpus bug: no TOML for {value!r}")
+    raise TypeError(f"test bug: no TOML for {value!r}")
 
 
 def _is_tables(value: Any) -> bool:

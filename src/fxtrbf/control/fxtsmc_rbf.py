@@ -44,9 +44,13 @@ def composition(gains: FixedTimeGains | None = None, rbf: RBFParameters | None =
     of ``rbf`` (None: the defaults) in ``mode``. In ``paper`` mode the default gains use
     ``scaling="inertia"`` (the mode is model-free, see :class:`FixedTimeSMCRBF`).
     """
-    g = gains if gains is not None else FixedTimeGains(
-        scaling="inertia" if mode == "paper" else "mass_matrix")
+    g = gains if gains is not None else default_gains(mode)
     return fxtsmc.composition(g, RBF(mode, rbf if rbf is not None else RBFParameters()))
+
+
+def default_gains(mode: Mode) -> FixedTimeGains:
+    """The default gains of ``mode``: ``scaling="inertia"`` in the model-free ``paper`` mode."""
+    return FixedTimeGains(scaling="inertia" if mode == "paper" else "mass_matrix")
 
 
 class FixedTimeSMCRBF(FixedTimeSMC):
@@ -88,11 +92,11 @@ class FixedTimeSMCRBF(FixedTimeSMC):
                 "mode='paper' is model-free, so scaling='mass_matrix' (which applies the gains "
                 "through the model's M(q)) does not apply: use scaling='inertia' or 'none'"
             )
-        chosen = composition(gains, rbf, mode)
         #: ``"residual"`` or ``"paper"``.
         self.mode: Mode = mode
-        self._gains = gains if gains is not None else FixedTimeGains(scaling=chosen.scaling)
-        self._setup(model, chosen, period, saturate=saturate, operating_points=operating_points)
+        self._gains = gains if gains is not None else default_gains(mode)
+        self._setup(model, composition(self._gains, rbf, mode), period, saturate=saturate,
+                    operating_points=operating_points)
 
     @property
     def label(self) -> str:

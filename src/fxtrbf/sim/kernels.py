@@ -11,7 +11,6 @@ from __future__ import annotations
 from ..control import (
     ComputedTorque,
     FixedTimeSMCRBF,
-    SlidingModeControl,
     ctc,
     saturation,
     sliding_mode,
@@ -43,7 +42,7 @@ def warm_up() -> None:
 def closed_loop_warm_up() -> None:
     """Compile (or load) :func:`fxtrbf.sim.closed_loop.run_ticks`: a 10-tick run of each kernel code."""
     robot = RobotModel.paper_arm()
-    for controller in (FixedTimeSMCRBF(robot), SlidingModeControl(robot), ComputedTorque(robot)):
+    for controller in (FixedTimeSMCRBF(robot), ComputedTorque(robot)):  # every sliding mode, CTC
         simulate(robot, controller, default_sinusoid(robot), duration=0.01, loop="compiled",
                  record_end_effector=False)
 
