@@ -3,11 +3,24 @@
 The compiled closed loop (:mod:`fxtrbf.sim.closed_loop`) cannot call Pinocchio from inside numba, so
 it evaluates the dynamics itself, from the numbers Pinocchio holds: :func:`body_arrays` exports,
 for each joint ``i`` of a serial arm (revolute or prismatic, one degree of freedom each), its
-parent, its placement ``(R_i, p_i)`` in the parent's frame, its axis, the inertia of the body it
-moves (mass ``m``, first moment ``h = m c`` and rotational inertia ``I_o`` about the joint
-frame's origin), its armature, and the gravity. Pinocchio stays the source of truth: the tests
-check every function here against ``pinocchio.rnea``, ``crba``, ``aba`` and the frame placements
-at random states, to 1e-10 relative, on every arm fxtrbf supports.
+parent, its placement ``(R_i, p_i)`` in the parent's frame, the inertia of the body it moves
+(mass ``m``, first moment ``h = m c`` and rotational inertia ``I_o`` about the joint frame's
+origin), its armature, and the gravity. Pinocchio stays the source of truth: the tests check
+every function here against ``pinocchio.rnea``, ``crba``, ``aba`` and the frame placements at
+random states, to 1e-10 relative, on every arm fxtrbf supports.
+
+**Joint frames with the axis on z.** Each joint frame is turned once, at export, by a rotation
+``Q_i`` with ``Q_i e_z = axis_i`` (the identity when the axis already is ``z``): its placement
+becomes ``(Q_p^T R_i Q_i, Q_p^T p_i)`` and its body's inertia ``(m, Q_i^T h, Q_i^T I_o Q_i)``.
+The dynamics are the same; every joint then moves about or along its own ``z``, so a joint's
+rotation is ``R_i Rz(q)`` (two columns mixed, no Rodrigues), its motion axis ``S = e_z`` and its
+torque one component of the body force.
+
+**Plain arrays.** A joint's numbers are one row of a float table (:data:`TABLE_COLUMNS` columns)
+and one row of an int table (parent, kind); the scratch of one evaluation is one float array,
+a row per joint. Inside the compiled loop the kernels take these arrays, never a tuple of them
+nor a row view: numba then touches no reference count in the hot path (each such touch is an
+atomic instruction, and they cost as much as the arithmetic did).
 
 The algorithms (R. Featherstone, *Rigid Body Dynamics Algorithms*, Springer 2008, ch. 5-6), with
 spatial vectors written as pairs of 3-vectors (angular, linear) in each body's own frame:
@@ -37,8 +50,21 @@ from ..errors import ModelError
 from ..jit import jit
 from .model import RobotModel
 
-#: Joint kinds of :attr:`BodyArrays.kind`.
+#: Joint kinds (column :data:`KIND` of :attr:`BodyArrays.links`).
 REVOLUTE, PRISMATIC = 0, 1
+#: Columns of :attr:`BodyArrays.links`.
+PARENT, KIND = 0, 1
+#: Columns of :attr:`BodyArrays.table`: the placement at q = 0 (rotation row-major, origin [m]),
+#: the body's mass [kg], first moment [kg m], inertia about the frame's origin [kg m^2]
+#: (row-major) and the joint's armature [kg m^2], all in the frame with the axis on z.
+PLACEMENT_ROTATION, PLACEMENT_ORIGIN, MASS, FIRST_MOMENT, INERTIA, ARMATURE = 0, 9, 12, 13, 16, 25
+TABLE_COLUMNS = 26
+#: Columns of :attr:`Workspace.state`: the joint frame in its parent's at q (rotation, origin),
+#: its motion (angular and linear velocity, their derivatives), the body force (force, moment),
+#: and the composite inertia of its subtree (mass, first moment, inertia) of the CRBA.
+ROTATION, ORIGIN, MOTION, FORCE = 0, 9, 12, 24
+COMPOSITE_MASS, COMPOSITE_MOMENT, COMPOSITE_INERTIA = 30, 31, 34
+STATE_COLUMNS = 43
 
 _AXES = {"X": (1.0, 0.0, 0.0), "Y": (0.0, 1.0, 0.0), "Z": (0.0, 0.0, 1.0)}
 
@@ -51,50 +77,39 @@ class BodyArrays(NamedTuple):
     """The numbers of a serial arm the compiled algorithms need (one row per joint, base first).
 
     Attributes:
-        parent: Index of the parent joint, -1 for the base, ``(n,)``.
-        kind: :data:`REVOLUTE` or :data:`PRISMATIC`, ``(n,)``.
-        axis: Unit joint axis in the joint's frame, ``(n, 3)``.
-        rotation: Rotation of the joint's frame in its parent's at q = 0, ``(n, 3, 3)``.
-        translation: Origin of the joint's frame in its parent's [m], ``(n, 3)``.
-        mass: Mass of the body the joint moves [kg], ``(n,)``.
-        first_moment: ``m c``, its centre of mass ``c`` in the joint frame [kg m], ``(n, 3)``.
-        inertia: Rotational inertia about the joint frame's origin [kg m^2], ``(n, 3, 3)``.
-        armature: Rotor inertia added on the diagonal of M [kg m^2], ``(n,)``.
+        table: Placement, inertia and armature, ``(n, TABLE_COLUMNS)`` (columns
+            :data:`PLACEMENT_ROTATION` ... :data:`ARMATURE`), in the frames with the axis on z.
+        links: Parent (-1 for the base) and kind (:data:`REVOLUTE`, :data:`PRISMATIC`),
+            ``(n, 2)`` ints.
         gravity: Gravity in the base frame [m/s^2], ``(3,)``.
+        axis_frame: ``Q_i``, the turn of each joint's frame (``Q_i e_z`` is the joint's axis in
+            Pinocchio's joint frame), ``(n, 3, 3)``: a point fixed to joint ``i`` at ``x`` in
+            Pinocchio's frame is at ``Q_i^T x`` in this one.
     """
 
-    parent: np.ndarray
-    kind: np.ndarray
-    axis: np.ndarray
-    rotation: np.ndarray
-    translation: np.ndarray
-    mass: np.ndarray
-    first_moment: np.ndarray
-    inertia: np.ndarray
-    armature: np.ndarray
+    table: np.ndarray
+    links: np.ndarray
     gravity: np.ndarray
+    axis_frame: np.ndarray
 
 
 class Workspace(NamedTuple):
-    """Scratch arrays of the compiled algorithms for ``n`` joints (:func:`workspace`)."""
+    """Scratch arrays of the compiled algorithms for ``n`` joints (:func:`workspace`).
 
-    rotation: np.ndarray  # (n, 3, 3) joint frame in its parent's, at q
-    translation: np.ndarray  # (n, 3)
-    motion: np.ndarray  # (n, 12): angular velocity, linear velocity, their derivatives
-    force: np.ndarray  # (n, 6): force, moment about the joint frame's origin
-    composite_mass: np.ndarray  # (n,)
-    composite_moment: np.ndarray  # (n, 3)
-    composite_inertia: np.ndarray  # (n, 3, 3)
-    mass_matrix: np.ndarray  # (n, n)
-    bias: np.ndarray  # (n,)
-    zeros: np.ndarray  # (n,) always zero
+    Attributes:
+        state: A row per joint, ``(n, STATE_COLUMNS)`` (columns :data:`ROTATION` ...).
+        mass_matrix: ``M(q)``, then its Cholesky factor, ``(n, n)``.
+        zeros: Always zero, ``(n,)`` (the accelerations of the bias term).
+    """
+
+    state: np.ndarray
+    mass_matrix: np.ndarray
+    zeros: np.ndarray
 
 
 def workspace(n: int) -> Workspace:
     """Fresh scratch arrays for an arm of ``n`` joints."""
-    return Workspace(np.zeros((n, 3, 3)), np.zeros((n, 3)), np.zeros((n, 12)), np.zeros((n, 6)),
-                     np.zeros(n), np.zeros((n, 3)), np.zeros((n, 3, 3)), np.zeros((n, n)),
-                     np.zeros(n), np.zeros(n))
+    return Workspace(np.zeros((n, STATE_COLUMNS)), np.zeros((n, n)), np.zeros(n))
 
 
 def body_arrays(robot: RobotModel) -> BodyArrays:
@@ -109,30 +124,44 @@ def body_arrays(robot: RobotModel) -> BodyArrays:
     if model.nq != n or model.njoints != n + 1:
         raise UnsupportedModel(f"{robot.name}: nq={model.nq}, nv={n}, {model.njoints - 1} joints; "
                                "the compiled algorithms need one coordinate per joint")
-    arrays = BodyArrays(np.zeros(n, dtype=np.int64), np.zeros(n, dtype=np.int64), np.zeros((n, 3)),
-                        np.zeros((n, 3, 3)), np.zeros((n, 3)), np.zeros(n), np.zeros((n, 3)),
-                        np.zeros((n, 3, 3)), np.array(model.armature, dtype=float),
-                        np.array(model.gravity.linear, dtype=float))
     if np.any(np.array(model.gravity.angular) != 0):
         raise UnsupportedModel(f"{robot.name}: gravity has an angular part")
+    table, links = np.zeros((n, TABLE_COLUMNS)), np.zeros((n, 2), dtype=np.int64)
+    turns = np.zeros((n, 3, 3))
     for i in range(n):
         joint = model.joints[i + 1]
         if joint.idx_v != i or joint.nv != 1:
             raise UnsupportedModel(f"{robot.name}: joint {i + 1} is not the {i}-th coordinate")
         kind, axis = _joint_kind(joint)
-        arrays.kind[i] = kind
-        arrays.axis[i] = axis
-        arrays.parent[i] = model.parents[i + 1] - 1
+        parent = model.parents[i + 1] - 1
+        links[i] = (parent, kind)
+        turns[i] = _turn_to(axis)
+        parent_turn = turns[parent] if parent >= 0 else np.eye(3)
         placement = model.jointPlacements[i + 1]
-        arrays.rotation[i] = placement.rotation
-        arrays.translation[i] = placement.translation
+        row = table[i]
+        row[PLACEMENT_ROTATION:PLACEMENT_ORIGIN] = (
+            parent_turn.T @ np.array(placement.rotation) @ turns[i]).ravel()
+        row[PLACEMENT_ORIGIN:MASS] = parent_turn.T @ np.array(placement.translation)
         body = model.inertias[i + 1]
         mass, c = float(body.mass), np.array(body.lever, dtype=float)
-        arrays.mass[i] = mass
-        arrays.first_moment[i] = mass * c
         # about the joint frame's origin: I_c + m (|c|^2 1 - c c^T) (parallel axes)
-        arrays.inertia[i] = np.array(body.inertia) + mass * (c @ c * np.eye(3) - np.outer(c, c))
-    return arrays
+        inertia = np.array(body.inertia) + mass * (c @ c * np.eye(3) - np.outer(c, c))
+        row[MASS] = mass
+        row[FIRST_MOMENT:INERTIA] = turns[i].T @ (mass * c)
+        row[INERTIA:ARMATURE] = (turns[i].T @ inertia @ turns[i]).ravel()
+        row[ARMATURE] = model.armature[i]
+    return BodyArrays(table, links, np.array(model.gravity.linear, dtype=float), turns)
+
+
+def _turn_to(axis: np.ndarray) -> np.ndarray:
+    """A rotation ``Q`` with ``Q e_z = axis`` (the identity for ``z``; exact for ``x``, ``y``)."""
+    a = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
+    if a[2] == 1.0:
+        return np.eye(3)
+    helper = np.array([1.0, 0.0, 0.0]) if abs(a[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    x = np.cross(helper, a)
+    x /= np.linalg.norm(x)
+    return np.column_stack([x, np.cross(a, x), a])
 
 
 def _joint_kind(joint) -> tuple[int, np.ndarray]:
@@ -149,32 +178,28 @@ def _joint_kind(joint) -> tuple[int, np.ndarray]:
 
 
 @jit(inline=True, reassociate=True)
-def joint_transforms(bodies, q, rotation, translation):  # pragma: no cover - compiled
-    """Each joint frame's rotation and origin in its parent's at ``q`` (placement x joint motion).
+def joint_transforms(table, links, q, state):  # pragma: no cover - compiled
+    """Each joint frame's rotation and origin in its parent's at ``q``, into ``state``.
 
-    Revolute: ``R = R_0 Rot(axis, q)`` (Rodrigues), ``p = p_0``; prismatic: ``R = R_0``,
-    ``p = p_0 + R_0 axis q``.
+    Revolute: ``R = R_0 Rz(q)`` (the first two columns of ``R_0`` turned by ``q``), ``p = p_0``;
+    prismatic: ``R = R_0``, ``p = p_0 + q R_0 e_z``.
     """
     for i in range(q.shape[0]):
-        r0 = bodies.rotation[i]
-        ax, ay, az = bodies.axis[i, 0], bodies.axis[i, 1], bodies.axis[i, 2]
-        if bodies.kind[i] == REVOLUTE:
+        if links[i, KIND] == REVOLUTE:
             c, s = math.cos(q[i]), math.sin(q[i])
-            k = 1.0 - c
-            joint = ((c + k * ax * ax, k * ax * ay - s * az, k * ax * az + s * ay),
-                     (k * ay * ax + s * az, c + k * ay * ay, k * ay * az - s * ax),
-                     (k * az * ax - s * ay, k * az * ay + s * ax, c + k * az * az))
             for r in range(3):
-                for col in range(3):
-                    rotation[i, r, col] = (r0[r, 0] * joint[0][col] + r0[r, 1] * joint[1][col]
-                                           + r0[r, 2] * joint[2][col])
-                translation[i, r] = bodies.translation[i, r]
+                x = table[i, PLACEMENT_ROTATION + 3 * r]
+                y = table[i, PLACEMENT_ROTATION + 3 * r + 1]
+                state[i, ROTATION + 3 * r] = c * x + s * y
+                state[i, ROTATION + 3 * r + 1] = c * y - s * x
+                state[i, ROTATION + 3 * r + 2] = table[i, PLACEMENT_ROTATION + 3 * r + 2]
+                state[i, ORIGIN + r] = table[i, PLACEMENT_ORIGIN + r]
         else:
             for r in range(3):
                 for col in range(3):
-                    rotation[i, r, col] = r0[r, col]
-                translation[i, r] = bodies.translation[i, r] + q[i] * (
-                    r0[r, 0] * ax + r0[r, 1] * ay + r0[r, 2] * az)
+                    state[i, ROTATION + 3 * r + col] = table[i, PLACEMENT_ROTATION + 3 * r + col]
+                state[i, ORIGIN + r] = (table[i, PLACEMENT_ORIGIN + r]
+                                        + q[i] * table[i, PLACEMENT_ROTATION + 3 * r + 2])
 
 
 @jit(inline=True, reassociate=True)
@@ -183,227 +208,197 @@ def _cross(a0, a1, a2, b0, b1, b2):  # pragma: no cover - compiled
 
 
 @jit(inline=True, reassociate=True)
-def _transpose_times(rotation, x0, x1, x2):  # pragma: no cover - compiled
-    """``R^T x``: a vector of the parent's frame in the child's."""
-    return (rotation[0, 0] * x0 + rotation[1, 0] * x1 + rotation[2, 0] * x2,
-            rotation[0, 1] * x0 + rotation[1, 1] * x1 + rotation[2, 1] * x2,
-            rotation[0, 2] * x0 + rotation[1, 2] * x1 + rotation[2, 2] * x2)
+def _transpose_times(state, i, x0, x1, x2):  # pragma: no cover - compiled
+    """``R_i^T x``: a vector of the parent's frame in joint ``i``'s."""
+    return (state[i, ROTATION] * x0 + state[i, ROTATION + 3] * x1 + state[i, ROTATION + 6] * x2,
+            state[i, ROTATION + 1] * x0 + state[i, ROTATION + 4] * x1
+            + state[i, ROTATION + 7] * x2,
+            state[i, ROTATION + 2] * x0 + state[i, ROTATION + 5] * x1
+            + state[i, ROTATION + 8] * x2)
 
 
 @jit(inline=True, reassociate=True)
-def _times(rotation, x0, x1, x2):  # pragma: no cover - compiled
-    """``R x``: a vector of the child's frame in the parent's."""
-    return (rotation[0, 0] * x0 + rotation[0, 1] * x1 + rotation[0, 2] * x2,
-            rotation[1, 0] * x0 + rotation[1, 1] * x1 + rotation[1, 2] * x2,
-            rotation[2, 0] * x0 + rotation[2, 1] * x1 + rotation[2, 2] * x2)
+def _times(state, i, x0, x1, x2):  # pragma: no cover - compiled
+    """``R_i x``: a vector of joint ``i``'s frame in its parent's."""
+    return (state[i, ROTATION] * x0 + state[i, ROTATION + 1] * x1 + state[i, ROTATION + 2] * x2,
+            state[i, ROTATION + 3] * x0 + state[i, ROTATION + 4] * x1
+            + state[i, ROTATION + 5] * x2,
+            state[i, ROTATION + 6] * x0 + state[i, ROTATION + 7] * x1
+            + state[i, ROTATION + 8] * x2)
 
 
 @jit(inline=True, reassociate=True)
-def _inertia_times(mass, h0, h1, h2, scale, inertia, w0, w1, w2, u0, u1, u2):  # pragma: no cover
-    """A body inertia ``(mass, h, scale I_o)`` times a motion ``(w, u)``.
+def _inertia_times(table, i, scale, w0, w1, w2, u0, u1, u2):  # pragma: no cover - compiled
+    """Body ``i``'s inertia ``scale (m, h, I_o)`` times a motion ``(w, u)``.
 
-    The force ``(m u + w x h, scale I_o w + h x u)``: linear, then the moment about the frame's
-    origin.
+    The force ``(m u + w x h, I_o w + h x u)`` (scaled): linear, then the moment about the
+    frame's origin.
     """
+    h0, h1, h2 = table[i, FIRST_MOMENT], table[i, FIRST_MOMENT + 1], table[i, FIRST_MOMENT + 2]
     t0, t1, t2 = _cross(w0, w1, w2, h0, h1, h2)
     c0, c1, c2 = _cross(h0, h1, h2, u0, u1, u2)
-    return (mass * u0 + t0, mass * u1 + t1, mass * u2 + t2,
-            scale * (inertia[0, 0] * w0 + inertia[0, 1] * w1 + inertia[0, 2] * w2) + c0,
-            scale * (inertia[1, 0] * w0 + inertia[1, 1] * w1 + inertia[1, 2] * w2) + c1,
-            scale * (inertia[2, 0] * w0 + inertia[2, 1] * w1 + inertia[2, 2] * w2) + c2)
+    m = table[i, MASS]
+    return (scale * (m * u0 + t0), scale * (m * u1 + t1), scale * (m * u2 + t2),
+            scale * (table[i, INERTIA] * w0 + table[i, INERTIA + 1] * w1
+                     + table[i, INERTIA + 2] * w2 + c0),
+            scale * (table[i, INERTIA + 3] * w0 + table[i, INERTIA + 4] * w1
+                     + table[i, INERTIA + 5] * w2 + c1),
+            scale * (table[i, INERTIA + 6] * w0 + table[i, INERTIA + 7] * w1
+                     + table[i, INERTIA + 8] * w2 + c2))
 
 
 @jit(inline=True, reassociate=True)
-def rnea_at(bodies, mass_scale, rotation, translation, v, a, gravity_on, work, tau):  # pragma: no cover
-    """RNEA with the joint transforms already in ``rotation``, ``translation``; writes ``tau``.
+def rnea_at(table, links, gravity, mass_scale, v, a, state, tau):  # pragma: no cover - compiled
+    """RNEA with the joint transforms already in ``state``; writes ``tau``.
 
     Forward pass, for each joint ``i`` from the base (``X`` the motion transform from the
-    parent, ``S`` the joint's motion axis): ``v_i = X v_p + S qd_i``,
+    parent, ``S = e_z`` the joint's motion axis): ``v_i = X v_p + S qd_i``,
     ``a_i = X a_p + S qdd_i + v_i x S qd_i``, with ``a_base = -g`` (gravity as an upward
-    acceleration of the base when ``gravity_on``); the body force
-    ``f_i = I_i a_i + v_i x* I_i v_i``. Backward pass: ``tau_i = S^T f_i + armature_i qdd_i``
-    and ``f_p += X^* f_i``.
+    acceleration of the base); the body force ``f_i = I_i a_i + v_i x* I_i v_i``. Backward
+    pass: ``tau_i = S^T f_i + armature_i qdd_i`` and ``f_p += X^* f_i``.
     """
     n = v.shape[0]
-    motion, force = work.motion, work.force
-    g = bodies.gravity
     for i in range(n):
-        rot = rotation[i]
-        px, py, pz = translation[i, 0], translation[i, 1], translation[i, 2]
-        parent = bodies.parent[i]
+        px, py, pz = state[i, ORIGIN], state[i, ORIGIN + 1], state[i, ORIGIN + 2]
+        parent = links[i, PARENT]
         if parent < 0:
             w0 = w1 = w2 = u0 = u1 = u2 = dw0 = dw1 = dw2 = 0.0
-            if gravity_on:
-                du0, du1, du2 = -g[0], -g[1], -g[2]
-            else:
-                du0 = du1 = du2 = 0.0
+            du0, du1, du2 = -gravity[0], -gravity[1], -gravity[2]
         else:
-            m = motion[parent]
-            w0, w1, w2, u0, u1, u2 = m[0], m[1], m[2], m[3], m[4], m[5]
-            dw0, dw1, dw2, du0, du1, du2 = m[6], m[7], m[8], m[9], m[10], m[11]
+            w0, w1, w2 = state[parent, MOTION], state[parent, MOTION + 1], state[parent, MOTION + 2]
+            u0, u1, u2 = (state[parent, MOTION + 3], state[parent, MOTION + 4],
+                          state[parent, MOTION + 5])
+            dw0, dw1, dw2 = (state[parent, MOTION + 6], state[parent, MOTION + 7],
+                             state[parent, MOTION + 8])
+            du0, du1, du2 = (state[parent, MOTION + 9], state[parent, MOTION + 10],
+                             state[parent, MOTION + 11])
         # the parent's motion at this frame's origin: v + w x p, a + dw x p
         c0, c1, c2 = _cross(w0, w1, w2, px, py, pz)
         e0, e1, e2 = _cross(dw0, dw1, dw2, px, py, pz)
-        w0, w1, w2 = _transpose_times(rot, w0, w1, w2)
-        u0, u1, u2 = _transpose_times(rot, u0 + c0, u1 + c1, u2 + c2)
-        dw0, dw1, dw2 = _transpose_times(rot, dw0, dw1, dw2)
-        du0, du1, du2 = _transpose_times(rot, du0 + e0, du1 + e1, du2 + e2)
-        ax, ay, az = bodies.axis[i, 0], bodies.axis[i, 1], bodies.axis[i, 2]
-        if bodies.kind[i] == REVOLUTE:
-            w0 += ax * v[i]
-            w1 += ay * v[i]
-            w2 += az * v[i]
-            # v_i x (S qd): angular w x (a qd), linear u x (a qd)
-            x0, x1, x2 = _cross(w0, w1, w2, ax * v[i], ay * v[i], az * v[i])
-            y0, y1, y2 = _cross(u0, u1, u2, ax * v[i], ay * v[i], az * v[i])
-            dw0 += ax * a[i] + x0
-            dw1 += ay * a[i] + x1
-            dw2 += az * a[i] + x2
-            du0 += y0
-            du1 += y1
-            du2 += y2
-        else:
-            u0 += ax * v[i]
-            u1 += ay * v[i]
-            u2 += az * v[i]
-            y0, y1, y2 = _cross(w0, w1, w2, ax * v[i], ay * v[i], az * v[i])
-            du0 += ax * a[i] + y0
-            du1 += ay * a[i] + y1
-            du2 += az * a[i] + y2
-        m = motion[i]
-        m[0], m[1], m[2], m[3], m[4], m[5] = w0, w1, w2, u0, u1, u2
-        m[6], m[7], m[8], m[9], m[10], m[11] = dw0, dw1, dw2, du0, du1, du2
-        # body force f = I a + v x* (I v), I = (mass, h, I_o) scaled
+        w0, w1, w2 = _transpose_times(state, i, w0, w1, w2)
+        u0, u1, u2 = _transpose_times(state, i, u0 + c0, u1 + c1, u2 + c2)
+        dw0, dw1, dw2 = _transpose_times(state, i, dw0, dw1, dw2)
+        du0, du1, du2 = _transpose_times(state, i, du0 + e0, du1 + e1, du2 + e2)
+        qd = v[i]
+        if links[i, KIND] == REVOLUTE:  # v_i x (e_z qd): (w1 qd, -w0 qd, 0), (u1 qd, -u0 qd, 0)
+            w2 += qd
+            dw0 += w1 * qd
+            dw1 -= w0 * qd
+            dw2 += a[i]
+            du0 += u1 * qd
+            du1 -= u0 * qd
+        else:  # the linear part of v_i x (0, e_z qd): w x e_z qd
+            u2 += qd
+            du0 += w1 * qd
+            du1 -= w0 * qd
+            du2 += a[i]
+        state[i, MOTION], state[i, MOTION + 1], state[i, MOTION + 2] = w0, w1, w2
+        state[i, MOTION + 3], state[i, MOTION + 4], state[i, MOTION + 5] = u0, u1, u2
+        state[i, MOTION + 6], state[i, MOTION + 7], state[i, MOTION + 8] = dw0, dw1, dw2
+        state[i, MOTION + 9], state[i, MOTION + 10], state[i, MOTION + 11] = du0, du1, du2
+        # body force f = I a + v x* (I v)
         scale = mass_scale[i]
-        mass = scale * bodies.mass[i]
-        h0, h1, h2 = (scale * bodies.first_moment[i, 0], scale * bodies.first_moment[i, 1],
-                      scale * bodies.first_moment[i, 2])
-        inertia = bodies.inertia[i]
-        l0, l1, l2, k0, k1, k2 = _inertia_times(mass, h0, h1, h2, scale, inertia,
-                                                w0, w1, w2, u0, u1, u2)  # momentum I v
-        f0, f1, f2, n0, n1, n2 = _inertia_times(mass, h0, h1, h2, scale, inertia,
-                                                dw0, dw1, dw2, du0, du1, du2)  # I a
+        l0, l1, l2, k0, k1, k2 = _inertia_times(table, i, scale, w0, w1, w2, u0, u1, u2)  # I v
+        f0, f1, f2, n0, n1, n2 = _inertia_times(table, i, scale, dw0, dw1, dw2, du0, du1, du2)
         # v x* (l, k): linear w x l, angular w x k + u x l
         t0, t1, t2 = _cross(w0, w1, w2, l0, l1, l2)
-        f0, f1, f2 = f0 + t0, f1 + t1, f2 + t2
-        t0, t1, t2 = _cross(w0, w1, w2, k0, k1, k2)
+        r0, r1, r2 = _cross(w0, w1, w2, k0, k1, k2)
         s0, s1, s2 = _cross(u0, u1, u2, l0, l1, l2)
-        f = force[i]
-        f[0], f[1], f[2] = f0, f1, f2
-        f[3], f[4], f[5] = n0 + t0 + s0, n1 + t1 + s1, n2 + t2 + s2
+        state[i, FORCE], state[i, FORCE + 1], state[i, FORCE + 2] = f0 + t0, f1 + t1, f2 + t2
+        state[i, FORCE + 3] = n0 + r0 + s0
+        state[i, FORCE + 4] = n1 + r1 + s1
+        state[i, FORCE + 5] = n2 + r2 + s2
     for i in range(n - 1, -1, -1):
-        f = force[i]
-        ax, ay, az = bodies.axis[i, 0], bodies.axis[i, 1], bodies.axis[i, 2]
-        if bodies.kind[i] == REVOLUTE:
-            tau[i] = ax * f[3] + ay * f[4] + az * f[5] + bodies.armature[i] * a[i]
-        else:
-            tau[i] = ax * f[0] + ay * f[1] + az * f[2] + bodies.armature[i] * a[i]
-        parent = bodies.parent[i]
+        along = FORCE + 5 if links[i, KIND] == REVOLUTE else FORCE + 2
+        tau[i] = state[i, along] + table[i, ARMATURE] * a[i]
+        parent = links[i, PARENT]
         if parent >= 0:
-            rot = rotation[i]
-            g0, g1, g2 = _times(rot, f[0], f[1], f[2])
-            m0, m1, m2 = _times(rot, f[3], f[4], f[5])
-            t0, t1, t2 = _cross(translation[i, 0], translation[i, 1], translation[i, 2],
+            g0, g1, g2 = _times(state, i, state[i, FORCE], state[i, FORCE + 1], state[i, FORCE + 2])
+            m0, m1, m2 = _times(state, i, state[i, FORCE + 3], state[i, FORCE + 4],
+                                state[i, FORCE + 5])
+            t0, t1, t2 = _cross(state[i, ORIGIN], state[i, ORIGIN + 1], state[i, ORIGIN + 2],
                                 g0, g1, g2)
-            fp = force[parent]
-            fp[0] += g0
-            fp[1] += g1
-            fp[2] += g2
-            fp[3] += m0 + t0
-            fp[4] += m1 + t1
-            fp[5] += m2 + t2
-
-
-@jit(reassociate=True)
-def rnea(bodies, mass_scale, q, v, a, work, tau):  # pragma: no cover - compiled
-    """``tau = M(q) a + C(q, v) v + G(q)`` [N m], as ``pinocchio.rnea``; writes ``tau``."""
-    joint_transforms(bodies, q, work.rotation, work.translation)
-    rnea_at(bodies, mass_scale, work.rotation, work.translation, v, a, True, work, tau)
+            state[parent, FORCE] += g0
+            state[parent, FORCE + 1] += g1
+            state[parent, FORCE + 2] += g2
+            state[parent, FORCE + 3] += m0 + t0
+            state[parent, FORCE + 4] += m1 + t1
+            state[parent, FORCE + 5] += m2 + t2
 
 
 @jit(inline=True, reassociate=True)
-def mass_matrix_at(bodies, mass_scale, rotation, translation, work, out):  # pragma: no cover
-    """CRBA with the joint transforms given: ``M(q)`` (10) into ``out`` (both triangles).
+def mass_matrix_at(table, links, mass_scale, state, out):  # pragma: no cover - compiled
+    """CRBA with the joint transforms in ``state``: ``M(q)`` (10) into ``out`` (both triangles).
 
     The composite inertia of each subtree is accumulated from the tip (``I^c_p += X^* I^c_i X``);
     then ``M_ii = S_i^T I^c_i S_i + armature_i`` and, carrying ``F = I^c_i S_i`` towards the
     base, ``M_ji = M_ij = S_j^T F``.
     """
-    n = rotation.shape[0]
-    mass, moment, inertia = work.composite_mass, work.composite_moment, work.composite_inertia
+    n = state.shape[0]
     for i in range(n):
         scale = mass_scale[i]
-        mass[i] = scale * bodies.mass[i]
+        state[i, COMPOSITE_MASS] = scale * table[i, MASS]
         for r in range(3):
-            moment[i, r] = scale * bodies.first_moment[i, r]
-            for col in range(3):
-                inertia[i, r, col] = scale * bodies.inertia[i, r, col]
+            state[i, COMPOSITE_MOMENT + r] = scale * table[i, FIRST_MOMENT + r]
+        for r in range(9):
+            state[i, COMPOSITE_INERTIA + r] = scale * table[i, INERTIA + r]
     for i in range(n - 1, -1, -1):
-        parent = bodies.parent[i]
+        parent = links[i, PARENT]
         if parent >= 0:
             # the subtree's inertia in the parent's frame: h' = R h + m p,
-            # I' = R I R^T - [R h]x [p]x - [p]x [R h]x - m [p]x [p]x
-            rot = rotation[i]
-            px, py, pz = translation[i, 0], translation[i, 1], translation[i, 2]
-            m = mass[i]
-            h0, h1, h2 = _times(rot, moment[i, 0], moment[i, 1], moment[i, 2])
-            mass[parent] += m
-            moment[parent, 0] += h0 + m * px
-            moment[parent, 1] += h1 + m * py
-            moment[parent, 2] += h2 + m * pz
+            # I' = R I R^T - [R h]x [p]x - [p]x [R h]x - m [p]x [p]x, with
             # [a]x [b]x = b a^T - (a . b) 1
-            hp = h0 * px + h1 * py + h2 * pz
-            pp = px * px + py * py + pz * pz
-            hv, pv = (h0, h1, h2), (px, py, pz)
-            child = inertia[i]
+            p = (state[i, ORIGIN], state[i, ORIGIN + 1], state[i, ORIGIN + 2])
+            m = state[i, COMPOSITE_MASS]
+            h = _times(state, i, state[i, COMPOSITE_MOMENT], state[i, COMPOSITE_MOMENT + 1],
+                       state[i, COMPOSITE_MOMENT + 2])
+            state[parent, COMPOSITE_MASS] += m
             for r in range(3):
-                # row r of R I: then (R I R^T)_rc = (R I)_r . R_c
-                a0 = rot[r, 0] * child[0, 0] + rot[r, 1] * child[1, 0] + rot[r, 2] * child[2, 0]
-                a1 = rot[r, 0] * child[0, 1] + rot[r, 1] * child[1, 1] + rot[r, 2] * child[2, 1]
-                a2 = rot[r, 0] * child[0, 2] + rot[r, 1] * child[1, 2] + rot[r, 2] * child[2, 2]
-                for col in range(3):
-                    rotated = a0 * rot[col, 0] + a1 * rot[col, 1] + a2 * rot[col, 2]
+                state[parent, COMPOSITE_MOMENT + r] += h[r] + m * p[r]
+            hp = h[0] * p[0] + h[1] * p[1] + h[2] * p[2]
+            pp = p[0] * p[0] + p[1] * p[1] + p[2] * p[2]
+            # (R I)_r = row r of R times I; (R I R^T)_rc = (R I)_r . R_c (upper triangle)
+            for r in range(3):
+                a0 = (state[i, ROTATION + 3 * r] * state[i, COMPOSITE_INERTIA]
+                      + state[i, ROTATION + 3 * r + 1] * state[i, COMPOSITE_INERTIA + 3]
+                      + state[i, ROTATION + 3 * r + 2] * state[i, COMPOSITE_INERTIA + 6])
+                a1 = (state[i, ROTATION + 3 * r] * state[i, COMPOSITE_INERTIA + 1]
+                      + state[i, ROTATION + 3 * r + 1] * state[i, COMPOSITE_INERTIA + 4]
+                      + state[i, ROTATION + 3 * r + 2] * state[i, COMPOSITE_INERTIA + 7])
+                a2 = (state[i, ROTATION + 3 * r] * state[i, COMPOSITE_INERTIA + 2]
+                      + state[i, ROTATION + 3 * r + 1] * state[i, COMPOSITE_INERTIA + 5]
+                      + state[i, ROTATION + 3 * r + 2] * state[i, COMPOSITE_INERTIA + 8])
+                for col in range(r, 3):
+                    rotated = (a0 * state[i, ROTATION + 3 * col]
+                               + a1 * state[i, ROTATION + 3 * col + 1]
+                               + a2 * state[i, ROTATION + 3 * col + 2])
                     delta = 1.0 if r == col else 0.0
-                    cross_terms = (pv[r] * hv[col] - hp * delta) + (hv[r] * pv[col] - hp * delta)
-                    inertia[parent, r, col] += (rotated - cross_terms
-                                                - m * (pv[r] * pv[col] - pp * delta))
+                    value = (rotated - (p[r] * h[col] + h[r] * p[col] - 2.0 * hp * delta)
+                             - m * (p[r] * p[col] - pp * delta))
+                    state[parent, COMPOSITE_INERTIA + 3 * r + col] += value
+                    if col != r:
+                        state[parent, COMPOSITE_INERTIA + 3 * col + r] += value
     for i in range(n):
-        ax, ay, az = bodies.axis[i, 0], bodies.axis[i, 1], bodies.axis[i, 2]
-        h0, h1, h2 = moment[i, 0], moment[i, 1], moment[i, 2]
-        ic = inertia[i]
-        if bodies.kind[i] == REVOLUTE:  # F = I (a, 0): linear a x h, angular I_o a
-            f0, f1, f2 = _cross(ax, ay, az, h0, h1, h2)
-            n0 = ic[0, 0] * ax + ic[0, 1] * ay + ic[0, 2] * az
-            n1 = ic[1, 0] * ax + ic[1, 1] * ay + ic[1, 2] * az
-            n2 = ic[2, 0] * ax + ic[2, 1] * ay + ic[2, 2] * az
-            out[i, i] = ax * n0 + ay * n1 + az * n2 + bodies.armature[i]
-        else:  # F = I (0, a): linear m a, angular h x a
-            f0, f1, f2 = mass[i] * ax, mass[i] * ay, mass[i] * az
-            n0, n1, n2 = _cross(h0, h1, h2, ax, ay, az)
-            out[i, i] = ax * f0 + ay * f1 + az * f2 + bodies.armature[i]
+        if links[i, KIND] == REVOLUTE:  # F = I^c (e_z, 0): linear e_z x h, angular I^c e_z
+            f0, f1, f2 = -state[i, COMPOSITE_MOMENT + 1], state[i, COMPOSITE_MOMENT], 0.0
+            n0, n1 = state[i, COMPOSITE_INERTIA + 2], state[i, COMPOSITE_INERTIA + 5]
+            n2 = state[i, COMPOSITE_INERTIA + 8]
+            out[i, i] = n2 + table[i, ARMATURE]
+        else:  # F = I^c (0, e_z): linear m e_z, angular h x e_z
+            f0, f1, f2 = 0.0, 0.0, state[i, COMPOSITE_MASS]
+            n0, n1, n2 = state[i, COMPOSITE_MOMENT + 1], -state[i, COMPOSITE_MOMENT], 0.0
+            out[i, i] = f2 + table[i, ARMATURE]
         j = i
-        while bodies.parent[j] >= 0:
-            rot = rotation[j]
-            f0, f1, f2 = _times(rot, f0, f1, f2)
-            m0, m1, m2 = _times(rot, n0, n1, n2)
-            t0, t1, t2 = _cross(translation[j, 0], translation[j, 1], translation[j, 2],
+        while links[j, PARENT] >= 0:
+            f0, f1, f2 = _times(state, j, f0, f1, f2)
+            m0, m1, m2 = _times(state, j, n0, n1, n2)
+            t0, t1, t2 = _cross(state[j, ORIGIN], state[j, ORIGIN + 1], state[j, ORIGIN + 2],
                                 f0, f1, f2)
             n0, n1, n2 = m0 + t0, m1 + t1, m2 + t2
-            j = bodies.parent[j]
-            bx, by, bz = bodies.axis[j, 0], bodies.axis[j, 1], bodies.axis[j, 2]
-            if bodies.kind[j] == REVOLUTE:
-                value = bx * n0 + by * n1 + bz * n2
-            else:
-                value = bx * f0 + by * f1 + bz * f2
+            j = links[j, PARENT]
+            value = n2 if links[j, KIND] == REVOLUTE else f2
             out[j, i] = value
             out[i, j] = value
-
-
-@jit(reassociate=True)
-def mass_matrix(bodies, mass_scale, q, work, out):  # pragma: no cover - compiled
-    """``M(q)`` (10) [kg m^2] into ``out``, as ``pinocchio.crba`` (both triangles)."""
-    joint_transforms(bodies, q, work.rotation, work.translation)
-    mass_matrix_at(bodies, mass_scale, work.rotation, work.translation, work, out)
 
 
 @jit(inline=True, reassociate=True)
@@ -443,6 +438,40 @@ def cholesky_solve(matrix, rhs):  # pragma: no cover - compiled
     return True
 
 
+@jit(inline=True, reassociate=True)
+def inverse_dynamics_of(table, links, gravity, mass_scale, q, v, a, state,
+                        tau):  # pragma: no cover - compiled
+    """:func:`rnea` on the plain arrays of a :class:`BodyArrays` and a :class:`Workspace`."""
+    joint_transforms(table, links, q, state)
+    rnea_at(table, links, gravity, mass_scale, v, a, state, tau)
+
+
+@jit(inline=True, reassociate=True)
+def forward_dynamics_of(table, links, gravity, mass_scale, q, v, tau, state, matrix, zeros,
+                        acceleration):  # pragma: no cover - compiled
+    """:func:`forward_dynamics` on the plain arrays of a :class:`BodyArrays` and a :class:`Workspace`."""
+    joint_transforms(table, links, q, state)
+    rnea_at(table, links, gravity, mass_scale, v, zeros, state, acceleration)  # the bias
+    mass_matrix_at(table, links, mass_scale, state, matrix)
+    for i in range(q.shape[0]):
+        acceleration[i] = tau[i] - acceleration[i]
+    return cholesky_solve(matrix, acceleration)
+
+
+@jit(reassociate=True)
+def rnea(bodies, mass_scale, q, v, a, work, tau):  # pragma: no cover - compiled
+    """``tau = M(q) a + C(q, v) v + G(q)`` [N m], as ``pinocchio.rnea``; writes ``tau``."""
+    inverse_dynamics_of(bodies.table, bodies.links, bodies.gravity, mass_scale, q, v, a,
+                        work.state, tau)
+
+
+@jit(reassociate=True)
+def mass_matrix(bodies, mass_scale, q, work, out):  # pragma: no cover - compiled
+    """``M(q)`` (10) [kg m^2] into ``out``, as ``pinocchio.crba`` (both triangles)."""
+    joint_transforms(bodies.table, bodies.links, q, work.state)
+    mass_matrix_at(bodies.table, bodies.links, mass_scale, work.state, out)
+
+
 @jit(reassociate=True)
 def forward_dynamics(bodies, mass_scale, q, v, tau, work, acceleration):  # pragma: no cover
     """``a = M(q)^-1 (tau - C(q, v) v - G(q))`` [rad/s^2], as ``pinocchio.aba``.
@@ -450,32 +479,27 @@ def forward_dynamics(bodies, mass_scale, q, v, tau, work, acceleration):  # prag
     Writes ``acceleration``; returns False (and NaN accelerations) if M(q) is not positive
     definite.
     """
-    rotation, translation = work.rotation, work.translation
-    joint_transforms(bodies, q, rotation, translation)
-    rnea_at(bodies, mass_scale, rotation, translation, v, work.zeros, True, work, work.bias)
-    mass_matrix_at(bodies, mass_scale, rotation, translation, work, work.mass_matrix)
-    for i in range(q.shape[0]):
-        acceleration[i] = tau[i] - work.bias[i]
-    return cholesky_solve(work.mass_matrix, acceleration)
+    return forward_dynamics_of(bodies.table, bodies.links, bodies.gravity, mass_scale, q, v, tau,
+                               work.state, work.mass_matrix, work.zeros, acceleration)
 
 
 @jit(reassociate=True)
-def frame_positions(bodies, joint, rotation, translation, qs, work, out):  # pragma: no cover
+def frame_positions(table, links, joint, point, qs, state, out):  # pragma: no cover - compiled
     """The base-frame origin [m] of a frame fixed to ``joint`` along ``qs``, into ``out``.
 
-    The frame's placement in that joint's frame is ``rotation``, ``translation``; ``joint = -1``
+    ``point`` is the frame's origin in that joint's frame (with the axis on z); ``joint = -1``
     is the base.
     """
     for k in range(qs.shape[0]):
-        joint_transforms(bodies, qs[k], work.rotation, work.translation)
-        x0, x1, x2 = translation[0], translation[1], translation[2]
+        joint_transforms(table, links, qs[k], state)
+        x0, x1, x2 = point[0], point[1], point[2]
         j = joint
         while j >= 0:  # carry the point to each parent frame: x' = R x + p
-            x0, x1, x2 = _times(work.rotation[j], x0, x1, x2)
-            x0 += work.translation[j, 0]
-            x1 += work.translation[j, 1]
-            x2 += work.translation[j, 2]
-            j = bodies.parent[j]
+            x0, x1, x2 = _times(state, j, x0, x1, x2)
+            x0 += state[j, ORIGIN]
+            x1 += state[j, ORIGIN + 1]
+            x2 += state[j, ORIGIN + 2]
+            j = links[j, PARENT]
         out[k, 0], out[k, 1], out[k, 2] = x0, x1, x2
 
 
@@ -487,17 +511,19 @@ def frame_path(robot: RobotModel, qs: np.ndarray, frame: str | None = None) -> n
     """
     model = robot.pinocchio_model
     frame_id = robot.frame_id(frame or robot.ee_frame)
-    placement = model.frames[frame_id].placement
+    joint = int(model.frames[frame_id].parentJoint) - 1
     bodies = body_arrays(robot)
+    point = np.array(model.frames[frame_id].placement.translation, dtype=float)
+    if joint >= 0:
+        point = bodies.axis_frame[joint].T @ point
     out = np.empty((len(qs), 3))
-    frame_positions(bodies, int(model.frames[frame_id].parentJoint) - 1,
-                    np.array(placement.rotation), np.array(placement.translation),
-                    np.ascontiguousarray(qs, dtype=float), workspace(robot.n), out)
+    frame_positions(bodies.table, bodies.links, joint, point,
+                    np.ascontiguousarray(qs, dtype=float), workspace(robot.n).state, out)
     return out
 
 
 def warm_up() -> None:
-    """Compile (or load from the cache) the kernels of this module on a one-joint arm."""
+    """Compile (or load from the cache) the kernels of this module on the paper's arm."""
     robot = RobotModel.paper_arm()
     bodies, work = body_arrays(robot), workspace(robot.n)
     x, out = np.zeros(robot.n), np.zeros(robot.n)

@@ -40,8 +40,8 @@ from ..robot.rigid_body import (
     UnsupportedModel,
     Workspace,
     body_arrays,
-    forward_dynamics,
-    rnea,
+    forward_dynamics_of,
+    inverse_dynamics_of,
     workspace,
 )
 from .disturbances import SinusoidalDisturbance, StepDisturbance
@@ -178,23 +178,29 @@ def ramp_factor(ramp, t):  # pragma: no cover - compiled
 
 
 @jit
-def rk4_substep(bodies, mass_scale, dynamics, work, slopes, tau_start, tau_middle, tau_end,
-                h):  # pragma: no cover - compiled
+def rk4_substep(table, links, gravity, mass_scale, state, matrix, zeros, work, slopes, tau_start,
+                tau_middle, tau_end, h):  # pragma: no cover - compiled
     """One RK4 step of ``h`` [s] of the plant (the kernels of :mod:`fxtrbf.sim.integrator`).
 
-    ``work`` is RK4's work array (state in rows ``Q``, ``V``), ``slopes`` the four stage
-    accelerations ``(4, n)``; the arguments are plain arrays, not the :class:`PlantArrays`,
-    so that numba passes them without touching reference counts on every call.
+    ``table``, ``links``, ``gravity`` are the plant's :class:`~fxtrbf.robot.rigid_body.BodyArrays`,
+    ``state``, ``matrix``, ``zeros`` its :class:`~fxtrbf.robot.rigid_body.Workspace`; ``work`` is
+    RK4's work array (state in rows ``Q``, ``V``), ``slopes`` the four stage accelerations
+    ``(4, n)``. The arguments are plain arrays, not the tuples, so that numba passes them
+    without touching reference counts on every call.
     """
     half = 0.5 * h
     rk4_point(work, 0, work[V], 0.0, tau_start)
-    forward_dynamics(bodies, mass_scale, work[Q], work[V], work[TAU], dynamics, slopes[0])
+    forward_dynamics_of(table, links, gravity, mass_scale, work[Q], work[V], work[TAU], state,
+                        matrix, zeros, slopes[0])
     rk4_point(work, 1, slopes[0], half, tau_middle)
-    forward_dynamics(bodies, mass_scale, work[Q2], work[V2], work[TAU], dynamics, slopes[1])
+    forward_dynamics_of(table, links, gravity, mass_scale, work[Q2], work[V2], work[TAU], state,
+                        matrix, zeros, slopes[1])
     rk4_point(work, 2, slopes[1], half, tau_middle)
-    forward_dynamics(bodies, mass_scale, work[Q3], work[V3], work[TAU], dynamics, slopes[2])
+    forward_dynamics_of(table, links, gravity, mass_scale, work[Q3], work[V3], work[TAU], state,
+                        matrix, zeros, slopes[2])
     rk4_point(work, 3, slopes[2], h, tau_end)
-    forward_dynamics(bodies, mass_scale, work[Q4], work[V4], work[TAU], dynamics, slopes[3])
+    forward_dynamics_of(table, links, gravity, mass_scale, work[Q4], work[V4], work[TAU], state,
+                        matrix, zeros, slopes[3])
     rk4_finish(work, slopes[0], slopes[1], slopes[2], slopes[3], h)
 
 
@@ -213,10 +219,12 @@ def run_ticks(first, last, times, ends, q_rows, qd_rows, qdd_rows, substeps, err
     # every field taken out once: numba then passes plain arrays to the kernels
     plant, nominal, sensor, disturbances = plan.plant, plan.nominal, plan.sensor, plan.disturbances
     law = nominal.law
-    bodies, mass_scale, ramp, work = plant.bodies, plant.mass_scale, plant.ramp, plant.work
-    slopes, dynamics = plant.accelerations, plant.dynamics
-    nominal_bodies, ones, limit = nominal.bodies, nominal.ones, nominal.limit
-    nominal_dynamics = nominal.dynamics
+    mass_scale, ramp, work, slopes = plant.mass_scale, plant.ramp, plant.work, plant.accelerations
+    table, links, gravity = plant.bodies.table, plant.bodies.links, plant.bodies.gravity
+    state, matrix, zeros = plant.dynamics.state, plant.dynamics.mass_matrix, plant.dynamics.zeros
+    nominal_table, nominal_links = nominal.bodies.table, nominal.bodies.links
+    nominal_gravity, nominal_state = nominal.bodies.gravity, nominal.dynamics.state
+    ones, limit = nominal.ones, nominal.limit
     z_position, z_velocity = plan.z_position, plan.z_velocity
     n = q_rows.shape[1]
     q, v = work[Q], work[V]
@@ -236,7 +244,8 @@ def run_ticks(first, last, times, ends, q_rows, qd_rows, qdd_rows, substeps, err
         weight_norm = law_tick(law, q_meas, v_meas, q_rows[k], qd_rows[k], qdd_rows[k], elapsed)
         commanded = records.commanded[k]
         if law.uses_model:
-            rnea(nominal_bodies, ones, q_meas, v_meas, out[1], nominal_dynamics, commanded)
+            inverse_dynamics_of(nominal_table, nominal_links, nominal_gravity, ones, q_meas,
+                                v_meas, out[1], nominal_state, commanded)
             for i in range(n):
                 commanded[i] += out[2, i]
         else:
@@ -263,11 +272,11 @@ def run_ticks(first, last, times, ends, q_rows, qd_rows, qdd_rows, substeps, err
                 disturbance_sum(disturbances, start, applied, tau_start)
                 disturbance_sum(disturbances, start + 0.5 * h, applied, tau_middle)
                 disturbance_sum(disturbances, start + h, applied, tau_end)
-                rk4_substep(bodies, mass_scale, dynamics, work, slopes, tau_start, tau_middle,
-                            tau_end, h)
+                rk4_substep(table, links, gravity, mass_scale, state, matrix, zeros, work, slopes,
+                            tau_start, tau_middle, tau_end, h)
             else:
-                rk4_substep(bodies, mass_scale, dynamics, work, slopes, applied, applied,
-                            applied, h)
+                rk4_substep(table, links, gravity, mass_scale, state, matrix, zeros, work, slopes,
+                            applied, applied, applied, h)
         worst = state_error(q, v, q_rows[k + 1] if k + 1 < ticks else q_rows[k])
         if not worst <= error_bound:
             if math.isfinite(worst):
