@@ -179,7 +179,7 @@ def quintic_blend(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """
     x = np.clip(tau, 0.0, 1.0)
     inside = (tau > 0.0) & (tau < 1.0)
-    sigma = x**3 * (10 - 15 * x + 6 * x**2)
+    sigma = x * x * x * (10 - 15 * x + 6 * x * x)  # products: numpy's x**3 calls pow
     dsigma = np.where(inside, 30 * x**2 * (1 - x) ** 2, 0.0)
     ddsigma = np.where(inside, 60 * x * (1 - x) * (1 - 2 * x), 0.0)
     return sigma, dsigma, ddsigma
@@ -329,18 +329,23 @@ class TwoLinkCircle(Reference):
         p, dp, ddp = self.end_effector(times)
         l1, l2 = self.l1, self.l2
         x, y = p[:, 0], p[:, 1]
-        cos_q2 = (x**2 + y**2 - l1**2 - l2**2) / (2 * l1 * l2)
-        q2 = self.elbow * np.arccos(np.clip(cos_q2, -1.0, 1.0))
+        squared = x * x + y * y
+        c2 = np.clip((squared - l1**2 - l2**2) / (2 * l1 * l2), -1.0, 1.0)
+        q2 = self.elbow * np.arccos(c2)
+        s2 = self.elbow * np.sqrt(1.0 - c2 * c2)  # sin q2, without another pass of sines
         # polar angle of the tool point, measured from the direction of the centre: the circle
         # leaves out the origin, so this stays within +-pi/2 of it and q1 never jumps by 2 pi
         # (np.arctan2(y, x) alone does where the circle crosses the negative x axis)
         phi = math.atan2(self.centre[1], self.centre[0])
         polar = phi + np.arctan2(math.cos(phi) * y - math.sin(phi) * x,
                                  math.cos(phi) * x + math.sin(phi) * y)
-        q1 = polar - np.arctan2(l2 * np.sin(q2), l1 + l2 * np.cos(q2))
+        reach_x, reach_y = l1 + l2 * c2, l2 * s2  # the tool point in link 1's frame
+        q1 = polar - np.arctan2(reach_y, reach_x)
         q = np.stack([q1, q2], axis=1)
-        s1, c1 = np.sin(q1), np.cos(q1)
-        s12, c12 = np.sin(q1 + q2), np.cos(q1 + q2)
+        # q1 = polar - beta: its cosine and sine from the two directions, |p|^2 = |reach|^2
+        c1 = (x * reach_x + y * reach_y) / squared
+        s1 = (y * reach_x - x * reach_y) / squared
+        c12, s12 = c1 * c2 - s1 * s2, s1 * c2 + c1 * s2
         # the Jacobian J = [[a, b], [c, d]], solved in closed form (det = l1 l2 sin q2, nonzero:
         # the circle stays off the workspace's boundaries); 10x numpy's batched solve here
         a, b = -l1 * s1 - l2 * s12, -l2 * s12

@@ -40,6 +40,8 @@ from ..progress import Progress
 from .spec import TuneSpec
 
 STUDY_FILE = "study.sqlite"
+#: Training samples a trial reports before the median rule may prune it.
+WARMUP_STEPS = 2
 
 
 class _Deferred(Executor):
@@ -70,9 +72,13 @@ class _Deferred(Executor):
 
 @dataclasses.dataclass
 class _Active:
-    """A trial in flight: its optuna trial, its futures and the rows back so far."""
+    """A trial in flight: its optuna trial, its futures and the rows back so far.
+
+    ``defaults``: it runs the scenario's own gains (trial 0).
+    """
 
     trial: Any
+    defaults: bool
     futures: dict[Future, int]
     rows: dict[int, dict] = dataclasses.field(default_factory=dict)
     reported: int = 0
@@ -89,11 +95,11 @@ def optuna_study(spec: TuneSpec, storage_path: Path):
         sampler = optuna.samplers.RandomSampler(seed=spec.seed)
     else:
         sampler = optuna.samplers.TPESampler(seed=spec.seed, multivariate=True)
-    pruner = optuna.pruners.MedianPruner(n_startup_trials=5, n_warmup_steps=2)
+    pruner = optuna.pruners.MedianPruner(n_startup_trials=5, n_warmup_steps=WARMUP_STEPS)
     directions: list[Any] = ["minimize"] if spec.mode == "single" else ["minimize", "minimize"]
     existed = storage_path.exists()
-    storage = f"sqlite:///{storage_path}"
     try:
+        storage = sqlite_storage(storage_path)
         if existed:
             names = optuna.study.get_all_study_names(storage)
             if names != [spec.name]:
@@ -120,6 +126,33 @@ def optuna_study(spec: TuneSpec, storage_path: Path):
     return study
 
 
+def sqlite_storage(path: Path):
+    """The optuna RDB storage on the SQLite file ``path``, set up for many small transactions.
+
+    optuna commits every suggested value, report and attribute on its own (about 55 per trial
+    here). The file is in write-ahead-log mode with ``synchronous = NORMAL``: a commit appends
+    to the log without waiting for the disk, and the database stays consistent when the process
+    is killed at any point (what a resumed study relies on); only a crash of the whole machine
+    may lose the last trials, which then run again. With SQLite's defaults each commit waited
+    about a millisecond for the disk, most of the driver's time.
+    """
+    import optuna
+    import sqlalchemy
+
+    storage = optuna.storages.RDBStorage(f"sqlite:///{path}", engine_kwargs={
+        "connect_args": {"timeout": 30.0}})
+
+    def tune(connection, _record) -> None:
+        cursor = connection.cursor()
+        cursor.execute("PRAGMA journal_mode=WAL")
+        cursor.execute("PRAGMA synchronous=NORMAL")
+        cursor.close()
+
+    sqlalchemy.event.listen(storage.engine, "connect", tune)
+    storage.engine.dispose()  # the connection that created the tables: reopened with the pragmas
+    return storage
+
+
 def run_study(spec: TuneSpec, storage_path: Path, *, workers: int = 1,
               scheduler: str | None = None, executor: Executor | None = None,
               progress: bool = False):
@@ -139,6 +172,10 @@ def run_study(spec: TuneSpec, storage_path: Path, *, workers: int = 1,
     if not any(t.user_attrs.get("defaults") for t in study.trials):
         study.enqueue_trial(spec.space.defaults(), user_attrs={"defaults": True})
     left = spec.trials - len(finished)
+    # the defaults' scales, kept here as well as in the study: each read of the study's
+    # attributes is a query, and the loop below needs them for every sample that comes back
+    scales = {key: study.user_attrs[key] for key in ("references", "reference_tv")
+              if key in study.user_attrs}
     bar = Progress(max(left, 0), progress, what="trials", title=f"tune {spec.name}")
     with contextlib.ExitStack() as stack:
         if executor is None:
@@ -154,26 +191,27 @@ def run_study(spec: TuneSpec, storage_path: Path, *, workers: int = 1,
         try:
             while asked < left or active:
                 # trial 0 (the scenario's gains) alone first: its medians scale every cost
-                limit = in_flight if "references" in study.user_attrs else 1
+                limit = in_flight if "references" in scales else 1
                 while asked < left and len(active) < limit:
                     asked += 1
                     started = _start(study, spec, executor, work)
                     if started is None:
                         bar.advance(1)
-                        _require_references(study)
+                        _require_references(study, scales)
                     else:
                         active.append(started)
                 if not active:
                     continue
                 if isinstance(executor, _Deferred):
                     executor.run_next()
-                futures = [f for a in active for f in a.futures]
+                # only the runs not taken yet: a finished one would end every wait at once
+                futures = [f for a in active for f, i in a.futures.items() if i not in a.rows]
                 done, _ = wait(futures, return_when=FIRST_COMPLETED)
                 for a in list(active):
-                    if _collect(study, spec, a, done):
+                    if _collect(study, spec, a, done, scales):
                         active.remove(a)
                         bar.advance(1)
-                        _require_references(study)
+                        _require_references(study, scales)
         except KeyboardInterrupt:
             raise CampaignInterrupted("interrupted: the finished trials are kept in the study; run "
                                       "the same command with --resume to go on") from None
@@ -187,7 +225,7 @@ def run_study(spec: TuneSpec, storage_path: Path, *, workers: int = 1,
     return study
 
 
-def _require_references(study) -> None:
+def _require_references(study, scales: dict) -> None:
     """Stop when the scenario's own gains (trial 0) did not finish: nothing scales the costs.
 
     Raises:
@@ -195,7 +233,7 @@ def _require_references(study) -> None:
     """
     import optuna
 
-    if "references" in study.user_attrs:
+    if "references" in scales:
         return
     ended = [t for t in study.trials if t.user_attrs.get("defaults")
              and t.state in (optuna.trial.TrialState.PRUNED, optuna.trial.TrialState.FAIL)]
@@ -222,13 +260,14 @@ def _start(study, spec: TuneSpec, executor: Executor, work) -> _Active | None:
     import optuna
 
     trial = study.ask()
+    defaults = bool(trial.user_attrs.get("defaults"))
     values = {}
     with warnings.catch_warnings():  # the defaults' values may lie outside a narrowed range
         warnings.simplefilter("ignore", UserWarning)
         for r in spec.space.searched:
             values[r.name] = trial.suggest_float(r.name, r.low, r.high, log=r.log)
     try:
-        controller = (spec.space.base if trial.user_attrs.get("defaults")
+        controller = (spec.space.base if defaults
                       else spec.space.controller(values))
         _check_builds(spec, controller)
     except FxtrbfError as error:
@@ -242,7 +281,7 @@ def _start(study, spec: TuneSpec, executor: Executor, work) -> _Active | None:
     campaign = dataclasses.replace(spec.training, scenario=scenario)
     futures = {executor.submit(run_chunk, Chunk(campaign, ((i, v, (spec.controller,)),))): i
                for i, v in work}
-    return _Active(trial, futures)
+    return _Active(trial, defaults, futures)
 
 
 def _check_builds(spec: TuneSpec, controller) -> None:
@@ -253,8 +292,11 @@ def _check_builds(spec: TuneSpec, controller) -> None:
     controller.build(nominal, sc.dt, operating_points=table)
 
 
-def _collect(study, spec: TuneSpec, active: _Active, done) -> bool:
-    """Take the finished runs of one trial; True when the trial is over (told or pruned)."""
+def _collect(study, spec: TuneSpec, active: _Active, done, scales: dict) -> bool:
+    """Take the finished runs of one trial; True when the trial is over (told or pruned).
+
+    ``scales`` holds the defaults' ``references`` and ``reference_tv`` once trial 0 is in.
+    """
     import optuna
 
     for future in [f for f in active.futures if f in done and active.futures[f] not in active.rows]:
@@ -275,7 +317,7 @@ def _collect(study, spec: TuneSpec, active: _Active, done) -> bool:
             _prune(study, active, f"saturated {100 * row['saturated_fraction']:.1f} % of the time on "
                                   f"sample {row['sample']} (max_saturation = {spec.max_saturation:g})")
             return True
-        if spec.mode == "single" and not active.trial.user_attrs.get("defaults"):
+        if spec.mode == "single" and not active.defaults:
             # report in sample order (0, 1, 2, ...), so that step k of every trial is the same
             # plants whatever order a pool returns them in
             step = active.reported
@@ -283,25 +325,26 @@ def _collect(study, spec: TuneSpec, active: _Active, done) -> bool:
                 step += 1
             if active.reported < step < len(active.futures):
                 active.reported = step
-                active.trial.report(_statistic(study, spec, [active.rows[i] for i in range(step)])[0],
-                                    step)
-                if active.trial.should_prune():
+                active.trial.report(
+                    _statistic(scales, spec, [active.rows[i] for i in range(step)])[0], step)
+                # below the warm-up the pruner says no; asking it would read every trial
+                if step >= WARMUP_STEPS and active.trial.should_prune():
                     _prune(study, active, f"pruned by the median rule after {step} of "
                                           f"{len(active.futures)} samples")
                     return True
     if len(active.rows) < len(active.futures):
         return False
     rows = list(active.rows.values())
-    if active.trial.user_attrs.get("defaults"):
-        _store_references(study, rows)
+    if active.defaults:
+        _store_references(study, rows, scales)
     elif spec.max_chattering is not None:
-        ratio = _chattering_ratio(study, spec, rows)
+        ratio = _chattering_ratio(scales, spec, rows)
         if ratio > spec.max_chattering:
             _prune(study, active, f"chatters {ratio:.2f}x the scenario's gains (quantile "
                                   f"{spec.quantile:g} over plants; max_chattering = "
                                   f"{spec.max_chattering:g})")
             return True
-    values = _statistic(study, spec, rows)
+    values = _statistic(scales, spec, rows)
     for name in ("rmse", "tv_rate", "rms_torque", "max_error"):
         active.trial.set_user_attr(f"p{round(100 * spec.quantile)}_{name}",
                                    float(_quantile([r[name] for r in rows], spec.quantile)))
@@ -318,17 +361,21 @@ def _prune(study, active: _Active, reason: str, state=None) -> None:
     study.tell(active.trial, state=state or optuna.trial.TrialState.PRUNED)
 
 
-def _store_references(study, rows: list[dict]) -> None:
-    """The defaults' medians (the cost's scales) and their TV per plant (the chattering limit)."""
-    references = {m: float(np.median([r[m] for r in rows])) for m in ("rmse", "max_error",
-                                                                     "rms_torque", "tv_rate")}
-    study.set_user_attr("references", references)
-    study.set_user_attr("reference_tv", {str(r["sample"]): float(r["tv_rate"]) for r in rows})
+def _store_references(study, rows: list[dict], scales: dict) -> None:
+    """The defaults' medians (the cost's scales) and their TV per plant (the chattering limit).
+
+    Written to the study (a resumed study reads them back) and to ``scales``.
+    """
+    scales["references"] = {m: float(np.median([r[m] for r in rows]))
+                            for m in ("rmse", "max_error", "rms_torque", "tv_rate")}
+    scales["reference_tv"] = {str(r["sample"]): float(r["tv_rate"]) for r in rows}
+    study.set_user_attr("references", scales["references"])
+    study.set_user_attr("reference_tv", scales["reference_tv"])
 
 
-def _chattering_ratio(study, spec: TuneSpec, rows: list[dict]) -> float:
+def _chattering_ratio(scales: dict, spec: TuneSpec, rows: list[dict]) -> float:
     """The ``quantile`` over plants of TV / the defaults' TV on the same plant."""
-    reference = study.user_attrs.get("reference_tv") or {}
+    reference = scales.get("reference_tv") or {}
     ratios = [r["tv_rate"] / reference[str(r["sample"])] for r in rows
               if reference.get(str(r["sample"]), 0.0) > 0]
     return float(_quantile(ratios, spec.quantile)) if ratios else 0.0
@@ -339,9 +386,9 @@ def _quantile(values, q: float) -> float:
     return quantiles(np.asarray(values, dtype=float), (q,))[0]
 
 
-def _statistic(study, spec: TuneSpec, rows: list[dict]) -> list[float]:
+def _statistic(scales: dict, spec: TuneSpec, rows: list[dict]) -> list[float]:
     """The trial's objective(s): the ``quantile`` of the normalised per-sample cost."""
-    references = study.user_attrs.get("references") or {}
+    references = scales.get("references") or {}
 
     def scale(metric: str) -> float:
         value = references.get(metric, 0.0)
