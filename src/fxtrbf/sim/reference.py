@@ -151,18 +151,21 @@ def check_torque(robot: RobotModel, times: np.ndarray, table, headroom: float = 
         return
     q, qd, qdd = table
     every = max(1, len(q) // samples)
-    for k in range(0, len(q), every):
-        tau = robot.unchecked.inverse_dynamics(q[k], qd[k], qdd[k])
-        over = np.abs(tau) > limit
-        if np.any(over):
-            j = int(np.argmax(np.abs(tau) / limit))
-            raise InvalidParameter(
-                f"the reference needs {abs(tau[j]):.4g} N m on {robot.joint_names[j]} at "
-                f"t={times[k]:.3f} s, beyond {100 * (1 - headroom):.0f} % of its effort limit "
-                f"({robot.effort_limit[j]:.4g} N m; the rest is headroom for what the model does "
-                "not know): no controller can track it. Move it where gravity is lower, slow it "
-                "down, or pass torque_headroom=None to check_limits to run anyway"
-            )
+    rows = range(0, len(q), every)
+    inverse_dynamics = robot.unchecked.inverse_dynamics
+    torques = np.abs([inverse_dynamics(q[k], qd[k], qdd[k]) for k in rows])
+    over = np.any(torques > limit, axis=1)
+    if np.any(over):
+        first = int(np.argmax(over))
+        k, tau = rows[first], torques[first]
+        j = int(np.argmax(tau / limit))
+        raise InvalidParameter(
+            f"the reference needs {abs(tau[j]):.4g} N m on {robot.joint_names[j]} at "
+            f"t={times[k]:.3f} s, beyond {100 * (1 - headroom):.0f} % of its effort limit "
+            f"({robot.effort_limit[j]:.4g} N m; the rest is headroom for what the model does "
+            "not know): no controller can track it. Move it where gravity is lower, slow it "
+            "down, or pass torque_headroom=None to check_limits to run anyway"
+        )
 
 
 def check_headroom(headroom: float) -> None:
@@ -324,8 +327,23 @@ class TwoLinkCircle(Reference):
                    - np.stack([c, s], axis=1) * (dtheta**2)[:, None])
         return p, dp, ddp
 
+    #: Samples tabulated at a time: numpy's temporaries then stay in the cache and in the heap
+    #: (a 25 s table at 1 kHz in one piece allocates ~100 arrays of 200 kB, each mapped afresh).
+    BLOCK = 4096
+
     def tabulate(self, times):
         """Positions, velocities, accelerations at ``times`` (exact, through the Jacobian)."""
+        times = np.asarray(times, dtype=float)
+        if len(times) <= self.BLOCK:
+            return self._tabulate_block(times)
+        table = tuple(np.empty((len(times), 2)) for _ in range(3))
+        for start in range(0, len(times), self.BLOCK):
+            block = self._tabulate_block(times[start:start + self.BLOCK])
+            for whole, part in zip(table, block):
+                whole[start:start + self.BLOCK] = part
+        return table
+
+    def _tabulate_block(self, times: np.ndarray):
         p, dp, ddp = self.end_effector(times)
         l1, l2 = self.l1, self.l2
         x, y = p[:, 0], p[:, 1]
