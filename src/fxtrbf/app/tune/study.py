@@ -12,8 +12,9 @@ come back it is
 - **told** its robust statistic (the ``quantile`` of the per-sample cost) when all are done.
 
 Trial 0 runs the scenario's own gains: its per-sample medians normalise the cost's metrics.
-The study lives in ``DIR/study.sqlite`` (optuna's RDB storage): a killed driver loses only the
-trials in flight, which a resumed study runs again with the same gains.
+The study lives in ``DIR/study.sqlite`` (optuna's RDB storage); the driver works on a copy in
+memory and writes each trial to the file as it starts and ends (:mod:`.record`): a killed driver
+loses only the trials in flight, which a resumed study runs again with the same gains.
 """
 
 from __future__ import annotations
@@ -37,6 +38,7 @@ from ..campaign.sampling import draw_samples
 from ..campaign.statistics import quantiles
 from ..executors import CampaignInterrupted, cluster_executor, local_pool
 from ..progress import Progress
+from .record import StudyRecord
 from .spec import TuneSpec
 
 STUDY_FILE = "study.sqlite"
@@ -89,14 +91,6 @@ def optuna_study(spec: TuneSpec, storage_path: Path):
     import optuna
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    if spec.sampler == "cmaes":
-        sampler: Any = optuna.samplers.CmaEsSampler(seed=spec.seed, warn_independent_sampling=False)
-    elif spec.sampler == "random":
-        sampler = optuna.samplers.RandomSampler(seed=spec.seed)
-    else:
-        sampler = optuna.samplers.TPESampler(seed=spec.seed, multivariate=True)
-    pruner = optuna.pruners.MedianPruner(n_startup_trials=5, n_warmup_steps=WARMUP_STEPS)
-    directions: list[Any] = ["minimize"] if spec.mode == "single" else ["minimize", "minimize"]
     existed = storage_path.exists()
     try:
         storage = sqlite_storage(storage_path)
@@ -106,10 +100,8 @@ def optuna_study(spec: TuneSpec, storage_path: Path):
                 raise CampaignDatabaseError(
                     f"{storage_path} holds the studies {names}, not only {spec.name!r}: resume with "
                     "the same study file, --force to start again, or another --out")
-        study = optuna.create_study(
-            storage=storage, study_name=spec.name, load_if_exists=True,
-            sampler=sampler, pruner=pruner if spec.mode == "single" else optuna.pruners.NopPruner(),
-            directions=directions)
+        study = optuna.create_study(storage=storage, study_name=spec.name, load_if_exists=True,
+                                    directions=_directions(spec))
     except CampaignDatabaseError:
         raise
     except Exception as error:  # sqlalchemy/optuna raise their own types for a foreign file
@@ -124,6 +116,24 @@ def optuna_study(spec: TuneSpec, storage_path: Path):
         study.set_user_attr("fingerprint", spec.fingerprint)
         study.set_user_attr("space", [r.name for r in spec.space.searched])
     return study
+
+
+def _directions(spec: TuneSpec) -> list[Any]:
+    return ["minimize"] if spec.mode == "single" else ["minimize", "minimize"]
+
+
+def _sampler_and_pruner(spec: TuneSpec) -> tuple[Any, Any]:
+    import optuna
+
+    if spec.sampler == "cmaes":
+        sampler: Any = optuna.samplers.CmaEsSampler(seed=spec.seed, warn_independent_sampling=False)
+    elif spec.sampler == "random":
+        sampler = optuna.samplers.RandomSampler(seed=spec.seed)
+    else:
+        sampler = optuna.samplers.TPESampler(seed=spec.seed, multivariate=True)
+    pruner: Any = (optuna.pruners.MedianPruner(n_startup_trials=5, n_warmup_steps=WARMUP_STEPS)
+                   if spec.mode == "single" else optuna.pruners.NopPruner())
+    return sampler, pruner
 
 
 def sqlite_storage(path: Path):
@@ -163,8 +173,10 @@ def run_study(spec: TuneSpec, storage_path: Path, *, workers: int = 1,
     """
     import optuna
 
-    study = optuna_study(spec, storage_path)
-    _requeue_interrupted(study)
+    optuna_study(spec, storage_path)  # created, or checked to be this study's
+    record = StudyRecord.open(sqlite_storage(storage_path), spec.name, *_sampler_and_pruner(spec),
+                              _directions(spec))
+    study = record.study
     samples = draw_samples(spec.training)
     work = [(i, dict(zip(spec.training.columns, map(float, row)))) for i, row in enumerate(samples)]
     finished = [t for t in study.trials if t.state in (optuna.trial.TrialState.COMPLETE,
@@ -172,8 +184,7 @@ def run_study(spec: TuneSpec, storage_path: Path, *, workers: int = 1,
     if not any(t.user_attrs.get("defaults") for t in study.trials):
         study.enqueue_trial(spec.space.defaults(), user_attrs={"defaults": True})
     left = spec.trials - len(finished)
-    # the defaults' scales, kept here as well as in the study: each read of the study's
-    # attributes is a query, and the loop below needs them for every sample that comes back
+    # the defaults' scales, at hand for every sample that comes back
     scales = {key: study.user_attrs[key] for key in ("references", "reference_tv")
               if key in study.user_attrs}
     bar = Progress(max(left, 0), progress, what="trials", title=f"tune {spec.name}")
@@ -194,7 +205,7 @@ def run_study(spec: TuneSpec, storage_path: Path, *, workers: int = 1,
                 limit = in_flight if "references" in scales else 1
                 while asked < left and len(active) < limit:
                     asked += 1
-                    started = _start(study, spec, executor, work)
+                    started = _start(record, spec, executor, work)
                     if started is None:
                         bar.advance(1)
                         _require_references(study, scales)
@@ -208,7 +219,7 @@ def run_study(spec: TuneSpec, storage_path: Path, *, workers: int = 1,
                 futures = [f for a in active for f, i in a.futures.items() if i not in a.rows]
                 done, _ = wait(futures, return_when=FIRST_COMPLETED)
                 for a in list(active):
-                    if _collect(study, spec, a, done, scales):
+                    if _collect(record, spec, a, done, scales):
                         active.remove(a)
                         bar.advance(1)
                         _require_references(study, scales)
@@ -245,21 +256,11 @@ def _require_references(study, scales: dict) -> None:
             "that run at this period (the tuned ranges are factors on them), then tune again")
 
 
-def _requeue_interrupted(study) -> None:
-    """Trials left RUNNING by a killed driver: failed, and their gains queued to run again."""
-    import optuna
-
-    for trial in study.trials:
-        if trial.state == optuna.trial.TrialState.RUNNING:
-            study.tell(trial.number, state=optuna.trial.TrialState.FAIL)
-            study.enqueue_trial(trial.params, user_attrs=dict(trial.user_attrs))
-
-
-def _start(study, spec: TuneSpec, executor: Executor, work) -> _Active | None:
+def _start(record: StudyRecord, spec: TuneSpec, executor: Executor, work) -> _Active | None:
     """Ask for a trial and submit its runs; None when it was pruned before any run."""
     import optuna
 
-    trial = study.ask()
+    trial = record.study.ask()
     defaults = bool(trial.user_attrs.get("defaults"))
     values = {}
     with warnings.catch_warnings():  # the defaults' values may lie outside a narrowed range
@@ -272,8 +273,9 @@ def _start(study, spec: TuneSpec, executor: Executor, work) -> _Active | None:
         _check_builds(spec, controller)
     except FxtrbfError as error:
         trial.set_user_attr("prune_reason", f"refused before running: {error}")
-        study.tell(trial, state=optuna.trial.TrialState.PRUNED)
+        record.ended(record.study.tell(trial, state=optuna.trial.TrialState.PRUNED))
         return None
+    record.started(trial)
     scenario = dataclasses.replace(
         spec.training.scenario,
         controllers=tuple(controller if c.name == spec.controller else c
@@ -292,7 +294,7 @@ def _check_builds(spec: TuneSpec, controller) -> None:
     controller.build(nominal, sc.dt, operating_points=table)
 
 
-def _collect(study, spec: TuneSpec, active: _Active, done, scales: dict) -> bool:
+def _collect(record: StudyRecord, spec: TuneSpec, active: _Active, done, scales: dict) -> bool:
     """Take the finished runs of one trial; True when the trial is over (told or pruned).
 
     ``scales`` holds the defaults' ``references`` and ``reference_tv`` once trial 0 is in.
@@ -305,16 +307,16 @@ def _collect(study, spec: TuneSpec, active: _Active, done, scales: dict) -> bool
         except BrokenProcessPool:
             raise
         except Exception as error:  # noqa: BLE001 - a lost worker's task: the trial fails
-            _prune(study, active, f"a run raised {type(error).__name__}: {error}",
+            _prune(record, active, f"a run raised {type(error).__name__}: {error}",
                    optuna.trial.TrialState.FAIL)
             return True
         active.rows[active.futures[future]] = row
         if row["status"] != "finished":
-            _prune(study, active, f"{row['status']} on training sample {row['sample']}: "
+            _prune(record, active, f"{row['status']} on training sample {row['sample']}: "
                                   f"{row.get('message') or ''}".strip())
             return True
         if row["saturated_fraction"] > spec.max_saturation:
-            _prune(study, active, f"saturated {100 * row['saturated_fraction']:.1f} % of the time on "
+            _prune(record, active, f"saturated {100 * row['saturated_fraction']:.1f} % of the time on "
                                   f"sample {row['sample']} (max_saturation = {spec.max_saturation:g})")
             return True
         if spec.mode == "single" and not active.defaults:
@@ -329,18 +331,18 @@ def _collect(study, spec: TuneSpec, active: _Active, done, scales: dict) -> bool
                     _statistic(scales, spec, [active.rows[i] for i in range(step)])[0], step)
                 # below the warm-up the pruner says no; asking it would read every trial
                 if step >= WARMUP_STEPS and active.trial.should_prune():
-                    _prune(study, active, f"pruned by the median rule after {step} of "
+                    _prune(record, active, f"pruned by the median rule after {step} of "
                                           f"{len(active.futures)} samples")
                     return True
     if len(active.rows) < len(active.futures):
         return False
     rows = list(active.rows.values())
     if active.defaults:
-        _store_references(study, rows, scales)
+        _store_references(record, rows, scales)
     elif spec.max_chattering is not None:
         ratio = _chattering_ratio(scales, spec, rows)
         if ratio > spec.max_chattering:
-            _prune(study, active, f"chatters {ratio:.2f}x the scenario's gains (quantile "
+            _prune(record, active, f"chatters {ratio:.2f}x the scenario's gains (quantile "
                                   f"{spec.quantile:g} over plants; max_chattering = "
                                   f"{spec.max_chattering:g})")
             return True
@@ -348,20 +350,20 @@ def _collect(study, spec: TuneSpec, active: _Active, done, scales: dict) -> bool
     for name in ("rmse", "tv_rate", "rms_torque", "max_error"):
         active.trial.set_user_attr(f"p{round(100 * spec.quantile)}_{name}",
                                    float(_quantile([r[name] for r in rows], spec.quantile)))
-    study.tell(active.trial, values if spec.mode == "pareto" else values[0])
+    record.ended(record.study.tell(active.trial, values if spec.mode == "pareto" else values[0]))
     return True
 
 
-def _prune(study, active: _Active, reason: str, state=None) -> None:
+def _prune(record: StudyRecord, active: _Active, reason: str, state=None) -> None:
     import optuna
 
     for future in active.futures:
         future.cancel()
     active.trial.set_user_attr("prune_reason", reason)
-    study.tell(active.trial, state=state or optuna.trial.TrialState.PRUNED)
+    record.ended(record.study.tell(active.trial, state=state or optuna.trial.TrialState.PRUNED))
 
 
-def _store_references(study, rows: list[dict], scales: dict) -> None:
+def _store_references(record: StudyRecord, rows: list[dict], scales: dict) -> None:
     """The defaults' medians (the cost's scales) and their TV per plant (the chattering limit).
 
     Written to the study (a resumed study reads them back) and to ``scales``.
@@ -369,8 +371,8 @@ def _store_references(study, rows: list[dict], scales: dict) -> None:
     scales["references"] = {m: float(np.median([r[m] for r in rows]))
                             for m in ("rmse", "max_error", "rms_torque", "tv_rate")}
     scales["reference_tv"] = {str(r["sample"]): float(r["tv_rate"]) for r in rows}
-    study.set_user_attr("references", scales["references"])
-    study.set_user_attr("reference_tv", scales["reference_tv"])
+    record.set_user_attr("references", scales["references"])
+    record.set_user_attr("reference_tv", scales["reference_tv"])
 
 
 def _chattering_ratio(scales: dict, spec: TuneSpec, rows: list[dict]) -> float:
