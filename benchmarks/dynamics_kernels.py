@@ -1,0 +1,126 @@
+"""The compiled rigid-body kernels per arm, timed inside a compiled loop (as the closed loop calls them).
+
+    python benchmarks/dynamics_kernels.py                       # this tree
+    python benchmarks/dynamics_kernels.py --baseline OLD/src    # and another tree, alternated
+
+For the paper's arm (2 joints), UR5 (6) and Panda (7): one forward dynamics (RNEA bias, CRBA,
+Cholesky), one RNEA and one CRBA, each the median of 7 loops of 100 000 calls at 64 random
+states, in microseconds per call. With ``--baseline`` the same measurement runs in a fresh
+interpreter on the other tree's ``src`` folder (its kernels compiled or loaded from its own
+cache), alternating with this tree three times, and the table gives both and their ratio.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import time
+
+ARMS = ("paper_arm", "ur5", "panda")
+REPS = 100_000
+
+
+def measure() -> dict[str, dict[str, float]]:
+    """Microseconds per call of each kernel on each arm (this interpreter's fxtrbf)."""
+    import numpy as np
+    from numba import njit
+
+    from fxtrbf import RobotModel
+    from fxtrbf.robot import rigid_body
+
+    @njit
+    def forward(bodies, scale, qs, v, tau, work, out, reps):  # pragma: no cover - compiled
+        total = 0.0
+        for k in range(reps):
+            rigid_body.forward_dynamics(bodies, scale, qs[k % qs.shape[0]], v, tau, work, out)
+            total += out[0]
+        return total
+
+    @njit
+    def inverse(bodies, scale, qs, v, a, work, out, reps):  # pragma: no cover - compiled
+        total = 0.0
+        for k in range(reps):
+            rigid_body.rnea(bodies, scale, qs[k % qs.shape[0]], v, a, work, out)
+            total += out[0]
+        return total
+
+    @njit
+    def mass(bodies, scale, qs, work, out, reps):  # pragma: no cover - compiled
+        total = 0.0
+        for k in range(reps):
+            rigid_body.mass_matrix(bodies, scale, qs[k % qs.shape[0]], work, out)
+            total += out[0, 0]
+        return total
+
+    def per_call(kernel, *args) -> float:
+        kernel(*args[:-1], 10)
+        times = []
+        for _ in range(7):
+            started = time.perf_counter()
+            kernel(*args)
+            times.append(time.perf_counter() - started)
+        return 1e6 * statistics.median(times) / REPS
+
+    results = {}
+    for name in ARMS:
+        robot = RobotModel.paper_arm() if name == "paper_arm" else RobotModel.load(name)
+        n = robot.n
+        bodies, work = rigid_body.body_arrays(robot), rigid_body.workspace(n)
+        rng = np.random.default_rng(0)
+        qs, v, tau = rng.uniform(-1, 1, (64, n)), rng.uniform(-1, 1, n), rng.uniform(-1, 1, n)
+        scale, out = np.full(n, 1.1), np.zeros(n)
+        results[name] = {
+            "forward_dynamics": per_call(forward, bodies, scale, qs, v, tau, work, out, REPS),
+            "rnea": per_call(inverse, bodies, scale, qs, v, tau, work, out, REPS),
+            "crba": per_call(mass, bodies, scale, qs, work, np.zeros((n, n)), REPS),
+        }
+    return results
+
+
+def in_tree(src: str) -> dict[str, dict[str, float]]:
+    """:func:`measure` in a fresh interpreter on the fxtrbf of ``src``."""
+    env = {**os.environ, "PYTHONPATH": os.path.abspath(src)}
+    done = subprocess.run([sys.executable, __file__, "--json"], env=env, check=True,
+                          capture_output=True, text=True)
+    return json.loads(done.stdout)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--baseline", help="the src folder of another fxtrbf tree")
+    parser.add_argument("--json", action="store_true", help=argparse.SUPPRESS)
+    args = parser.parse_args(argv)
+    if args.json:
+        print(json.dumps(measure()))
+        return 0
+    here = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "src")
+    rounds = 3 if args.baseline else 1
+    ours, theirs = [], []
+    for _ in range(rounds):
+        if args.baseline:
+            theirs.append(in_tree(args.baseline))
+        ours.append(in_tree(here))
+
+    def median(runs, arm, kernel):
+        return statistics.median(r[arm][kernel] for r in runs)
+
+    header = "| arm | kernel | this tree [us] |" + (" baseline [us] | ratio |" if theirs else "")
+    print(header)
+    print("|---" * (header.count("|") - 1) + "|")
+    for arm in ARMS:
+        for kernel in ("forward_dynamics", "rnea", "crba"):
+            now = median(ours, arm, kernel)
+            row = f"| {arm} | {kernel} | {now:.3f} |"
+            if theirs:
+                before = median(theirs, arm, kernel)
+                row += f" {before:.3f} | {before / now:.2f}x |"
+            print(row)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
