@@ -4,7 +4,8 @@
     python benchmarks/dynamics_kernels.py --baseline OLD/src    # and another tree, alternated
 
 For the paper's arm (2 joints), UR5 (6) and Panda (7): one forward dynamics (RNEA bias, CRBA,
-Cholesky), one RNEA and one CRBA, each the median of 7 loops of 100 000 calls at 64 random
+Cholesky; the plain-array kernel the closed loop calls where the tree has one), one RNEA and one
+CRBA, each the median of 7 loops of 100 000 calls at 64 random
 states, in microseconds per call. With ``--baseline`` the same measurement runs in a fresh
 interpreter on the other tree's ``src`` folder (its kernels compiled or loaded from its own
 cache), alternating with this tree three times, and the table gives both and their ratio.
@@ -39,6 +40,20 @@ def measure() -> dict[str, dict[str, float]]:
             rigid_body.forward_dynamics(bodies, scale, qs[k % qs.shape[0]], v, tau, work, out)
             total += out[0]
         return total
+
+    if hasattr(rigid_body, "forward_dynamics_of"):  # the plain-array kernel the closed loop calls
+        plain_kernel = rigid_body.forward_dynamics_of
+
+        @njit
+        def forward(bodies, scale, qs, v, tau, work, out, reps):  # pragma: no cover - compiled # noqa: F811
+            table, links, gravity = bodies.table, bodies.links, bodies.gravity
+            state, matrix, zeros = work.state, work.mass_matrix, work.zeros
+            total = 0.0
+            for k in range(reps):
+                plain_kernel(table, links, gravity, scale, qs[k % qs.shape[0]], v, tau, state,
+                             matrix, zeros, out)
+                total += out[0]
+            return total
 
     @njit
     def inverse(bodies, scale, qs, v, a, work, out, reps):  # pragma: no cover - compiled

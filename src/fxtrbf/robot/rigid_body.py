@@ -438,7 +438,7 @@ def cholesky_solve(matrix, rhs):  # pragma: no cover - compiled
     return True
 
 
-@jit(inline=True, reassociate=True)
+@jit(reassociate=True)
 def inverse_dynamics_of(table, links, gravity, mass_scale, q, v, a, state,
                         tau):  # pragma: no cover - compiled
     """:func:`rnea` on the plain arrays of a :class:`BodyArrays` and a :class:`Workspace`."""
@@ -446,7 +446,7 @@ def inverse_dynamics_of(table, links, gravity, mass_scale, q, v, a, state,
     rnea_at(table, links, gravity, mass_scale, v, a, state, tau)
 
 
-@jit(inline=True, reassociate=True)
+@jit(reassociate=True)
 def forward_dynamics_of(table, links, gravity, mass_scale, q, v, tau, state, matrix, zeros,
                         acceleration):  # pragma: no cover - compiled
     """:func:`forward_dynamics` on the plain arrays of a :class:`BodyArrays` and a :class:`Workspace`."""
