@@ -173,6 +173,25 @@ def test_bad_state_vectors(paper_arm, q, match):
         paper_arm.mass(q)
 
 
+def test_masses_are_the_mass_matrix_at_each_row():
+    robot = RobotModel.load("ur5")
+    qs = np.array([q for q, _, _ in random_states(robot, 5, seed=7)])
+    masses = robot.masses(qs)
+    assert masses.shape == (5, 6, 6)
+    for q, mass in zip(qs, masses):
+        assert np.array_equal(mass, robot.mass(q))
+
+
+@pytest.mark.parametrize(
+    "qs, match",
+    [([[0.0]], r"shape \(2,\)"), ([[0.0, np.nan]], "NaN"), (np.zeros((3, 3)), r"\(N, 2\)"),
+     ("ab", "vectors"), (np.array([["a", "b"]]), "real numbers")],
+)
+def test_bad_configurations_of_masses(paper_arm, qs, match):
+    with pytest.raises(InvalidState, match=match):
+        paper_arm.masses(qs)
+
+
 def test_unknown_link_lists_valid_names(paper_arm):
     with pytest.raises(LinkNotFound, match="link1"):
         paper_arm.joint_id("link7")

@@ -339,7 +339,7 @@ class Controller(ABC):
         """``|eig(A)|`` of the linearised sliding dynamics at each configuration [1/s]."""
         if self._robust_through_mass:
             return slope
-        masses = np.array([self.model.mass(q) for q in configurations])
+        masses = self.model.masses(configurations)
         return np.abs(np.linalg.eigvals(np.linalg.solve(masses, np.diag(slope)))).ravel()
 
     def _robust_slope(self) -> np.ndarray | None:

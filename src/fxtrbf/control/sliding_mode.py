@@ -351,7 +351,7 @@ class SlidingMode(Controller):
         n, dt, net = self.n, self.period, self.network
         assert net is not None
         zero = np.zeros(n)
-        inverse_mass = np.linalg.inv(np.array([self.model.mass(q) for q in points[0]]))
+        inverse_mass = np.linalg.inv(self.model.masses(points[0]))
         phi2 = np.array([float(phi @ phi) for phi in
                          (net.features(np.concatenate((zero, zero, q, qd, qdd)))
                           for q, qd, qdd in zip(*points))])

@@ -407,6 +407,20 @@ class RobotModel:
         """Joint-space inertia matrix ``M(q)`` (CRBA), symmetric, [kg m^2]."""
         return _finite("M(q)", pin.crba(self._model, self._data, self._q(q)).copy())
 
+    def masses(self, qs: ArrayLike) -> np.ndarray:
+        """``M(q)`` at each row of ``qs`` ``(N, n)``: ``(N, n, n)`` [kg m^2], checked once for all.
+
+        Raises:
+            InvalidState: ``qs`` is not a finite ``(N, n)`` array of real numbers, or an
+                ``M(q)`` is not finite.
+        """
+        qs = check_matrix("qs", qs, self.n, owner=self.name)
+        model, data = self._model, self._data
+        out = np.empty((len(qs), self.n, self.n))
+        for k, q in enumerate(qs):
+            out[k] = pin.crba(model, data, q)
+        return _finite("M(q)", out)
+
     def coriolis(self, q: ArrayLike, v: ArrayLike) -> np.ndarray:
         """Coriolis matrix ``C(q, v)`` in Christoffel form, so that ``Mdot - 2C`` is skew."""
         return _finite("C(q, v)", pin.computeCoriolisMatrix(self._model, self._data, self._q(q),
