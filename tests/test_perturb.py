@@ -13,6 +13,7 @@ from fxtrbf.robot.perturb import (
     add_payload,
     scale_link_length,
     scale_link_mass,
+    scale_link_masses,
 )
 
 Q = np.array([0.3, 0.8])
@@ -30,6 +31,31 @@ def test_mass_scale_scales_gravity_like_the_closed_form(paper_arm):
 def test_mass_scale_of_both_links_scales_gravity_exactly(paper_arm):
     plant = scale_link_mass(scale_link_mass(paper_arm, "link1", 0.9), "link2", 0.9)
     np.testing.assert_allclose(plant.gravity(Q), 0.9 * paper_arm.gravity(Q), atol=1e-12)
+
+
+def test_scaling_several_masses_at_once_is_scaling_them_in_turn():
+    robot = RobotModel.load("ur5")
+    factors = {"shoulder_link": 1.2, "forearm_link": 0.85, "wrist_3_link": 1.1}
+    chained = robot
+    for link, factor in factors.items():
+        chained = scale_link_mass(chained, link, factor)
+    together = scale_link_masses(robot, factors)
+    assert together.name == chained.name
+    q = np.linspace(-1.0, 1.0, robot.n)
+    assert np.array_equal(together.mass(q), chained.mass(q))
+    assert np.array_equal(together.gravity(q), chained.gravity(q))
+    assert not np.array_equal(together.mass(q), robot.mass(q))  # it did scale
+
+
+@pytest.mark.parametrize("factors, error, match", [
+    ([("shoulder_link", 1.2)], InvalidParameter, "map link names"),
+    ({"shoulder_link": 0.0}, InvalidParameter, "mass factor"),
+    ({"shoulder_link": float("nan")}, InvalidParameter, "mass factor"),
+    ({"no_such_link": 1.2}, LinkNotFound, "shoulder_link"),
+])
+def test_bad_mass_factors_are_named(factors, error, match):
+    with pytest.raises(error, match=match):
+        scale_link_masses(RobotModel.load("ur5"), factors)
 
 
 def test_length_scale_equals_the_closed_form_with_scaled_geometry(paper_arm):

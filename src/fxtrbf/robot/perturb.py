@@ -7,7 +7,7 @@ into the body of the joint before them, and the perturbation acts on that whole 
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -33,17 +33,35 @@ def scale_link_mass(robot: RobotModel, link: str, factor: float) -> RobotModel:
         link: Link, frame or joint name.
         factor: Mass multiplier, > 0 (``1.1`` is +10 %).
     """
+    return scale_link_masses(robot, {link: factor})
+
+
+def scale_link_masses(robot: RobotModel, factors: Mapping[str, float]) -> RobotModel:
+    """:func:`scale_link_mass` for several links, in one copy of the model.
+
+    The same model and name as scaling them one after the other, in ``factors``' order.
+
+    Args:
+        robot: The model to copy.
+        factors: Mass multiplier (> 0) by link, frame or joint name.
+    """
     _check_robot(robot)
-    _check_factor("mass factor", factor)
-    joint = robot.joint_id(link)
+    if not isinstance(factors, Mapping):
+        raise InvalidParameter(f"factors must map link names to mass factors, got {factors!r}")
+    joints = []
+    for link, factor in factors.items():
+        _check_factor("mass factor", factor)
+        joints.append((robot.joint_id(link), float(factor)))
 
     def edit(model: pin.Model) -> None:
-        body = model.inertias[joint]
-        model.inertias[joint] = pin.Inertia(
-            factor * body.mass, body.lever.copy(), factor * np.array(body.inertia)
-        )
+        for joint, factor in joints:
+            body = model.inertias[joint]
+            model.inertias[joint] = pin.Inertia(
+                factor * body.mass, body.lever.copy(), factor * np.array(body.inertia)
+            )
 
-    return robot.modified(edit, name=f"{robot.name}[{link} mass x{factor:g}]")
+    name = robot.name + "".join(f"[{link} mass x{factor:g}]" for link, factor in factors.items())
+    return robot.modified(edit, name=name)
 
 
 def scale_link_com(robot: RobotModel, link: str, factor: float) -> RobotModel:

@@ -188,6 +188,27 @@ def quintic_blend(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return sigma, dsigma, ddsigma
 
 
+#: Samples a closed-form reference tabulates at a time (:func:`in_blocks`).
+BLOCK = 4096
+
+
+def in_blocks(tabulate, times, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``tabulate(times)`` of a closed-form reference, :data:`BLOCK` samples at a time.
+
+    The numpy temporaries of a block stay in the cache and in the heap; a 25 s table at 1 kHz
+    in one piece allocates dozens of arrays of 200 kB or more, each mapped afresh by the
+    allocator and faulted in page by page (about twice the time here).
+    """
+    times = np.asarray(times, dtype=float)
+    if len(times) <= BLOCK:
+        return tabulate(times)
+    table = tuple(np.empty((len(times), n)) for _ in range(3))
+    for start in range(0, len(times), BLOCK):
+        for whole, part in zip(table, tabulate(times[start:start + BLOCK])):
+            whole[start:start + BLOCK] = part
+    return table  # type: ignore[return-value]
+
+
 class QuinticMove(Reference):
     """A point-to-point move from ``start`` to ``goal`` with a quintic profile.
 
@@ -248,7 +269,10 @@ class JointSinusoid(Reference):
 
     def tabulate(self, times):
         """Positions, velocities, accelerations at ``times``."""
-        t = np.asarray(times, dtype=float)[:, None]
+        return in_blocks(self._tabulate_block, times, self.n)
+
+    def _tabulate_block(self, times: np.ndarray):
+        t = times[:, None]
         w = 2 * math.pi * self.frequency
         angle = w * t + self.phase
         wave = self.amplitude * np.sin(angle)
@@ -327,21 +351,9 @@ class TwoLinkCircle(Reference):
                    - np.stack([c, s], axis=1) * (dtheta**2)[:, None])
         return p, dp, ddp
 
-    #: Samples tabulated at a time: numpy's temporaries then stay in the cache and in the heap
-    #: (a 25 s table at 1 kHz in one piece allocates ~100 arrays of 200 kB, each mapped afresh).
-    BLOCK = 4096
-
     def tabulate(self, times):
         """Positions, velocities, accelerations at ``times`` (exact, through the Jacobian)."""
-        times = np.asarray(times, dtype=float)
-        if len(times) <= self.BLOCK:
-            return self._tabulate_block(times)
-        table = tuple(np.empty((len(times), 2)) for _ in range(3))
-        for start in range(0, len(times), self.BLOCK):
-            block = self._tabulate_block(times[start:start + self.BLOCK])
-            for whole, part in zip(table, block):
-                whole[start:start + self.BLOCK] = part
-        return table
+        return in_blocks(self._tabulate_block, times, 2)
 
     def _tabulate_block(self, times: np.ndarray):
         p, dp, ddp = self.end_effector(times)

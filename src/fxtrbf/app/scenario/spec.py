@@ -27,7 +27,7 @@ from ...robot.perturb import (
     scale_link_com,
     scale_link_inertia,
     scale_link_length,
-    scale_link_mass,
+    scale_link_masses,
 )
 from ...sim.disturbances import Disturbance
 from ...sim.reference import JointSinusoid, QuinticMove, Reference, TwoLinkCircle
@@ -242,8 +242,8 @@ class PlantSpec:
             factors = _per_joint(nominal, self.armature_scale, "armature_scale")
             robot = robot.with_drive_train(
                 armature=np.array(nominal.pinocchio_model.armature) * factors)
-        for link, factor in self.mass_scale.items():
-            robot = scale_link_mass(robot, link, factor)
+        if self.mass_scale:  # every link at once: one copy of the model
+            robot = scale_link_masses(robot, self.mass_scale)
         for link, factor in self.length_scale.items():
             robot = scale_link_length(robot, link, factor)
         for link, factor in self.com_scale.items():
