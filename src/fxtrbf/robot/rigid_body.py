@@ -145,7 +145,8 @@ def body_arrays(robot: RobotModel) -> BodyArrays:
         body = model.inertias[i + 1]
         mass, c = float(body.mass), np.array(body.lever, dtype=float)
         # about the joint frame's origin: I_c + m (|c|^2 1 - c c^T) (parallel axes)
-        inertia = np.array(body.inertia) + mass * (c @ c * np.eye(3) - np.outer(c, c))
+        inertia = np.array(body.inertia) - mass * (c[:, None] * c)
+        inertia.flat[::4] += mass * (c @ c)
         row[MASS] = mass
         row[FIRST_MOMENT:INERTIA] = turns[i].T @ (mass * c)
         row[INERTIA:ARMATURE] = (turns[i].T @ inertia @ turns[i]).ravel()
@@ -154,14 +155,25 @@ def body_arrays(robot: RobotModel) -> BodyArrays:
 
 
 def _turn_to(axis: np.ndarray) -> np.ndarray:
-    """A rotation ``Q`` with ``Q e_z = axis`` (the identity for ``z``; exact for ``x``, ``y``)."""
-    a = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
-    if a[2] == 1.0:
+    """A rotation ``Q`` with ``Q e_z = axis`` (the identity for ``z``; exact for ``x``, ``y``).
+
+    Its columns are ``x = helper x a / |helper x a|``, ``y = a x x`` and ``a``, with the helper
+    ``e_x`` (or ``e_y`` when ``a`` is near ``e_x``); in plain floats, as numpy's ``cross``
+    costs ~20 us on a 3-vector.
+    """
+    a0, a1, a2 = (float(c) for c in axis)
+    norm = math.sqrt(a0 * a0 + a1 * a1 + a2 * a2)
+    a0, a1, a2 = a0 / norm, a1 / norm, a2 / norm
+    if a2 == 1.0:
         return np.eye(3)
-    helper = np.array([1.0, 0.0, 0.0]) if abs(a[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    x = np.cross(helper, a)
-    x /= np.linalg.norm(x)
-    return np.column_stack([x, np.cross(a, x), a])
+    if abs(a0) < 0.9:  # e_x x a
+        x0, x1, x2 = 0.0, -a2, a1
+    else:  # e_y x a
+        x0, x1, x2 = a2, 0.0, -a0
+    length = math.sqrt(x0 * x0 + x1 * x1 + x2 * x2)
+    x0, x1, x2 = x0 / length, x1 / length, x2 / length
+    y0, y1, y2 = a1 * x2 - a2 * x1, a2 * x0 - a0 * x2, a0 * x1 - a1 * x0
+    return np.array([[x0, y0, a0], [x1, y1, a1], [x2, y2, a2]])
 
 
 def _joint_kind(joint) -> tuple[int, np.ndarray]:

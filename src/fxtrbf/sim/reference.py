@@ -276,8 +276,8 @@ class JointSinusoid(Reference):
         w = 2 * math.pi * self.frequency
         angle = w * t + self.phase
         wave = self.amplitude * np.sin(angle)
-        dwave = self.amplitude * w * np.cos(angle)
-        ddwave = -self.amplitude * w**2 * np.sin(angle)
+        dwave = (self.amplitude * w) * np.cos(angle)
+        ddwave = -(w * w) * wave  # one pass of sines, not two
         if self.fade_in > 0:
             r, dr, ddr = quintic_blend(t[:, 0] / self.fade_in)
             r, dr, ddr = r[:, None], dr[:, None] / self.fade_in, ddr[:, None] / self.fade_in**2
