@@ -36,7 +36,8 @@ class StudyRecord:
         self.storage = storage
         self.study_id = study_id
         self.study = study
-        self._twins: dict[int, int] = {}  # in-memory trial number -> the file's trial id
+        # in-memory trial number -> (the file's trial id, the attributes written with it)
+        self._twins: dict[int, tuple[int, dict[str, Any]]] = {}
 
     @classmethod
     def open(cls, storage, name: str, sampler, pruner, directions) -> StudyRecord:
@@ -76,19 +77,17 @@ class StudyRecord:
             datetime_start=datetime.datetime.now(), datetime_complete=None, params=trial.params,
             distributions=trial.distributions, user_attrs=trial.user_attrs, system_attrs={},
             intermediate_values={}, trial_id=0)
-        self._twins[trial.number] = self.storage.create_new_trial(self.study_id,
-                                                                  template_trial=template)
+        twin = self.storage.create_new_trial(self.study_id, template_trial=template)
+        self._twins[trial.number] = (twin, dict(template.user_attrs))
 
     def ended(self, frozen) -> None:
         """Write the end of a trial (the ``FrozenTrial`` that ``study.tell`` returned)."""
-        twin = self._twins.pop(frozen.number, None)
-        if twin is None:  # told before it started (refused before any run)
+        if frozen.number not in self._twins:  # told before it started (refused before any run)
             self.started(frozen)
-            twin = self._twins.pop(frozen.number)
+        twin, written = self._twins.pop(frozen.number)
         storage = self.storage
-        written = storage.get_trial(twin)
         for key, value in frozen.user_attrs.items():
-            if written.user_attrs.get(key, _MISSING) != value:
+            if written.get(key, _MISSING) != value:
                 storage.set_trial_user_attr(twin, key, value)
         for step, value in frozen.intermediate_values.items():
             storage.set_trial_intermediate_value(twin, step, value)
