@@ -1,5 +1,9 @@
 """The compiled rigid-body algorithms against Pinocchio, on every arm fxtrbf supports."""
 
+import os
+import subprocess
+import sys
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -155,3 +159,47 @@ def test_every_arm_of_the_survey_matches_pinocchio(name, base, tip):
         assert relative(mass, np.triu(expected) + np.triu(expected, 1).T) < 1e-10
         rigid_body.forward_dynamics(bodies, ones, q, v, tau, work, acceleration)
         assert relative(acceleration, pin.aba(model, data, q, v, tau)) < 1e-10
+
+
+#: Prints a digest of rnea, mass_matrix and forward_dynamics on UR5 and the mixed arm at seeded
+#: states, and whether the kernels came from numba's cache.
+_DIGEST = """
+import hashlib, sys, numpy as np
+sys.path.insert(0, ".")
+from tests.test_rigid_body import load
+from fxtrbf.robot import rigid_body as rb
+digest = hashlib.sha256()
+for name in ("ur5", "mixed"):
+    arm = load(name)
+    bodies, work, ones = rb.body_arrays(arm), rb.workspace(arm.n), np.ones(arm.n)
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        q, v, a = (rng.uniform(-1, 1, arm.n) for _ in range(3))
+        out, mass = np.empty(arm.n), np.empty((arm.n, arm.n))
+        rb.rnea(bodies, ones, q, v, a, work, out)
+        digest.update(out.tobytes())
+        rb.mass_matrix(bodies, ones, q, work, mass)
+        digest.update(mass.tobytes())
+        rb.forward_dynamics(bodies, ones, q, v, a, work, out)
+        digest.update(out.tobytes())
+hits = sum(sum(k.stats.cache_hits.values()) for k in (rb.rnea, rb.mass_matrix, rb.forward_dynamics))
+print(digest.hexdigest(), hits > 0)
+"""
+
+
+def test_a_fresh_compile_and_the_cache_give_the_same_numbers(tmp_path):
+    # numba compiles in the first process and loads that code in the next: with fastmath the two
+    # differed in the last bit, so a campaign's numbers depended on which worker had compiled
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache"), "FXTRBF_DISABLE_JIT": "0"}
+
+    def digest():
+        run = subprocess.run([sys.executable, "-c", _DIGEST], cwd=os.path.dirname(os.path.dirname(
+            __file__)), env=env, capture_output=True, text=True, timeout=600)
+        assert run.returncode == 0, run.stderr[-3000:]
+        value, from_cache = run.stdout.split()
+        return value, from_cache == "True"
+
+    fresh, fresh_from_cache = digest()
+    cached, cached_from_cache = digest()
+    assert not fresh_from_cache and cached_from_cache
+    assert fresh == cached

@@ -31,22 +31,17 @@ F = TypeVar("F", bound=Callable)
 ENABLED: bool = os.environ.get("FXTRBF_DISABLE_JIT", "").strip().lower() in ("", "0", "false", "no")
 
 
-#: The floating-point liberties :func:`jit` allows with ``reassociate=True``: reordering and
-#: fused multiply-adds, never the assumption that values are finite (NaN checks stay valid).
-REASSOCIATE = frozenset({"contract", "reassoc", "nsz", "arcp"})
-
-
-def jit(function: F | None = None, *, inline: bool = False, reassociate: bool = False):
+def jit(function: F | None = None, *, inline: bool = False):
     """Compile ``function`` with numba (``nopython``, cached), unless the switch is off.
 
     ``@jit(inline=True)`` marks a helper that numba inlines into its callers' code before
-    optimising, rather than calling it. ``@jit(reassociate=True)`` lets the compiler reorder
-    sums and fuse multiply-adds (:data:`REASSOCIATE`): results then differ from the plain-Python
-    run in the last bits, which the rigid-body algorithms accept (they are checked against
-    Pinocchio to 1e-10 relative, not bit for bit).
+    optimising, rather than calling it. No kernel is compiled with ``fastmath``: with its
+    reassociation, the code numba compiles in a process and the code it loads from its cache
+    gave results that differ in the last bit (so a campaign's numbers depended on which worker
+    had compiled), and it bought no speed here (``benchmarks/dynamics_kernels.py``).
     """
     if function is None:
-        return lambda f: jit(f, inline=inline, reassociate=reassociate)
+        return lambda f: jit(f, inline=inline)
     if not ENABLED:
         return function
     from numba import njit
@@ -54,8 +49,6 @@ def jit(function: F | None = None, *, inline: bool = False, reassociate: bool = 
     options: dict = {"cache": True}
     if inline:
         options["inline"] = "always"
-    if reassociate:
-        options["fastmath"] = set(REASSOCIATE)
     return njit(**options)(function)  # type: ignore[return-value]
 
 

@@ -189,7 +189,7 @@ def _joint_kind(joint) -> tuple[int, np.ndarray]:
                            "prismatic joints)")
 
 
-@jit(inline=True, reassociate=True)
+@jit(inline=True)
 def joint_transforms(table, links, q, state):  # pragma: no cover - compiled
     """Each joint frame's rotation and origin in its parent's at ``q``, into ``state``.
 
@@ -214,12 +214,12 @@ def joint_transforms(table, links, q, state):  # pragma: no cover - compiled
                                         + q[i] * table[i, PLACEMENT_ROTATION + 3 * r + 2])
 
 
-@jit(inline=True, reassociate=True)
+@jit(inline=True)
 def _cross(a0, a1, a2, b0, b1, b2):  # pragma: no cover - compiled
     return a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
 
 
-@jit(inline=True, reassociate=True)
+@jit(inline=True)
 def _transpose_times(state, i, x0, x1, x2):  # pragma: no cover - compiled
     """``R_i^T x``: a vector of the parent's frame in joint ``i``'s."""
     return (state[i, ROTATION] * x0 + state[i, ROTATION + 3] * x1 + state[i, ROTATION + 6] * x2,
@@ -229,7 +229,7 @@ def _transpose_times(state, i, x0, x1, x2):  # pragma: no cover - compiled
             + state[i, ROTATION + 8] * x2)
 
 
-@jit(inline=True, reassociate=True)
+@jit(inline=True)
 def _times(state, i, x0, x1, x2):  # pragma: no cover - compiled
     """``R_i x``: a vector of joint ``i``'s frame in its parent's."""
     return (state[i, ROTATION] * x0 + state[i, ROTATION + 1] * x1 + state[i, ROTATION + 2] * x2,
@@ -239,7 +239,7 @@ def _times(state, i, x0, x1, x2):  # pragma: no cover - compiled
             + state[i, ROTATION + 8] * x2)
 
 
-@jit(inline=True, reassociate=True)
+@jit(inline=True)
 def _inertia_times(table, i, scale, w0, w1, w2, u0, u1, u2):  # pragma: no cover - compiled
     """Body ``i``'s inertia ``scale (m, h, I_o)`` times a motion ``(w, u)``.
 
@@ -259,7 +259,7 @@ def _inertia_times(table, i, scale, w0, w1, w2, u0, u1, u2):  # pragma: no cover
                      + table[i, INERTIA + 8] * w2 + c2))
 
 
-@jit(inline=True, reassociate=True)
+@jit(inline=True)
 def rnea_at(table, links, gravity, mass_scale, v, a, state, tau):  # pragma: no cover - compiled
     """RNEA with the joint transforms already in ``state``; writes ``tau``.
 
@@ -338,7 +338,7 @@ def rnea_at(table, links, gravity, mass_scale, v, a, state, tau):  # pragma: no 
             state[parent, FORCE + 5] += m2 + t2
 
 
-@jit(inline=True, reassociate=True)
+@jit(inline=True)
 def mass_matrix_at(table, links, mass_scale, state, out):  # pragma: no cover - compiled
     """CRBA with the joint transforms in ``state``: ``M(q)`` (10) into ``out`` (both triangles).
 
@@ -413,7 +413,7 @@ def mass_matrix_at(table, links, mass_scale, state, out):  # pragma: no cover - 
             out[i, j] = value
 
 
-@jit(inline=True, reassociate=True)
+@jit(inline=True)
 def cholesky_solve(matrix, rhs):  # pragma: no cover - compiled
     """Solve ``matrix x = rhs`` in place (``x`` in ``rhs``) by Cholesky.
 
@@ -450,7 +450,7 @@ def cholesky_solve(matrix, rhs):  # pragma: no cover - compiled
     return True
 
 
-@jit(reassociate=True)
+@jit
 def inverse_dynamics_of(table, links, gravity, mass_scale, q, v, a, state,
                         tau):  # pragma: no cover - compiled
     """:func:`rnea` on the plain arrays of a :class:`BodyArrays` and a :class:`Workspace`."""
@@ -458,7 +458,7 @@ def inverse_dynamics_of(table, links, gravity, mass_scale, q, v, a, state,
     rnea_at(table, links, gravity, mass_scale, v, a, state, tau)
 
 
-@jit(reassociate=True)
+@jit
 def forward_dynamics_of(table, links, gravity, mass_scale, q, v, tau, state, matrix, zeros,
                         acceleration):  # pragma: no cover - compiled
     """:func:`forward_dynamics` on the plain arrays of a :class:`BodyArrays` and a :class:`Workspace`."""
@@ -470,21 +470,21 @@ def forward_dynamics_of(table, links, gravity, mass_scale, q, v, tau, state, mat
     return cholesky_solve(matrix, acceleration)
 
 
-@jit(reassociate=True)
+@jit
 def rnea(bodies, mass_scale, q, v, a, work, tau):  # pragma: no cover - compiled
     """``tau = M(q) a + C(q, v) v + G(q)`` [N m], as ``pinocchio.rnea``; writes ``tau``."""
     inverse_dynamics_of(bodies.table, bodies.links, bodies.gravity, mass_scale, q, v, a,
                         work.state, tau)
 
 
-@jit(reassociate=True)
+@jit
 def mass_matrix(bodies, mass_scale, q, work, out):  # pragma: no cover - compiled
     """``M(q)`` (10) [kg m^2] into ``out``, as ``pinocchio.crba`` (both triangles)."""
     joint_transforms(bodies.table, bodies.links, q, work.state)
     mass_matrix_at(bodies.table, bodies.links, mass_scale, work.state, out)
 
 
-@jit(reassociate=True)
+@jit
 def forward_dynamics(bodies, mass_scale, q, v, tau, work, acceleration):  # pragma: no cover
     """``a = M(q)^-1 (tau - C(q, v) v - G(q))`` [rad/s^2], as ``pinocchio.aba``.
 
@@ -495,7 +495,7 @@ def forward_dynamics(bodies, mass_scale, q, v, tau, work, acceleration):  # prag
                                work.state, work.mass_matrix, work.zeros, acceleration)
 
 
-@jit(reassociate=True)
+@jit
 def frame_positions(table, links, joint, point, qs, state, out):  # pragma: no cover - compiled
     """The base-frame origin [m] of a frame fixed to ``joint`` along ``qs``, into ``out``.
 
