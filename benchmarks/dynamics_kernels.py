@@ -33,25 +33,25 @@ def measure() -> dict[str, dict[str, float]]:
     from fxtrbf import RobotModel
     from fxtrbf.robot import rigid_body
 
-    @njit
-    def forward(bodies, scale, qs, v, tau, work, out, reps):  # pragma: no cover - compiled
-        total = 0.0
-        for k in range(reps):
-            rigid_body.forward_dynamics(bodies, scale, qs[k % qs.shape[0]], v, tau, work, out)
-            total += out[0]
-        return total
-
     if hasattr(rigid_body, "forward_dynamics_of"):  # the plain-array kernel the closed loop calls
         plain_kernel = rigid_body.forward_dynamics_of
 
         @njit
-        def forward(bodies, scale, qs, v, tau, work, out, reps):  # pragma: no cover - compiled # noqa: F811
+        def forward(bodies, scale, qs, v, tau, work, out, reps):  # pragma: no cover - compiled
             table, links, gravity = bodies.table, bodies.links, bodies.gravity
             state, matrix, zeros = work.state, work.mass_matrix, work.zeros
             total = 0.0
             for k in range(reps):
                 plain_kernel(table, links, gravity, scale, qs[k % qs.shape[0]], v, tau, state,
                              matrix, zeros, out)
+                total += out[0]
+            return total
+    else:  # a tree from before the plain-array kernels: the one it has
+        @njit
+        def forward(bodies, scale, qs, v, tau, work, out, reps):  # pragma: no cover - compiled
+            total = 0.0
+            for k in range(reps):
+                rigid_body.forward_dynamics(bodies, scale, qs[k % qs.shape[0]], v, tau, work, out)
                 total += out[0]
             return total
 

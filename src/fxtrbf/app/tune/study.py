@@ -184,9 +184,6 @@ def run_study(spec: TuneSpec, storage_path: Path, *, workers: int = 1,
     if not any(t.user_attrs.get("defaults") for t in study.trials):
         study.enqueue_trial(spec.space.defaults(), user_attrs={"defaults": True})
     left = spec.trials - len(finished)
-    # the defaults' scales, at hand for every sample that comes back
-    scales = {key: study.user_attrs[key] for key in ("references", "reference_tv")
-              if key in study.user_attrs}
     bar = Progress(max(left, 0), progress, what="trials", title=f"tune {spec.name}")
     with contextlib.ExitStack() as stack:
         if executor is None:
@@ -202,13 +199,13 @@ def run_study(spec: TuneSpec, storage_path: Path, *, workers: int = 1,
         try:
             while asked < left or active:
                 # trial 0 (the scenario's gains) alone first: its medians scale every cost
-                limit = in_flight if "references" in scales else 1
+                limit = in_flight if "references" in study.user_attrs else 1
                 while asked < left and len(active) < limit:
                     asked += 1
                     started = _start(record, spec, executor, work)
                     if started is None:
                         bar.advance(1)
-                        _require_references(study, scales)
+                        _require_references(study)
                     else:
                         active.append(started)
                 if not active:
@@ -219,10 +216,10 @@ def run_study(spec: TuneSpec, storage_path: Path, *, workers: int = 1,
                 futures = [f for a in active for f, i in a.futures.items() if i not in a.rows]
                 done, _ = wait(futures, return_when=FIRST_COMPLETED)
                 for a in list(active):
-                    if _collect(record, spec, a, done, scales):
+                    if _collect(record, spec, a, done):
                         active.remove(a)
                         bar.advance(1)
-                        _require_references(study, scales)
+                        _require_references(study)
         except KeyboardInterrupt:
             raise CampaignInterrupted("interrupted: the finished trials are kept in the study; run "
                                       "the same command with --resume to go on") from None
@@ -236,7 +233,7 @@ def run_study(spec: TuneSpec, storage_path: Path, *, workers: int = 1,
     return study
 
 
-def _require_references(study, scales: dict) -> None:
+def _require_references(study) -> None:
     """Stop when the scenario's own gains (trial 0) did not finish: nothing scales the costs.
 
     Raises:
@@ -244,7 +241,7 @@ def _require_references(study, scales: dict) -> None:
     """
     import optuna
 
-    if "references" in scales:
+    if "references" in study.user_attrs:
         return
     ended = [t for t in study.trials if t.user_attrs.get("defaults")
              and t.state in (optuna.trial.TrialState.PRUNED, optuna.trial.TrialState.FAIL)]
@@ -294,11 +291,8 @@ def _check_builds(spec: TuneSpec, controller) -> None:
     controller.build(nominal, sc.dt, operating_points=table)
 
 
-def _collect(record: StudyRecord, spec: TuneSpec, active: _Active, done, scales: dict) -> bool:
-    """Take the finished runs of one trial; True when the trial is over (told or pruned).
-
-    ``scales`` holds the defaults' ``references`` and ``reference_tv`` once trial 0 is in.
-    """
+def _collect(record: StudyRecord, spec: TuneSpec, active: _Active, done) -> bool:
+    """Take the finished runs of one trial; True when the trial is over (told or pruned)."""
     import optuna
 
     for future in [f for f in active.futures if f in done and active.futures[f] not in active.rows]:
@@ -328,7 +322,8 @@ def _collect(record: StudyRecord, spec: TuneSpec, active: _Active, done, scales:
             if active.reported < step < len(active.futures):
                 active.reported = step
                 active.trial.report(
-                    _statistic(scales, spec, [active.rows[i] for i in range(step)])[0], step)
+                    _statistic(record.study, spec, [active.rows[i] for i in range(step)])[0],
+                    step)
                 # below the warm-up the pruner says no; asking it would read every trial
                 if step >= WARMUP_STEPS and active.trial.should_prune():
                     _prune(record, active, f"pruned by the median rule after {step} of "
@@ -338,15 +333,15 @@ def _collect(record: StudyRecord, spec: TuneSpec, active: _Active, done, scales:
         return False
     rows = list(active.rows.values())
     if active.defaults:
-        _store_references(record, rows, scales)
+        _store_references(record, rows)
     elif spec.max_chattering is not None:
-        ratio = _chattering_ratio(scales, spec, rows)
+        ratio = _chattering_ratio(record.study, spec, rows)
         if ratio > spec.max_chattering:
             _prune(record, active, f"chatters {ratio:.2f}x the scenario's gains (quantile "
                                   f"{spec.quantile:g} over plants; max_chattering = "
                                   f"{spec.max_chattering:g})")
             return True
-    values = _statistic(scales, spec, rows)
+    values = _statistic(record.study, spec, rows)
     for name in ("rmse", "tv_rate", "rms_torque", "max_error"):
         active.trial.set_user_attr(f"p{round(100 * spec.quantile)}_{name}",
                                    float(_quantile([r[name] for r in rows], spec.quantile)))
@@ -363,21 +358,17 @@ def _prune(record: StudyRecord, active: _Active, reason: str, state=None) -> Non
     record.ended(record.study.tell(active.trial, state=state or optuna.trial.TrialState.PRUNED))
 
 
-def _store_references(record: StudyRecord, rows: list[dict], scales: dict) -> None:
-    """The defaults' medians (the cost's scales) and their TV per plant (the chattering limit).
-
-    Written to the study (a resumed study reads them back) and to ``scales``.
-    """
-    scales["references"] = {m: float(np.median([r[m] for r in rows]))
-                            for m in ("rmse", "max_error", "rms_torque", "tv_rate")}
-    scales["reference_tv"] = {str(r["sample"]): float(r["tv_rate"]) for r in rows}
-    record.set_user_attr("references", scales["references"])
-    record.set_user_attr("reference_tv", scales["reference_tv"])
+def _store_references(record: StudyRecord, rows: list[dict]) -> None:
+    """The defaults' medians (the cost's scales) and their TV per plant (the chattering limit)."""
+    references = {m: float(np.median([r[m] for r in rows])) for m in ("rmse", "max_error",
+                                                                     "rms_torque", "tv_rate")}
+    record.set_user_attr("references", references)
+    record.set_user_attr("reference_tv", {str(r["sample"]): float(r["tv_rate"]) for r in rows})
 
 
-def _chattering_ratio(scales: dict, spec: TuneSpec, rows: list[dict]) -> float:
+def _chattering_ratio(study, spec: TuneSpec, rows: list[dict]) -> float:
     """The ``quantile`` over plants of TV / the defaults' TV on the same plant."""
-    reference = scales.get("reference_tv") or {}
+    reference = study.user_attrs.get("reference_tv") or {}
     ratios = [r["tv_rate"] / reference[str(r["sample"])] for r in rows
               if reference.get(str(r["sample"]), 0.0) > 0]
     return float(_quantile(ratios, spec.quantile)) if ratios else 0.0
@@ -388,9 +379,9 @@ def _quantile(values, q: float) -> float:
     return quantiles(np.asarray(values, dtype=float), (q,))[0]
 
 
-def _statistic(scales: dict, spec: TuneSpec, rows: list[dict]) -> list[float]:
+def _statistic(study, spec: TuneSpec, rows: list[dict]) -> list[float]:
     """The trial's objective(s): the ``quantile`` of the normalised per-sample cost."""
-    references = scales.get("references") or {}
+    references = study.user_attrs.get("references") or {}
 
     def scale(metric: str) -> float:
         value = references.get(metric, 0.0)
