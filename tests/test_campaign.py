@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from fxtrbf import jit
 from fxtrbf.app.campaign import (
     Distribution,
     load_campaign,
@@ -370,7 +371,9 @@ def test_a_driver_killed_mid_campaign_resumes_to_the_same_results(tmp_path):
 
 
 def _children(pid: int) -> list[int]:
+    """The worker processes of the driver ``pid``: forked (its own command line) or spawned."""
     found = []
+    driver = Path(f"/proc/{pid}/cmdline").read_bytes()
     for entry in os.listdir("/proc"):
         if entry.isdigit():
             try:
@@ -378,9 +381,33 @@ def _children(pid: int) -> list[int]:
                 cmdline = Path(f"/proc/{entry}/cmdline").read_bytes()
             except OSError:
                 continue
-            if int(stat.rsplit(")", 1)[1].split()[1]) == pid and b"spawn_main" in cmdline:
+            if int(stat.rsplit(")", 1)[1].split()[1]) == pid and (
+                    cmdline == driver or b"spawn_main" in cmdline):
                 found.append(int(entry))
     return found
+
+
+LOADED_IN_WORKERS = """
+from fxtrbf.app.executors import local_pool
+
+def loaded():  # in a worker, before its first run
+    from fxtrbf.sim import closed_loop
+    return bool(closed_loop.run_ticks.signatures)
+
+with local_pool(2) as pool:
+    print(all(pool.submit(loaded).result(timeout=300) for _ in range(2)))
+"""
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux") or not jit.ENABLED,
+                    reason="the workers are forked, kernels loaded, on Linux with the compiler on")
+def test_a_local_worker_starts_with_every_kernel_loaded():
+    # a fresh driver (this test process has its kernels loaded already): its workers are forked
+    # once it has loaded every kernel, so that a worker's first run loads nothing
+    done = subprocess.run([sys.executable, "-c", LOADED_IN_WORKERS], capture_output=True,
+                          text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "True"
 
 
 def test_a_killed_worker_is_replaced_and_the_campaign_completes(tmp_path):

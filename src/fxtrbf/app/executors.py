@@ -1,15 +1,17 @@
 """Where work runs, for campaigns and tuning alike: this process, a local pool, or a Dask cluster.
 
-Both are ``concurrent.futures`` executors: :func:`local_pool` (spawned processes: no state
-copied from the driver) or :func:`cluster_executor` (the executor of a Dask client on a running
-scheduler, ``dask scheduler`` + ``dask worker ADDRESS``). What to run on them, and how results
-are committed, is the caller's (:mod:`fxtrbf.app.campaign.execute`, :mod:`fxtrbf.app.tune.study`).
+Both are ``concurrent.futures`` executors: :func:`local_pool` (processes forked once every
+kernel is loaded, on Linux; spawned elsewhere) or :func:`cluster_executor` (the executor of a
+Dask client on a running scheduler, ``dask scheduler`` + ``dask worker ADDRESS``). What to run
+on them, and how results are committed, is the caller's (:mod:`fxtrbf.app.campaign.execute`,
+:mod:`fxtrbf.app.tune.study`).
 """
 
 from __future__ import annotations
 
 import contextlib
 import multiprocessing
+import sys
 import time
 from collections.abc import Iterator
 from concurrent.futures import Executor, ProcessPoolExecutor
@@ -52,8 +54,23 @@ def _wait_for_workers(client, scheduler: str, timeout: float = 30.0) -> None:
 
 
 def local_pool(workers: int) -> ProcessPoolExecutor:
-    """A pool of ``workers`` spawned processes (spawned: no state copied from the driver)."""
-    return ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
+    """A pool of ``workers`` local processes that start with every kernel loaded.
+
+    On Linux they are forked from this process once it has compiled or loaded every kernel
+    (:func:`fxtrbf.sim.kernels.warm_up`, about 0.5 s with a warm cache): a worker then starts
+    at once, where a spawned one paid its own imports and cache loads first (1.6-1.8 s for two,
+    ``benchmarks/campaign_throughput.py``). A forked worker never touches what it inherits from
+    the driver (its database connections, its study): it is sent its work, and it leaves by
+    ``os._exit``, without running the driver's finalizers. Elsewhere (macOS, Windows: no safe
+    fork) the workers are spawned, and a script that starts them needs the
+    ``if __name__ == "__main__":`` guard.
+    """
+    if not sys.platform.startswith("linux"):
+        return ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
+    from ..sim.kernels import warm_up
+
+    warm_up()
+    return ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("fork"))
 
 
 __all__ = ["CampaignInterrupted", "cluster_executor", "local_pool"]

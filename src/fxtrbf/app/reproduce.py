@@ -24,11 +24,9 @@ import csv
 import functools
 import io
 import math
-import multiprocessing
-import sys
 import time
 from collections.abc import Callable
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, Future, wait
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -39,6 +37,7 @@ from ..errors import InvalidParameter, SimulationDiverged
 from ..sim.result import Result
 from ..validation import check_number
 from . import paper_tables
+from .executors import local_pool
 from .output import OutputFolder
 from .progress import Progress
 from .scenario import PlantSpec, Scenario, load_scenario
@@ -241,9 +240,6 @@ def _run_all(path: str, requests: list[RunRequest], duration: float | None, jobs
     HTML text)`` after each output (it writes them), in the order they finish; ``mark(phase)``
     when the workers are started, the runs are all in and the outputs are all drawn.
     """
-    from ..sim.kernels import warm_up
-
-    warm_up()  # compile or load the kernels once, before the workers fork
     work = [(path, request, duration) for request in requests]
     outcomes: dict[int, RunOutcome] = {}
     drawn: set[int] = set()
@@ -257,6 +253,9 @@ def _run_all(path: str, requests: list[RunRequest], duration: float | None, jobs
                 for i in new]
 
     if jobs <= 1:
+        from ..sim.kernels import warm_up
+
+        warm_up()  # compile or load every kernel now: the runs then take the compiled loop
         mark("workers started")
         for index, item in enumerate(work):
             outcomes[index] = _run(item)
@@ -270,8 +269,7 @@ def _run_all(path: str, requests: list[RunRequest], duration: float | None, jobs
         from ..analysis import plots
 
         plots.prepare()  # import matplotlib once here: the workers fork with it
-    context = multiprocessing.get_context("fork" if sys.platform.startswith("linux") else "spawn")
-    with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
+    with local_pool(jobs) as pool:  # forked with every kernel loaded (on Linux)
         runs = {pool.submit(_run, item): index for index, item in enumerate(work)}
         mark("workers started")
         pending: dict[Future, int] = {}  # the outputs being drawn
