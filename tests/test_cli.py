@@ -130,3 +130,25 @@ def test_version_prints_the_package_version(capsys):
     assert f'version: "{__version__}"' in citation
     project = tomllib.loads((Path(__file__).resolve().parents[1] / "pyproject.toml").read_text())
     assert project["tool"]["setuptools"]["dynamic"]["version"]["attr"] == "fxtrbf.version.__version__"
+
+
+@pytest.mark.parametrize("argv, status, text", [
+    (["info", "paper_arm"], 0, "paper_arm"),
+    (["reproduce", "--jobs", "0", "--out", "never"], 2, "jobs (--jobs) must be an integer"),
+])
+def test_the_command_exits_with_the_status_of_main(tmp_path, argv, status, text):
+    import subprocess
+    import sys
+
+    # the `fxtrbf` script of pyproject.toml: console() freezes the collector, then exits
+    done = subprocess.run([sys.executable, "-c", "from fxtrbf.app.cli import console; console()",
+                           *argv], capture_output=True, text=True, cwd=tmp_path, timeout=300)
+    assert done.returncode == status, done.stderr
+    assert text in done.stdout + done.stderr
+    assert not (tmp_path / "never").exists()
+    from pathlib import Path
+
+    import tomllib
+
+    project = tomllib.loads((Path(__file__).resolve().parents[1] / "pyproject.toml").read_text())
+    assert project["project"]["scripts"]["fxtrbf"] == "fxtrbf.app.cli:console"

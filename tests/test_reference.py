@@ -57,3 +57,37 @@ def test_reference_too_fast_is_refused():
     reference = JointSinusoid(robot.neutral(), 1.0, 2.0, fade_in=0.0)
     with pytest.raises(InvalidParameter, match="speed limit"):
         reference.check_limits(robot, np.linspace(0, 2, 2001))
+
+
+# ------------------------------------------------------------ tables kept for the next run
+def _fresh_table(reference, times):
+    """The table computed block by block, past the tables kept."""
+    blocks = [reference._tabulate_block(times[i:i + 4096]) for i in range(0, len(times), 4096)]
+    return tuple(np.concatenate(column) for column in zip(*blocks))
+
+
+@pytest.mark.parametrize("build", [lambda: TwoLinkCircle(hold=1.0, duration=20.0),
+                                   lambda: JointSinusoid([0.1, 0.2, 0.3], 0.2, 0.5)])
+def test_an_equal_reference_gets_the_kept_table_as_new_arrays(build):
+    times = np.arange(25001) * 1e-3
+    first = build().tabulate(times)
+    for column in first:
+        column[:] = 99.0  # what a caller does with its table never reaches the next one
+    second, third = build().tabulate(times), build().tabulate(times)
+    for got, again, want in zip(second, third, _fresh_table(build(), times)):
+        np.testing.assert_array_equal(got, want)
+        assert got is not again and not np.shares_memory(got, again)
+        assert got.flags.writeable
+
+
+def test_a_changed_reference_or_other_times_get_their_own_table():
+    times = np.arange(20000) * 1e-3
+    reference = JointSinusoid([0.1, 0.2], 0.2, 0.5)
+    before = reference.tabulate(times)
+    reference.amplitude = np.array([0.3, 0.1])  # changed in place after its first table
+    for got, want in zip(reference.tabulate(times), _fresh_table(reference, times)):
+        np.testing.assert_array_equal(got, want)
+    assert not np.array_equal(before[0], reference.tabulate(times)[0])
+    later = times + 0.5
+    for got, want in zip(reference.tabulate(later), _fresh_table(reference, later)):
+        np.testing.assert_array_equal(got, want)

@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import argparse
+import gc
 import math
 import signal
 import sys
 import warnings
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NoReturn
 
 import numpy as np
 
@@ -547,5 +548,17 @@ def main(argv: Sequence[str] | None = None) -> int:
         warnings.showwarning = original
 
 
+def console() -> NoReturn:
+    """The ``fxtrbf`` command: :func:`main`, then exit without the collector's last sweep.
+
+    At exit Python's garbage collector walks every object the imports made (numba's, LLVM's,
+    matplotlib's, Pinocchio's): 0.3 s after a ``reproduce``, against 0.05 s when they are
+    frozen first (``gc.freeze``). Every file is written and closed by then; the process exits.
+    """
+    status = main()
+    gc.freeze()
+    sys.exit(status)
+
+
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    console()

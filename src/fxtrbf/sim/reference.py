@@ -7,9 +7,12 @@ position and speed limits of the controller's model (:meth:`Reference.check_limi
 
 from __future__ import annotations
 
+import hashlib
 import math
+import pickle
 import warnings
 from abc import ABC, abstractmethod
+from collections import OrderedDict
 from collections.abc import Sequence
 
 import numpy as np
@@ -190,6 +193,11 @@ def quintic_blend(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 #: Samples a closed-form reference tabulates at a time (:func:`in_blocks`).
 BLOCK = 4096
+#: Largest table :func:`in_blocks` keeps for the next run [bytes], and how many it keeps.
+KEPT_TABLE_BYTES = 32_000_000
+KEPT_TABLES = 4
+# the last tables of :func:`in_blocks`, by reference and times (read-only; callers get copies)
+_kept: OrderedDict[bytes, tuple[np.ndarray, np.ndarray, np.ndarray]] = OrderedDict()
 
 
 def in_blocks(tabulate, times, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -198,15 +206,46 @@ def in_blocks(tabulate, times, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarr
     The numpy temporaries of a block stay in the cache and in the heap; a 25 s table at 1 kHz
     in one piece allocates dozens of arrays of 200 kB or more, each mapped afresh by the
     allocator and faulted in page by page (about twice the time here).
+
+    A table of more than one block is kept for the next call with an equal reference (same
+    class, same attributes) and the same times, and handed out as new arrays each time: the
+    runs of a campaign, a study or ``fxtrbf reproduce`` share one reference, and copying its
+    table costs a tenth of computing it (0.3 ms against 5.6 ms for the 25 s circle of Section
+    5.1). A closed-form reference is a function of its attributes alone, so an equal one has the
+    same table.
     """
     times = np.asarray(times, dtype=float)
     if len(times) <= BLOCK:
         return tabulate(times)
+    key = _table_key(tabulate, times)
+    if key in _kept:
+        _kept.move_to_end(key)
+        return tuple(column.copy() for column in _kept[key])  # type: ignore[return-value]
     table = tuple(np.empty((len(times), n)) for _ in range(3))
     for start in range(0, len(times), BLOCK):
         for whole, part in zip(table, tabulate(times[start:start + BLOCK])):
             whole[start:start + BLOCK] = part
+    if key is not None and 3 * table[0].nbytes <= KEPT_TABLE_BYTES:
+        kept = tuple(column.copy() for column in table)
+        for column in kept:
+            column.flags.writeable = False
+        _kept[key] = kept  # type: ignore[assignment]
+        while len(_kept) > KEPT_TABLES:
+            _kept.popitem(last=False)
     return table  # type: ignore[return-value]
+
+
+def _table_key(tabulate, times: np.ndarray) -> bytes | None:
+    """A digest of the reference that ``tabulate`` is bound to and of ``times`` (None: none)."""
+    reference = getattr(tabulate, "__self__", None)
+    try:
+        state = pickle.dumps((type(reference).__module__, type(reference).__qualname__,
+                              vars(reference)), protocol=pickle.HIGHEST_PROTOCOL)
+    except Exception:  # noqa: BLE001 - an attribute that does not pickle: tabulate every time
+        return None
+    digest = hashlib.blake2b(state, digest_size=20)
+    digest.update(np.ascontiguousarray(times).tobytes())
+    return digest.digest()
 
 
 class QuinticMove(Reference):
