@@ -235,7 +235,9 @@ def _run_all(path: str, requests: list[RunRequest], duration: float | None, jobs
     """Run every request and draw every output, in worker processes when ``jobs > 1``.
 
     An output is drawn as soon as the runs it needs are in: queued behind the runs, so that
-    the workers go from the last run to the figures and no core waits. This process gets
+    the workers go from the last run to the figures and no core waits. The outputs of the same
+    runs go to a worker together, :data:`OUTPUTS_PER_CALL` at a time, with the runs sent once
+    for them all (a Section 5.1 result is 4.8 MB to pickle, send and unpickle). This process gets
     ``run_done(index, outcomes so far)`` after each run and ``output_done(index, PNG bytes or
     HTML text)`` after each output (it writes them), in the order they finish; ``mark(phase)``
     when the workers are started, the runs are all in and the outputs are all drawn.
@@ -244,13 +246,24 @@ def _run_all(path: str, requests: list[RunRequest], duration: float | None, jobs
     outcomes: dict[int, RunOutcome] = {}
     drawn: set[int] = set()
 
-    def ready() -> list[tuple[int, tuple[Output, list[Result]]]]:
-        """The outputs not yet started whose runs are all in, with what they are drawn from."""
+    def ready() -> list[tuple[tuple[int, ...], tuple[list[Output], list[Result]]]]:
+        """The outputs not yet started whose runs are all in, as calls of :func:`_draw`.
+
+        Each call is ``(output indices, (outputs, the runs they all draw from))``.
+        """
         new = [i for i, output in enumerate(outputs)
                if i not in drawn and all(k in outcomes for k in output.runs)]
         drawn.update(new)
-        return [(i, (outputs[i], [_result_of(outcomes[k]) for k in outputs[i].runs]))
-                for i in new]
+        by_runs: dict[tuple[int, ...], list[int]] = {}
+        for i in new:
+            by_runs.setdefault(outputs[i].runs, []).append(i)
+        calls = []
+        for runs, members in by_runs.items():
+            results = [_result_of(outcomes[k]) for k in runs]
+            for start in range(0, len(members), OUTPUTS_PER_CALL):
+                part = tuple(members[start:start + OUTPUTS_PER_CALL])
+                calls.append((part, ([outputs[i] for i in part], results)))
+        return calls
 
     if jobs <= 1:
         from ..sim.kernels import warm_up
@@ -260,8 +273,9 @@ def _run_all(path: str, requests: list[RunRequest], duration: float | None, jobs
         for index, item in enumerate(work):
             outcomes[index] = _run(item)
             run_done(index, outcomes)
-            for i, job in ready():
-                output_done(i, _render(job))
+            for indices, call in ready():
+                for i, content in zip(indices, _draw(call)):
+                    output_done(i, content)
         mark("all runs")
         mark("all outputs")
         return [outcomes[i] for i in range(len(work))]
@@ -272,7 +286,7 @@ def _run_all(path: str, requests: list[RunRequest], duration: float | None, jobs
     with local_pool(jobs) as pool:  # forked with every kernel loaded (on Linux)
         runs = {pool.submit(_run, item): index for index, item in enumerate(work)}
         mark("workers started")
-        pending: dict[Future, int] = {}  # the outputs being drawn
+        pending: dict[Future, tuple[int, ...]] = {}  # the outputs being drawn
         try:
             while runs or pending:
                 done, _ = wait([*runs, *pending], return_when=FIRST_COMPLETED)
@@ -282,9 +296,11 @@ def _run_all(path: str, requests: list[RunRequest], duration: float | None, jobs
                     run_done(index, outcomes)
                     if len(outcomes) == len(work):
                         mark("all runs")
-                    pending.update({pool.submit(_render, job): i for i, job in ready()})
+                    pending.update({pool.submit(_draw, call): indices
+                                    for indices, call in ready()})
                 for future in [f for f in done if f in pending]:
-                    output_done(pending.pop(future), future.result())
+                    for i, content in zip(pending.pop(future), future.result()):
+                        output_done(i, content)
             mark("all outputs")
         except BaseException:  # Ctrl-C or a failure: drop the queued work, do not wait for it
             pool.shutdown(wait=False, cancel_futures=True)
@@ -341,10 +357,15 @@ class Output:
     args: tuple = ()
 
 
-def _render(job: tuple[Output, list[Result]]) -> bytes | str:
-    """The content of an output, drawn from its results (in a worker process, or here)."""
-    output, results = job
-    return output.draw(dict(zip(output.labels, results)), *output.args)
+#: Outputs one worker call draws at most (:func:`_run_all`): outputs of the same runs go
+#: together, so that the runs are sent once for them; three keep both workers busy to the end.
+OUTPUTS_PER_CALL = 3
+
+
+def _draw(call: tuple[list[Output], list[Result]]) -> list[bytes | str]:
+    """The contents of outputs that draw from the same runs (in a worker process, or here)."""
+    outputs, results = call
+    return [output.draw(dict(zip(output.labels, results)), *output.args) for output in outputs]
 
 
 def _outputs(sc: Scenario, requests: list[RunRequest], html: bool) -> list[Output]:
