@@ -45,10 +45,17 @@ def timed(command: list[str], pythonpath: str | None = None) -> tuple[float, flo
     return time.perf_counter() - started, _children_cpu() - cpu
 
 
-def one_repeat(fxtrbf: str, folder: Path, pythonpath: str | None = None) -> dict:
+#: The ``fxtrbf`` command of either tree: its ``console()`` where it has one (what the installed
+#: script runs), else ``sys.exit(main())`` (what the script ran before it).
+COMMAND = ("import sys; from fxtrbf.app import cli; "
+           "cli.console() if hasattr(cli, 'console') else sys.exit(cli.main())")
+
+
+def one_repeat(folder: Path, pythonpath: str | None = None) -> dict:
     """``python -c pass``, then ``fxtrbf reproduce`` into ``folder``: times and phases."""
     empty_wall, empty_cpu = timed([sys.executable, "-c", "pass"], pythonpath)
-    wall, cpu = timed([fxtrbf, "reproduce", "--out", str(folder), "--quiet"], pythonpath)
+    wall, cpu = timed([sys.executable, "-c", COMMAND, "reproduce", "--out", str(folder),
+                       "--quiet"], pythonpath)
     manifest = json.loads((folder / "manifest.json").read_text())
     return {"wall": wall, "cpu": cpu, "python_pass_wall": empty_wall,
             "python_pass_cpu": empty_cpu, "phases": manifest.get("phases", {})}
@@ -77,7 +84,6 @@ def main() -> None:
     parser.add_argument("--keep", help="copy the last output folder here (to compare outputs)")
     parser.add_argument("--out", default="benchmarks/results/reproduce.md")
     args = parser.parse_args()
-    fxtrbf = str(Path(sys.executable).with_name("fxtrbf"))
     versions = {"this tree": None}
     if args.baseline:
         versions = {"baseline": str(Path(args.baseline).resolve()), **versions}
@@ -87,7 +93,7 @@ def main() -> None:
         for i in range(args.repeats):
             for name, pythonpath in versions.items():
                 folder = scratch / f"{len(rows[name])}-{name.replace(' ', '_')}"
-                row = one_repeat(fxtrbf, folder, pythonpath)
+                row = one_repeat(folder, pythonpath)
                 rows[name].append(row)
                 print(f"repeat {i + 1}, {name}: {row['wall']:.2f} s wall, {row['cpu']:.2f} s CPU "
                       f"(python -c pass {row['python_pass_wall']:.3f} s)", file=sys.stderr)
