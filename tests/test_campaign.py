@@ -410,6 +410,20 @@ def test_a_local_worker_starts_with_every_kernel_loaded():
     assert done.stdout.strip() == "True"
 
 
+@pytest.mark.skipif(not sys.platform.startswith("linux") or not jit.ENABLED,
+                    reason="the workers are forked, kernels loaded, on Linux with the compiler on")
+def test_a_pool_that_compiles_first_says_so(monkeypatch, capsys):
+    from fxtrbf.app.executors import local_pool
+
+    with local_pool(1):  # the kernels are in the cache: nothing to say
+        pass
+    assert capsys.readouterr().err == ""
+    monkeypatch.setattr(jit, "cached", lambda kernel: False)  # as on a fresh install
+    with local_pool(1):
+        pass
+    assert "compiling the kernels once" in capsys.readouterr().err
+
+
 def test_a_killed_worker_is_replaced_and_the_campaign_completes(tmp_path):
     path = write_campaign(tmp_path, samples=10)
     out = tmp_path / "out"

@@ -67,8 +67,13 @@ def local_pool(workers: int) -> ProcessPoolExecutor:
     """
     if not sys.platform.startswith("linux"):
         return ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
+    from .. import jit
+    from ..sim import closed_loop
     from ..sim.kernels import warm_up
 
+    if not jit.cached(closed_loop.run_ticks):  # a fresh install: say why nothing moves yet
+        print("fxtrbf: compiling the kernels once, for this and every later run (a fresh "
+              "install; about half a minute)", file=sys.stderr)
     warm_up()
     return ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("fork"))
 
