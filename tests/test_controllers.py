@@ -324,3 +324,15 @@ def test_controllers_survive_a_pickle_mid_run(ur5, make):
         b = copy.update(k * 1e-3, q + 0.02, zero, q, zero, zero)
         np.testing.assert_array_equal(a.torque, b.torque)
     assert copy.model.unchecked is not controller.model.unchecked
+
+
+def test_the_features_along_many_inputs_are_those_of_each_input(paper_arm):
+    network = FixedTimeSMCRBF(paper_arm, rbf=RBFParameters(nodes=7)).network
+    xs = np.random.default_rng(3).normal(0.0, 0.5, (40, 10))
+    along = network.features_along(xs)
+    assert along.shape == (40, network.nodes)
+    for x, row in zip(xs, along):
+        assert np.array_equal(row, network.features(x))  # the same kernel, bit for bit
+    for bad in (xs[:, :9], xs[0], np.where(xs > 1.0, np.nan, xs)):
+        with pytest.raises(InvalidParameter, match="network's inputs must be finite rows of 10"):
+            network.features_along(bad)

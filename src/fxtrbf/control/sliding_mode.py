@@ -350,11 +350,10 @@ class SlidingMode(Controller):
         """The largest spectral radius of the sampled (s, w) loop over the operating points."""
         n, dt, net = self.n, self.period, self.network
         assert net is not None
-        zero = np.zeros(n)
         inverse_mass = np.linalg.inv(self.model.masses(points[0]))
-        phi2 = np.array([float(phi @ phi) for phi in
-                         (net.features(np.concatenate((zero, zero, q, qd, qdd)))
-                          for q, qd, qdd in zip(*points))])
+        # the features at each operating point (e = e_dot = 0), in one call
+        phi = net.features_along(np.hstack((np.zeros((len(points[0]), 2 * n)), *points)))
+        phi2 = np.array([float(row @ row) for row in phi])
         a = np.broadcast_to(np.diag(slope), inverse_mass.shape) if self._robust_through_mass \
             else inverse_mass * slope  # M^-1 diag(slope)
         loop = np.zeros((len(phi2), 2 * n, 2 * n))

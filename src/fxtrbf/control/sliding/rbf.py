@@ -217,6 +217,22 @@ class RBFNetwork:
                  self.inverse_two_b2, phi)
         return phi
 
+    def features_along(self, xs: np.ndarray) -> np.ndarray:
+        """:meth:`features` at each row of ``xs`` ``(P, 5n)`` (raw inputs (30)): ``(P, J)``, one call.
+
+        Raises:
+            InvalidParameter: ``xs`` is not a ``(P, 5n)`` array of finite numbers.
+        """
+        xs = np.asarray(xs, dtype=float)
+        width = len(self.offset)
+        if xs.ndim != 2 or xs.shape[1] != width or not np.all(np.isfinite(xs)):
+            raise InvalidParameter(f"the network's inputs must be finite rows of {width} numbers "
+                                   f"(e, e_dot, q_d, qd_d, qdd_d), got shape {xs.shape}")
+        out = np.empty((len(xs), self.nodes))
+        features_along(np.ascontiguousarray(xs), self.offset, self.inverse_scale, self.centres,
+                       self.inverse_two_b2, out)
+        return out
+
     def output(self, phi: np.ndarray) -> np.ndarray:
         """Network output ``W^T phi`` (28), one value per joint [N m]."""
         out = np.empty(self.n)
@@ -259,6 +275,14 @@ def features(x, offset, inverse_scale, centres, inverse_two_b2, phi):  # pragma:
             z = (x[k] - offset[k]) * inverse_scale[k] - centres[j, k]
             distance2 += z * z
         phi[j] = math.exp(-distance2 * inverse_two_b2[j])
+
+
+@jit
+def features_along(xs, offset, inverse_scale, centres, inverse_two_b2,
+                   out):  # pragma: no cover - compiled
+    """:func:`features` (27) of each row of ``xs`` into the same row of ``out``."""
+    for p in range(xs.shape[0]):
+        features(xs[p], offset, inverse_scale, centres, inverse_two_b2, out[p])
 
 
 @jit
