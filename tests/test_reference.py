@@ -91,3 +91,18 @@ def test_a_changed_reference_or_other_times_get_their_own_table():
     later = times + 0.5
     for got, want in zip(reference.tabulate(later), _fresh_table(reference, later)):
         np.testing.assert_array_equal(got, want)
+
+
+def test_only_the_last_few_tables_are_kept_and_never_a_large_one():
+    from fxtrbf.sim import reference as module
+
+    times = np.arange(5000) * 1e-3
+    for k in range(module.KEPT_TABLES + 3):
+        JointSinusoid([0.1 * k, 0.2], 0.2, 0.5).tabulate(times)
+    assert len(module._kept) == module.KEPT_TABLES
+    newest = list(module._kept.values())[-1]
+    assert not any(column.flags.writeable for column in newest)
+    big = np.arange(module.KEPT_TABLE_BYTES // (3 * 8 * 60) + 1) * 1e-3  # over the cap, 60 joints
+    before = list(module._kept)
+    JointSinusoid(np.zeros(60), 0.1, 0.5).tabulate(big)
+    assert list(module._kept) == before

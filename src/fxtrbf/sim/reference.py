@@ -10,6 +10,7 @@ from __future__ import annotations
 import hashlib
 import math
 import pickle
+import threading
 import warnings
 from abc import ABC, abstractmethod
 from collections import OrderedDict
@@ -194,10 +195,12 @@ def quintic_blend(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 #: Samples a closed-form reference tabulates at a time (:func:`in_blocks`).
 BLOCK = 4096
 #: Largest table :func:`in_blocks` keeps for the next run [bytes], and how many it keeps.
-KEPT_TABLE_BYTES = 32_000_000
+KEPT_TABLE_BYTES = 16_000_000
 KEPT_TABLES = 4
-# the last tables of :func:`in_blocks`, by reference and times (read-only; callers get copies)
+# the last tables of :func:`in_blocks`, by reference and times (read-only; callers get copies),
+# and the lock that lets threads of one process (a Dask worker's, say) share them
 _kept: OrderedDict[bytes, tuple[np.ndarray, np.ndarray, np.ndarray]] = OrderedDict()
+_kept_lock = threading.Lock()
 
 
 def in_blocks(tabulate, times, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -218,20 +221,26 @@ def in_blocks(tabulate, times, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarr
     if len(times) <= BLOCK:
         return tabulate(times)
     key = _table_key(tabulate, times)
-    if key in _kept:
-        _kept.move_to_end(key)
-        return tuple(column.copy() for column in _kept[key])  # type: ignore[return-value]
+    kept = None
+    if key is not None:
+        with _kept_lock:
+            kept = _kept.get(key)
+            if kept is not None:
+                _kept.move_to_end(key)
+    if kept is not None:
+        return tuple(column.copy() for column in kept)  # type: ignore[return-value]
     table = tuple(np.empty((len(times), n)) for _ in range(3))
     for start in range(0, len(times), BLOCK):
         for whole, part in zip(table, tabulate(times[start:start + BLOCK])):
             whole[start:start + BLOCK] = part
     if key is not None and 3 * table[0].nbytes <= KEPT_TABLE_BYTES:
-        kept = tuple(column.copy() for column in table)
-        for column in kept:
+        frozen = tuple(column.copy() for column in table)
+        for column in frozen:
             column.flags.writeable = False
-        _kept[key] = kept  # type: ignore[assignment]
-        while len(_kept) > KEPT_TABLES:
-            _kept.popitem(last=False)
+        with _kept_lock:
+            _kept[key] = frozen  # type: ignore[assignment]
+            while len(_kept) > KEPT_TABLES:
+                _kept.popitem(last=False)
     return table  # type: ignore[return-value]
 
 
