@@ -412,16 +412,38 @@ def test_a_local_worker_starts_with_every_kernel_loaded():
 
 @pytest.mark.skipif(not sys.platform.startswith("linux") or not jit.ENABLED,
                     reason="the workers are forked, kernels loaded, on Linux with the compiler on")
-def test_a_pool_that_compiles_first_says_so(monkeypatch, capsys):
-    from fxtrbf.app.executors import local_pool
+def test_a_pool_that_compiles_first_says_so(monkeypatch):
+    import warnings
 
-    with local_pool(1):  # the kernels are in the cache: nothing to say
-        pass
-    assert capsys.readouterr().err == ""
+    from fxtrbf.app.executors import FirstCompile, local_pool
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", FirstCompile)  # the kernels are cached: nothing to say
+        with local_pool(1):
+            pass
     monkeypatch.setattr(jit, "cached", lambda kernel: False)  # as on a fresh install
-    with local_pool(1):
-        pass
-    assert "compiling the kernels once" in capsys.readouterr().err
+    with pytest.warns(FirstCompile, match="compiling the kernels once"):
+        with local_pool(1):
+            pass
+
+
+def _held_locks() -> list[str]:
+    """In a worker: the output folders whose locks it holds."""
+    from fxtrbf.app import output
+
+    return list(output._HELD)
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="fork and flock: Linux")
+def test_a_forked_worker_leaves_the_output_lock_to_its_driver(tmp_path):
+    from fxtrbf.app.executors import local_pool
+    from fxtrbf.app.output import OutputFolder
+
+    folder = OutputFolder(tmp_path / "out", "campaign")  # this process locks it
+    with local_pool(1) as pool:
+        assert pool._mp_context.get_start_method() == "fork"
+        assert pool.submit(_held_locks).result(timeout=120) == []  # the worker holds no lock
+    folder.finish()
 
 
 def test_a_killed_worker_is_replaced_and_the_campaign_completes(tmp_path):

@@ -2,6 +2,9 @@
 
 import csv
 import json
+import subprocess
+import sys
+from pathlib import Path
 
 import pytest
 
@@ -137,18 +140,16 @@ def test_version_prints_the_package_version(capsys):
     (["reproduce", "--jobs", "0", "--out", "never"], 2, "jobs (--jobs) must be an integer"),
 ])
 def test_the_command_exits_with_the_status_of_main(tmp_path, argv, status, text):
-    import subprocess
-    import sys
-
-    # the `fxtrbf` script of pyproject.toml: console() freezes the collector, then exits
+    # what the `fxtrbf` script runs: console() freezes the collector, then exits
     done = subprocess.run([sys.executable, "-c", "from fxtrbf.app.cli import console; console()",
                            *argv], capture_output=True, text=True, cwd=tmp_path, timeout=300)
     assert done.returncode == status, done.stderr
     assert text in done.stdout + done.stderr
     assert not (tmp_path / "never").exists()
-    from pathlib import Path
 
-    import tomllib
+
+def test_the_fxtrbf_script_is_console():
+    import tomllib  # Python 3.11 on: imported here, so that the file still loads on 3.10
 
     project = tomllib.loads((Path(__file__).resolve().parents[1] / "pyproject.toml").read_text())
     assert project["project"]["scripts"]["fxtrbf"] == "fxtrbf.app.cli:console"

@@ -106,3 +106,38 @@ def test_only_the_last_few_tables_are_kept_and_never_a_large_one():
     before = list(module._kept)
     JointSinusoid(np.zeros(60), 0.1, 0.5).tabulate(big)
     assert list(module._kept) == before
+
+
+def test_a_table_is_kept_once_and_found_again(monkeypatch):
+    from fxtrbf.sim import reference as module
+
+    times = np.arange(9000) * 1e-3
+    JointSinusoid([0.3, 0.1], 0.25, 0.4).tabulate(times)  # computed, and kept
+    keys = list(module._kept)
+    found = JointSinusoid([0.3, 0.1], 0.25, 0.4).tabulate(times)
+    assert list(module._kept) == keys  # found again: no new table computed and kept
+    np.testing.assert_array_equal(found[0], _fresh_table(JointSinusoid([0.3, 0.1], 0.25, 0.4),
+                                                         times)[0])
+    calls = []
+    original = JointSinusoid._tabulate_block
+
+    def counted(self, block_times):
+        calls.append(len(block_times))
+        return original(self, block_times)
+
+    monkeypatch.setattr(JointSinusoid, "_tabulate_block", counted)
+    JointSinusoid([0.3, 0.1], 0.25, 0.4).tabulate(times)
+    assert calls  # a replaced block function is another key: the old table is not served
+
+
+def test_two_classes_with_equal_attributes_never_share_a_table():
+    class Faster(JointSinusoid):
+        def _tabulate_block(self, times):
+            q, qd, qdd = super()._tabulate_block(2.0 * times)
+            return q, 2.0 * qd, 4.0 * qdd
+
+    times = np.arange(9000) * 1e-3
+    plain = JointSinusoid([0.3, 0.1], 0.25, 0.4).tabulate(times)
+    faster = Faster([0.3, 0.1], 0.25, 0.4).tabulate(times)
+    np.testing.assert_array_equal(faster[0], _fresh_table(Faster([0.3, 0.1], 0.25, 0.4), times)[0])
+    assert not np.array_equal(plain[0], faster[0])

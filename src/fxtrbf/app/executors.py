@@ -13,6 +13,7 @@ import contextlib
 import multiprocessing
 import sys
 import time
+import warnings
 from collections.abc import Iterator
 from concurrent.futures import Executor, ProcessPoolExecutor
 
@@ -53,17 +54,27 @@ def _wait_for_workers(client, scheduler: str, timeout: float = 30.0) -> None:
         time.sleep(0.5)
 
 
+class FirstCompile(UserWarning):
+    """A local pool compiles every kernel before its workers start: the first run of an install."""
+
+
 def local_pool(workers: int) -> ProcessPoolExecutor:
     """A pool of ``workers`` local processes that start with every kernel loaded.
 
     On Linux they are forked from this process once it has compiled or loaded every kernel
-    (:func:`fxtrbf.sim.kernels.warm_up`, about 0.5 s with a warm cache): a worker then starts
-    at once, where a spawned one paid its own imports and cache loads first (1.6-1.8 s for two,
-    ``benchmarks/campaign_throughput.py``). A forked worker never touches what it inherits from
-    the driver (its database connections, its study): it is sent its work, and it leaves by
-    ``os._exit``, without running the driver's finalizers. Elsewhere (macOS, Windows: no safe
-    fork) the workers are spawned, and a script that starts them needs the
-    ``if __name__ == "__main__":`` guard.
+    (:func:`fxtrbf.sim.kernels.warm_up`, about 0.5 s with a warm cache): a worker then starts at
+    once, where a spawned one paid its own imports and cache loads first (1.6-1.8 s for two,
+    ``benchmarks/campaign_throughput.py``). A forked worker uses nothing it inherits from the
+    driver (its database connections, its study); it drops its copies of the output folders'
+    locks (:mod:`.output`) and leaves by ``os._exit``, without running the driver's finalizers.
+    Fork is ``multiprocessing``'s default on Linux before Python 3.14, and ``fxtrbf reproduce``
+    forked before campaigns and studies did. macOS and Windows spawn their workers instead (no
+    safe fork), and a script that starts them there needs the ``if __name__ == "__main__":``
+    guard.
+
+    Warns:
+        FirstCompile: The kernels are not in the cache yet (a fresh install): the pool compiles
+            them first, about half a minute.
     """
     if not sys.platform.startswith("linux"):
         return ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
@@ -72,10 +83,10 @@ def local_pool(workers: int) -> ProcessPoolExecutor:
     from ..sim.kernels import warm_up
 
     if not jit.cached(closed_loop.run_ticks):  # a fresh install: say why nothing moves yet
-        print("fxtrbf: compiling the kernels once, for this and every later run (a fresh "
-              "install; about half a minute)", file=sys.stderr)
+        warnings.warn("compiling the kernels once, for this and every later run (a fresh "
+                      "install; about half a minute)", FirstCompile, stacklevel=2)
     warm_up()
     return ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("fork"))
 
 
-__all__ = ["CampaignInterrupted", "cluster_executor", "local_pool"]
+__all__ = ["CampaignInterrupted", "FirstCompile", "cluster_executor", "local_pool"]

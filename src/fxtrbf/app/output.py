@@ -245,6 +245,26 @@ def _unlock_folder(key: str) -> None:
         os.close(handle)  # closing the descriptor releases the lock
 
 
+def _forget_locks_in_child() -> None:
+    """In a process forked from this one (a local pool's worker): drop its copies of the locks.
+
+    A forked child shares each lock through the descriptor it inherits: a worker left running
+    by a killed driver would hold the folder locked, and ``--resume`` would be refused. Closing
+    the child's copies (never unlocking, which would free the driver's lock) leaves the lock to
+    the driver alone.
+    """
+    for handle in _HELD.values():
+        try:
+            os.close(handle)
+        except OSError:  # pragma: no cover - already closed
+            pass
+    _HELD.clear()
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_forget_locks_in_child)
+
+
 def check_complete(path: str | Path) -> dict:
     """The manifest of a finished output folder, after checking every file's size and hash.
 

@@ -194,12 +194,16 @@ def quintic_blend(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 #: Samples a closed-form reference tabulates at a time (:func:`in_blocks`).
 BLOCK = 4096
-#: Largest table :func:`in_blocks` keeps for the next run [bytes], and how many it keeps.
+#: Largest table :func:`in_blocks` keeps for the next run [bytes].
 KEPT_TABLE_BYTES = 16_000_000
+#: How many tables :func:`in_blocks` keeps (the last ones used).
 KEPT_TABLES = 4
-# the last tables of :func:`in_blocks`, by reference and times (read-only; callers get copies),
-# and the lock that lets threads of one process (a Dask worker's, say) share them
-_kept: OrderedDict[bytes, tuple[np.ndarray, np.ndarray, np.ndarray]] = OrderedDict()
+# the last tables of :func:`in_blocks` by (class, block function, digest of the attributes and
+# times); read-only, callers get copies. The key holds the class and the function themselves,
+# so that another class or a replaced method never meets a table of the old one. The lock lets
+# threads of one process (a Dask worker's, say) share them.
+_TableKey = tuple[type, object, bytes]
+_kept: OrderedDict[_TableKey, tuple[np.ndarray, np.ndarray, np.ndarray]] = OrderedDict()
 _kept_lock = threading.Lock()
 
 
@@ -214,8 +218,9 @@ def in_blocks(tabulate, times, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarr
     class, same attributes) and the same times, and handed out as new arrays each time: the
     runs of a campaign, a study or ``fxtrbf reproduce`` share one reference, and copying its
     table costs a tenth of computing it (0.3 ms against 5.6 ms for the 25 s circle of Section
-    5.1). A closed-form reference is a function of its attributes alone, so an equal one has the
-    same table.
+    5.1). A closed-form reference's table is a function of its class, its block function and
+    its attributes alone (keep it so in a reference of your own that calls this), so an equal
+    one has the same table.
     """
     times = np.asarray(times, dtype=float)
     if len(times) <= BLOCK:
@@ -244,17 +249,22 @@ def in_blocks(tabulate, times, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarr
     return table  # type: ignore[return-value]
 
 
-def _table_key(tabulate, times: np.ndarray) -> bytes | None:
-    """A digest of the reference that ``tabulate`` is bound to and of ``times`` (None: none)."""
-    reference = getattr(tabulate, "__self__", None)
+def _table_key(tabulate, times: np.ndarray) -> _TableKey | None:
+    """The key of the table of ``tabulate`` (a reference's bound method) at ``times``.
+
+    The reference's class, the function, and a digest of the reference's attributes and of
+    ``times``; None when ``tabulate`` is not a bound method or an attribute does not pickle.
+    """
+    reference, function = getattr(tabulate, "__self__", None), getattr(tabulate, "__func__", None)
+    if reference is None or function is None:
+        return None
     try:
-        state = pickle.dumps((type(reference).__module__, type(reference).__qualname__,
-                              vars(reference)), protocol=pickle.HIGHEST_PROTOCOL)
+        state = pickle.dumps(vars(reference), protocol=pickle.HIGHEST_PROTOCOL)
     except Exception:  # noqa: BLE001 - an attribute that does not pickle: tabulate every time
         return None
     digest = hashlib.blake2b(state, digest_size=20)
     digest.update(np.ascontiguousarray(times).tobytes())
-    return digest.digest()
+    return type(reference), function, digest.digest()
 
 
 class QuinticMove(Reference):

@@ -66,6 +66,9 @@ def _run_pooled(chunks: Sequence[Chunk], on_rows: Callable[[list[dict]], None], 
                 raise CampaignInterrupted(f"worker processes died {restarts} times ({error}); the "
                                           "runs stored so far are kept: --resume goes on") from error
             print(f"a worker died; restarting the pool ({restarts}/{MAX_RESTARTS})", file=sys.stderr)
+            # its workers are dead or ending: wait for its threads, so that the next pool forks
+            # from a driver with none of them running
+            pool.shutdown(wait=True, cancel_futures=True)  # type: ignore[union-attr]
         finally:
             if own:
                 pool.shutdown(wait=False, cancel_futures=True)  # type: ignore[union-attr]

@@ -218,7 +218,15 @@ class RBFNetwork:
         return phi
 
     def features_along(self, xs: np.ndarray) -> np.ndarray:
-        """:meth:`features` at each row of ``xs`` ``(P, 5n)`` (raw inputs (30)): ``(P, J)``, one call.
+        """:meth:`features` (27) at each row of ``xs``, in one compiled call.
+
+        Args:
+            xs: Raw network inputs (30), one per row, ``(P, 5n)``: ``e`` [rad], ``e_dot``
+                [rad/s], ``q_d`` [rad], ``qd_d`` [rad/s], ``qdd_d`` [rad/s^2].
+
+        Returns:
+            ``(P, J)``: the hidden-layer outputs of each input (bit for bit those of
+            :meth:`features`).
 
         Raises:
             InvalidParameter: ``xs`` is not a ``(P, 5n)`` array of finite numbers.
