@@ -446,6 +446,48 @@ def test_a_forked_worker_leaves_the_output_lock_to_its_driver(tmp_path):
     folder.finish()
 
 
+DRIVER_WITH_WORKERS = """
+import time
+from fxtrbf.app.executors import local_pool
+
+def nap(seconds):
+    time.sleep(seconds)
+    return seconds
+
+with local_pool(2) as pool:
+    for future in [pool.submit(nap, 0.5) for _ in range(200)]:
+        future.result()
+"""
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="forked workers: Linux")
+def test_the_workers_of_a_killed_driver_end_with_it():
+    driver = subprocess.Popen([sys.executable, "-c", DRIVER_WITH_WORKERS])
+    try:
+        deadline = time.monotonic() + 120
+        while len(_children(driver.pid)) < 2 and time.monotonic() < deadline:
+            time.sleep(0.1)
+        workers = _children(driver.pid)
+        assert len(workers) == 2, "the driver started no workers"
+    finally:
+        driver.kill()
+        driver.wait(timeout=30)
+
+    def alive(pid: int) -> bool:
+        try:
+            return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+        except OSError:
+            return False
+
+    deadline = time.monotonic() + 20
+    while any(map(alive, workers)) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    left = [pid for pid in workers if alive(pid)]
+    for pid in left:  # do not leave them to the next test
+        os.kill(pid, signal.SIGKILL)
+    assert not left, "workers outlived their killed driver"
+
+
 def test_a_killed_worker_is_replaced_and_the_campaign_completes(tmp_path):
     path = write_campaign(tmp_path, samples=10)
     out = tmp_path / "out"

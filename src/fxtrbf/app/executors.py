@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import contextlib
 import multiprocessing
+import os
+import signal
 import sys
 import time
 import warnings
@@ -86,7 +88,29 @@ def local_pool(workers: int) -> ProcessPoolExecutor:
         warnings.warn("compiling the kernels once, for this and every later run (a fresh "
                       "install; about half a minute)", FirstCompile, stacklevel=2)
     warm_up()
-    return ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("fork"))
+    return ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("fork"),
+                               initializer=_end_with_the_driver, initargs=(os.getpid(),))
+
+
+def _end_with_the_driver(driver: int) -> None:
+    """In a forked worker: be sent SIGTERM when the driver ends, however it ends.
+
+    A forked worker holds both ends of its task queue, so a driver killed outright (SIGKILL,
+    the out-of-memory killer) would leave it waiting for work forever; Linux's
+    ``PR_SET_PDEATHSIG`` ends it with the driver instead.
+    """
+    try:
+        import ctypes
+
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+    except (OSError, AttributeError):  # pragma: no cover - no prctl: the worker stays as before
+        return
+    if os.getppid() != driver:  # the driver ended before the call above
+        os._exit(1)
+
+
+#: ``prctl`` option of Linux: the signal a process gets when its parent ends.
+PR_SET_PDEATHSIG = 1
 
 
 __all__ = ["CampaignInterrupted", "FirstCompile", "cluster_executor", "local_pool"]
