@@ -56,6 +56,10 @@ def _wait_for_workers(client, scheduler: str, timeout: float = 30.0) -> None:
         time.sleep(0.5)
 
 
+#: ``prctl`` option of Linux: the signal a process gets when its parent ends.
+PR_SET_PDEATHSIG = 1
+
+
 class FirstCompile(UserWarning):
     """A local pool compiles every kernel before its workers start: the first run of an install."""
 
@@ -108,9 +112,6 @@ def _end_with_the_driver(driver: int) -> None:
     if os.getppid() != driver:  # the driver ended before the call above
         os._exit(1)
 
-
-#: ``prctl`` option of Linux: the signal a process gets when its parent ends.
-PR_SET_PDEATHSIG = 1
 
 
 __all__ = ["CampaignInterrupted", "FirstCompile", "cluster_executor", "local_pool"]
