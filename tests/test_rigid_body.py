@@ -43,9 +43,37 @@ MIXED_URDF = """<robot name="mixed">
 </robot>"""
 
 
+#: A 3-joint planar arm on a tilted plane: the first placement is any rotation, the others turn
+#: about the common axis and shift along it too; the bodies' centres of mass lie off the plane
+#: and their inertias have products with the axis (none of which moves the joints).
+PLANAR_URDF = """<robot name="tilted_planar">
+  <link name="base"/>
+  <link name="l1"><inertial><origin xyz="0.2 0.03 0.07" rpy="0.2 0.1 0.4"/><mass value="1.5"/>
+    <inertia ixx="0.03" ixy="0.002" ixz="0.004" iyy="0.05" iyz="0.003" izz="0.04"/></inertial></link>
+  <link name="l2"><inertial><origin xyz="0.15 -0.02 -0.05"/><mass value="0.9"/>
+    <inertia ixx="0.01" ixy="0.001" ixz="0.002" iyy="0.02" iyz="0.001" izz="0.015"/></inertial></link>
+  <link name="l3"><inertial><origin xyz="0.1 0.01 0.02"/><mass value="0.4"/>
+    <inertia ixx="0.002" ixy="0" ixz="0.0005" iyy="0.003" iyz="0" izz="0.0025"/></inertial></link>
+  <link name="tip"/>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>
+    <origin xyz="0.1 0 0.3" rpy="0.6 -0.4 0.9"/><axis xyz="0 0 1"/>
+    <limit lower="-3" upper="3" effort="100" velocity="3"/></joint>
+  <joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/>
+    <origin xyz="0.4 0.05 0.1" rpy="0 0 0.7"/><axis xyz="0 0 1"/>
+    <limit lower="-3" upper="3" effort="100" velocity="3"/></joint>
+  <joint name="j3" type="revolute"><parent link="l2"/><child link="l3"/>
+    <origin xyz="0.3 -0.1 -0.08" rpy="0 0 -1.2"/><axis xyz="0 0 1"/>
+    <limit lower="-3" upper="3" effort="50" velocity="3"/></joint>
+  <joint name="tip_joint" type="fixed"><parent link="l3"/><child link="tip"/>
+    <origin xyz="0.2 0 0"/></joint>
+</robot>"""
+
+
 def load(name):
     if name == "mixed":
         return RobotModel.from_urdf_string(MIXED_URDF, name="mixed", ee_frame="tip")
+    if name == "tilted_planar":
+        return RobotModel.from_urdf_string(PLANAR_URDF, name="tilted_planar", ee_frame="tip")
     return RobotModel.load(name)
 
 
@@ -60,7 +88,7 @@ def relative(x, reference):
     return np.max(np.abs(x - reference)) / max(1.0, np.max(np.abs(reference)))
 
 
-@pytest.fixture(scope="module", params=ARMS + ["mixed"])
+@pytest.fixture(scope="module", params=ARMS + ["mixed", "tilted_planar"])
 def arm(request):
     return load(request.param)
 
@@ -119,6 +147,36 @@ def test_mass_scale_is_scale_link_mass(name):
         # and it changes the answer: the test would catch a scale that is ignored
         rigid_body.rnea(bodies, np.ones(robot.n), q, v, a, work, tau)
         assert relative(tau, pin.rnea(model, data, q, v, a)) > 1e-6
+
+
+@pytest.mark.parametrize("name, planar", [("paper_arm", True), ("paper_arm_paper_convention", True),
+                                          ("tilted_planar", True), ("ur5", False),
+                                          ("panda", False), ("mixed", False)])
+def test_arms_with_parallel_revolute_axes_take_the_planar_algorithms(name, planar):
+    links = rigid_body.body_arrays(load(name)).links
+    assert np.all(links[:, rigid_body.CHAIN] == (rigid_body.PLANAR if planar else rigid_body.SPATIAL))
+
+
+@pytest.mark.parametrize("name", ["paper_arm", "tilted_planar"])
+def test_the_planar_algorithms_equal_the_spatial_ones(name):
+    """The same numbers as the spatial algorithms on the same arm, mass factors included."""
+    robot = with_armature(load(name), np.linspace(0.01, 0.03, load(name).n))
+    planar = rigid_body.body_arrays(robot)
+    links = planar.links.copy()
+    links[:, rigid_body.CHAIN] = rigid_body.SPATIAL
+    spatial = planar._replace(links=links)
+    work = rigid_body.workspace(robot.n)
+    scale = np.linspace(0.7, 1.4, robot.n)
+    for q, v, a in random_states(robot, 10, seed=5):
+        answers = []
+        for bodies in (planar, spatial):
+            tau, mass, acceleration = np.empty(robot.n), np.empty((robot.n, robot.n)), np.empty(robot.n)
+            rigid_body.rnea(bodies, scale, q, v, a, work, tau)
+            rigid_body.mass_matrix(bodies, scale, q, work, mass)
+            rigid_body.forward_dynamics(bodies, scale, q, v, tau + 1.0, work, acceleration)
+            answers.append((tau, mass, acceleration))
+        for mine, theirs in zip(*answers):
+            assert relative(mine, theirs) < 1e-12
 
 
 def test_a_singular_mass_matrix_gives_nan_not_garbage():
@@ -203,3 +261,50 @@ def test_a_fresh_compile_and_the_cache_give_the_same_numbers(tmp_path):
     cached, cached_from_cache = digest()
     assert not fresh_from_cache and cached_from_cache
     assert fresh == cached
+
+
+#: The mass matrix of the paper's arm at one state, from the fxtrbf on ``sys.path[0]``.
+_MASS = """
+import sys
+sys.path.insert(0, sys.argv[1])
+import numpy as np
+from fxtrbf.robot import rigid_body
+from fxtrbf.robot.model import RobotModel
+robot = RobotModel.paper_arm()
+mass = np.empty((2, 2))
+rigid_body.mass_matrix(rigid_body.body_arrays(robot), np.ones(2), np.array([0.3, 0.7]),
+                       rigid_body.workspace(2), mass)
+print(repr(float(mass[0, 0])), rigid_body.mass_matrix.stats.cache_hits.total() > 0)
+"""
+
+
+def test_a_cached_kernel_sees_a_change_in_the_kernels_it_inlines(tmp_path):
+    # numba keys a kernel's cache on its own file: a change in planar.py (inlined into
+    # rigid_body.mass_matrix) left the stale machine code in use until jit added the digest
+    # of every kernel module to the key
+    import shutil
+
+    import fxtrbf
+
+    source = tmp_path / "src"
+    shutil.copytree(os.path.dirname(fxtrbf.__file__), source / "fxtrbf",
+                    ignore=shutil.ignore_patterns("__pycache__"))
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache"), "FXTRBF_DISABLE_JIT": "0"}
+
+    def mass():
+        run = subprocess.run([sys.executable, "-c", _MASS, str(source)], env=env,
+                             capture_output=True, text=True, timeout=600)
+        assert run.returncode == 0, run.stderr[-3000:]
+        value, from_cache = run.stdout.split()
+        return float(value), from_cache == "True"
+
+    first, _ = mass()
+    again, from_cache = mass()
+    assert from_cache and again == first
+    planar = source / "fxtrbf" / "robot" / "planar.py"
+    text = planar.read_text()
+    assert "+ 2.0 * (px * rx + py * ry)" in text
+    planar.write_text(text.replace("+ 2.0 * (px * rx + py * ry)", "+ 3.0 * (px * rx + py * ry)"))
+    changed, from_cache = mass()
+    assert not from_cache
+    assert changed != first

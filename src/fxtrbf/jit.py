@@ -17,6 +17,7 @@ numba is imported by the first :func:`jit`, i.e. when a module of equations is i
 
 from __future__ import annotations
 
+import hashlib
 import os
 import subprocess
 import sys
@@ -49,7 +50,41 @@ def jit(function: F | None = None, *, inline: bool = False):
     options: dict = {"cache": True}
     if inline:
         options["inline"] = "always"
-    return njit(**options)(function)  # type: ignore[return-value]
+    kernel = njit(**options)(function)
+    _stamp_with_every_kernel_module(kernel)
+    return kernel  # type: ignore[return-value]
+
+
+def kernel_sources_digest() -> str:
+    """A digest of every module of fxtrbf that defines compiled functions (their text).
+
+    numba keys a kernel's disk cache on the text of its own file only; a kernel inlines or
+    calls kernels of other files (the closed loop the dynamics, the dynamics the planar
+    algorithms), whose changes it would not see, and would load stale machine code after an
+    edit or an upgrade that left its own file alone. :func:`jit` adds this digest to the key.
+    """
+    global _DIGEST
+    if _DIGEST is None:
+        digest = hashlib.blake2b(digest_size=16)
+        package = Path(__file__).parent
+        for path in sorted(package.rglob("*.py")):
+            text = path.read_bytes()
+            if b"@jit" in text:
+                digest.update(str(path.relative_to(package)).encode() + b"\0" + text + b"\0")
+        _DIGEST = digest.hexdigest()
+    return _DIGEST
+
+
+_DIGEST: str | None = None
+
+
+def _stamp_with_every_kernel_module(kernel: Any) -> None:
+    """Key ``kernel``'s disk cache on :func:`kernel_sources_digest` too (numba's own stamp kept)."""
+    try:
+        cache_file = kernel._cache._cache_file
+        cache_file._source_stamp = (cache_file._source_stamp, kernel_sources_digest())
+    except AttributeError:  # numba's internals moved: its own key only, as before
+        pass
 
 
 def cached(kernel: Any) -> bool:

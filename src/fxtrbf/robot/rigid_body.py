@@ -35,6 +35,10 @@ spatial vectors written as pairs of 3-vectors (angular, linear) in each body's o
   than ABA's extra passes;
 * :func:`frame_positions`: the origin of a frame along configurations (the end-effector path).
 
+An arm whose joints are all revolute about parallel axes (the paper's arm) takes the planar
+form of RNEA and CRBA instead (:mod:`fxtrbf.robot.planar`, chosen at export by
+:func:`body_arrays`): the same numbers, in a fraction of the operations.
+
 ``mass_scale`` multiplies each body's whole inertia ``(m, h, I_o)``: a mass change with the
 centre of mass kept and the rotational inertia scaled with it, as
 :func:`fxtrbf.robot.perturb.scale_link_mass` does (ones for the model as exported).
@@ -49,17 +53,26 @@ import numpy as np
 
 from ..errors import ModelError
 from ..jit import jit
+from .body_columns import (
+    ARMATURE,
+    CHAIN,
+    FIRST_MOMENT,
+    INERTIA,
+    KIND,
+    LINK_COLUMNS,
+    MASS,
+    PARENT,
+    PLACEMENT_ORIGIN,
+    PLACEMENT_ROTATION,
+    PLANAR,
+    PRISMATIC,
+    REVOLUTE,
+    SPATIAL,
+    TABLE_COLUMNS,
+)
 from .model import RobotModel
+from .planar import planar_mass_matrix, planar_rnea, planar_turns
 
-#: Joint kinds (column :data:`KIND` of :attr:`BodyArrays.links`).
-REVOLUTE, PRISMATIC = 0, 1
-#: Columns of :attr:`BodyArrays.links`.
-PARENT, KIND = 0, 1
-#: Columns of :attr:`BodyArrays.table`: the placement at q = 0 (rotation row-major, origin [m]),
-#: the body's mass [kg], first moment [kg m], inertia about the frame's origin [kg m^2]
-#: (row-major) and the joint's armature [kg m^2], all in the frame with the axis on z.
-PLACEMENT_ROTATION, PLACEMENT_ORIGIN, MASS, FIRST_MOMENT, INERTIA, ARMATURE = 0, 9, 12, 13, 16, 25
-TABLE_COLUMNS = 26
 #: Columns of :attr:`Workspace.state`: the joint frame in its parent's at q (rotation, origin),
 #: its motion (angular and linear velocity, their derivatives), the body force (force, moment),
 #: and the composite inertia of its subtree (mass, first moment, inertia) of the CRBA.
@@ -80,8 +93,10 @@ class BodyArrays(NamedTuple):
     Attributes:
         table: Placement, inertia and armature, ``(n, TABLE_COLUMNS)`` (columns
             :data:`PLACEMENT_ROTATION` ... :data:`ARMATURE`), in the frames with the axis on z.
-        links: Parent (-1 for the base) and kind (:data:`REVOLUTE`, :data:`PRISMATIC`),
-            ``(n, 2)`` ints.
+        links: Parent (-1 for the base), kind (:data:`REVOLUTE`, :data:`PRISMATIC`) and chain
+            (:data:`PLANAR` when every joint is revolute about an axis parallel to the first's,
+            else :data:`SPATIAL`; the same on every row), ``(n, 3)`` ints
+            (:mod:`fxtrbf.robot.body_columns`).
         gravity: Gravity in the base frame [m/s^2], ``(3,)``.
         axis_frame: ``Q_i``, the turn of each joint's frame (``Q_i e_z`` is the joint's axis in
             Pinocchio's joint frame), ``(n, 3, 3)``: a point fixed to joint ``i`` at ``x`` in
@@ -127,7 +142,7 @@ def body_arrays(robot: RobotModel) -> BodyArrays:
                                "the compiled algorithms need one coordinate per joint")
     if np.any(np.array(model.gravity.angular) != 0):
         raise UnsupportedModel(f"{robot.name}: gravity has an angular part")
-    table, links = np.zeros((n, TABLE_COLUMNS)), np.zeros((n, 2), dtype=np.int64)
+    table, links = np.zeros((n, TABLE_COLUMNS)), np.zeros((n, LINK_COLUMNS), dtype=np.int64)
     turns = np.zeros((n, 3, 3))
     for i in range(n):
         joint = model.joints[i + 1]
@@ -135,7 +150,7 @@ def body_arrays(robot: RobotModel) -> BodyArrays:
             raise UnsupportedModel(f"{robot.name}: joint {i + 1} is not the {i}-th coordinate")
         kind, axis = _joint_kind(joint)
         parent = model.parents[i + 1] - 1
-        links[i] = (parent, kind)
+        links[i] = (parent, kind, SPATIAL)
         turns[i] = _turn_to(axis)
         parent_turn = turns[parent] if parent >= 0 else np.eye(3)
         placement = model.jointPlacements[i + 1]
@@ -152,7 +167,26 @@ def body_arrays(robot: RobotModel) -> BodyArrays:
         row[FIRST_MOMENT:INERTIA] = turns[i].T @ (mass * c)
         row[INERTIA:ARMATURE] = (turns[i].T @ inertia @ turns[i]).ravel()
         row[ARMATURE] = model.armature[i]
+    if _is_planar(table, links):
+        links[:, CHAIN] = PLANAR
     return BodyArrays(table, links, np.array(model.gravity.linear, dtype=float), turns)
+
+
+#: How far from a turn about z a placement may be and still count as one (:func:`_is_planar`).
+PLANAR_TOLERANCE = 1e-12
+
+
+def _is_planar(table: np.ndarray, links: np.ndarray) -> bool:
+    """Every joint revolute, and every placement after the first a turn about z (axes parallel).
+
+    The first placement may be any rotation (the planar algorithms turn gravity by it).
+    """
+    if np.any(links[:, KIND] != REVOLUTE):
+        return False
+    rotations = table[1:, PLACEMENT_ROTATION:PLACEMENT_ORIGIN].reshape(-1, 3, 3)
+    off_plane = np.concatenate([rotations[:, 2, :2], rotations[:, :2, 2]], axis=1)
+    return bool(np.all(np.abs(off_plane) <= PLANAR_TOLERANCE)
+                and np.all(np.abs(rotations[:, 2, 2] - 1.0) <= PLANAR_TOLERANCE))
 
 
 def _turn_to(axis: np.ndarray) -> np.ndarray:
@@ -455,20 +489,39 @@ def cholesky_solve(matrix, rhs):  # pragma: no cover - compiled
 def inverse_dynamics_of(table, links, gravity, mass_scale, q, v, a, state,
                         tau):  # pragma: no cover - compiled
     """:func:`rnea` on the plain arrays of a :class:`BodyArrays` and a :class:`Workspace`."""
-    joint_transforms(table, links, q, state)
-    rnea_at(table, links, gravity, mass_scale, v, a, state, tau)
+    if links[0, CHAIN] == PLANAR:
+        planar_rnea(table, links, gravity, mass_scale, q, v, a, state, tau)
+    else:
+        joint_transforms(table, links, q, state)
+        rnea_at(table, links, gravity, mass_scale, v, a, state, tau)
+
+
+@jit(inline=True)
+def forward_dynamics_at(table, links, gravity, mass_scale, q, v, tau, state, matrix, zeros,
+                        acceleration):  # pragma: no cover - compiled
+    """:func:`forward_dynamics` on plain arrays, inlined where it is called (the RK4 stage loop).
+
+    The planar algorithms (:mod:`fxtrbf.robot.planar`) where the arm is planar, else the spatial
+    ones: the bias ``rnea(q, v, 0)``, ``M(q)``, and ``M a = tau - bias`` by Cholesky.
+    """
+    if links[0, CHAIN] == PLANAR:
+        planar_rnea(table, links, gravity, mass_scale, q, v, zeros, state, acceleration)
+        planar_mass_matrix(table, links, mass_scale, state, matrix)
+    else:
+        joint_transforms(table, links, q, state)
+        rnea_at(table, links, gravity, mass_scale, v, zeros, state, acceleration)  # the bias
+        mass_matrix_at(table, links, mass_scale, state, matrix)
+    for i in range(q.shape[0]):
+        acceleration[i] = tau[i] - acceleration[i]
+    return cholesky_solve(matrix, acceleration)
 
 
 @jit
 def forward_dynamics_of(table, links, gravity, mass_scale, q, v, tau, state, matrix, zeros,
                         acceleration):  # pragma: no cover - compiled
     """:func:`forward_dynamics` on the plain arrays of a :class:`BodyArrays` and a :class:`Workspace`."""
-    joint_transforms(table, links, q, state)
-    rnea_at(table, links, gravity, mass_scale, v, zeros, state, acceleration)  # the bias
-    mass_matrix_at(table, links, mass_scale, state, matrix)
-    for i in range(q.shape[0]):
-        acceleration[i] = tau[i] - acceleration[i]
-    return cholesky_solve(matrix, acceleration)
+    return forward_dynamics_at(table, links, gravity, mass_scale, q, v, tau, state, matrix, zeros,
+                               acceleration)
 
 
 @jit
@@ -481,8 +534,12 @@ def rnea(bodies, mass_scale, q, v, a, work, tau):  # pragma: no cover - compiled
 @jit
 def mass_matrix(bodies, mass_scale, q, work, out):  # pragma: no cover - compiled
     """``M(q)`` (10) [kg m^2] into ``out``, as ``pinocchio.crba`` (both triangles)."""
-    joint_transforms(bodies.table, bodies.links, q, work.state)
-    mass_matrix_at(bodies.table, bodies.links, mass_scale, work.state, out)
+    if bodies.links[0, CHAIN] == PLANAR:
+        planar_turns(bodies.table, q, work.state)
+        planar_mass_matrix(bodies.table, bodies.links, mass_scale, work.state, out)
+    else:
+        joint_transforms(bodies.table, bodies.links, q, work.state)
+        mass_matrix_at(bodies.table, bodies.links, mass_scale, work.state, out)
 
 
 @jit

@@ -40,7 +40,7 @@ from ..robot.rigid_body import (
     UnsupportedModel,
     Workspace,
     body_arrays,
-    forward_dynamics_of,
+    forward_dynamics_at,
     inverse_dynamics_of,
     workspace,
 )
@@ -48,13 +48,8 @@ from .disturbances import SinusoidalDisturbance, StepDisturbance
 from .integrator import (
     FRICTION,
     Q2,
-    Q3,
-    Q4,
     ROWS,
     TAU,
-    V2,
-    V3,
-    V4,
     Q,
     V,
     rk4_finish,
@@ -186,21 +181,19 @@ def rk4_substep(table, links, gravity, mass_scale, state, matrix, zeros, work, s
     ``state``, ``matrix``, ``zeros`` its :class:`~fxtrbf.robot.rigid_body.Workspace`; ``work`` is
     RK4's work array (state in rows ``Q``, ``V``), ``slopes`` the four stage accelerations
     ``(4, n)``. The arguments are plain arrays, not the tuples, so that numba passes them
-    without touching reference counts on every call.
+    without touching reference counts on every call; the four stages are one loop around one
+    inlined forward dynamics (one copy of its code, no call per stage).
     """
     half = 0.5 * h
-    rk4_point(work, 0, work[V], 0.0, tau_start)
-    forward_dynamics_of(table, links, gravity, mass_scale, work[Q], work[V], work[TAU], state,
-                        matrix, zeros, slopes[0])
-    rk4_point(work, 1, slopes[0], half, tau_middle)
-    forward_dynamics_of(table, links, gravity, mass_scale, work[Q2], work[V2], work[TAU], state,
-                        matrix, zeros, slopes[1])
-    rk4_point(work, 2, slopes[1], half, tau_middle)
-    forward_dynamics_of(table, links, gravity, mass_scale, work[Q3], work[V3], work[TAU], state,
-                        matrix, zeros, slopes[2])
-    rk4_point(work, 3, slopes[2], h, tau_end)
-    forward_dynamics_of(table, links, gravity, mass_scale, work[Q4], work[V4], work[TAU], state,
-                        matrix, zeros, slopes[3])
+    for stage in range(4):
+        if stage == 0:
+            rk4_point(work, 0, work[V], 0.0, tau_start)
+        else:
+            rk4_point(work, stage, slopes[stage - 1], h if stage == 3 else half,
+                      tau_end if stage == 3 else tau_middle)
+        row = Q if stage == 0 else Q2 + 2 * (stage - 1)
+        forward_dynamics_at(table, links, gravity, mass_scale, work[row], work[row + 1],
+                            work[TAU], state, matrix, zeros, slopes[stage])
     rk4_finish(work, slopes[0], slopes[1], slopes[2], slopes[3], h)
 
 
