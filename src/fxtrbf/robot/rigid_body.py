@@ -497,31 +497,41 @@ def inverse_dynamics_of(table, links, gravity, mass_scale, q, v, a, state,
 
 
 @jit(inline=True)
-def forward_dynamics_at(table, links, gravity, mass_scale, q, v, tau, state, matrix, zeros,
-                        acceleration):  # pragma: no cover - compiled
-    """:func:`forward_dynamics` on plain arrays, inlined where it is called (the RK4 stage loop).
+def _accelerations(matrix, tau, bias):  # pragma: no cover - compiled
+    """``M a = tau - bias`` solved in place (``a`` in ``bias``); False if M is not positive definite."""
+    for i in range(tau.shape[0]):
+        bias[i] = tau[i] - bias[i]
+    return cholesky_solve(matrix, bias)
 
-    The planar algorithms (:mod:`fxtrbf.robot.planar`) where the arm is planar, else the spatial
-    ones: the bias ``rnea(q, v, 0)``, ``M(q)``, and ``M a = tau - bias`` by Cholesky.
+
+@jit(inline=True)
+def planar_forward_dynamics(table, links, gravity, mass_scale, q, v, tau, state, matrix, zeros,
+                            acceleration):  # pragma: no cover - compiled
+    """:func:`forward_dynamics_of` of a planar arm, inlined where it is called (the RK4 step).
+
+    Small enough to inline: the closed loop's RK4 step then makes no call with eleven array
+    arguments per stage (~0.06 us each on the paper's arm).
     """
-    if links[0, CHAIN] == PLANAR:
-        planar_rnea(table, links, gravity, mass_scale, q, v, zeros, state, acceleration)
-        planar_mass_matrix(table, links, mass_scale, state, matrix)
-    else:
-        joint_transforms(table, links, q, state)
-        rnea_at(table, links, gravity, mass_scale, v, zeros, state, acceleration)  # the bias
-        mass_matrix_at(table, links, mass_scale, state, matrix)
-    for i in range(q.shape[0]):
-        acceleration[i] = tau[i] - acceleration[i]
-    return cholesky_solve(matrix, acceleration)
+    planar_rnea(table, links, gravity, mass_scale, q, v, zeros, state, acceleration)  # the bias
+    planar_mass_matrix(table, links, mass_scale, state, matrix)
+    return _accelerations(matrix, tau, acceleration)
 
 
 @jit
 def forward_dynamics_of(table, links, gravity, mass_scale, q, v, tau, state, matrix, zeros,
                         acceleration):  # pragma: no cover - compiled
-    """:func:`forward_dynamics` on the plain arrays of a :class:`BodyArrays` and a :class:`Workspace`."""
-    return forward_dynamics_at(table, links, gravity, mass_scale, q, v, tau, state, matrix, zeros,
-                               acceleration)
+    """:func:`forward_dynamics` on the plain arrays of a :class:`BodyArrays` and a :class:`Workspace`.
+
+    The planar algorithms (:mod:`fxtrbf.robot.planar`) where the arm is planar, else the spatial
+    ones: the bias ``rnea(q, v, 0)``, ``M(q)``, and ``M a = tau - bias`` by Cholesky.
+    """
+    if links[0, CHAIN] == PLANAR:
+        return planar_forward_dynamics(table, links, gravity, mass_scale, q, v, tau, state,
+                                       matrix, zeros, acceleration)
+    joint_transforms(table, links, q, state)
+    rnea_at(table, links, gravity, mass_scale, v, zeros, state, acceleration)  # the bias
+    mass_matrix_at(table, links, mass_scale, state, matrix)
+    return _accelerations(matrix, tau, acceleration)
 
 
 @jit

@@ -33,6 +33,7 @@ from ..control.ctc import ctc_tick
 from ..control.saturation import clip_in_place
 from ..control.sliding_mode import sliding_mode_tick
 from ..jit import ENABLED, jit
+from ..robot.body_columns import CHAIN, PLANAR
 from ..robot.model import RobotModel
 from ..robot.perturb import LinearRamp, TimeVaryingMass
 from ..robot.rigid_body import (
@@ -40,8 +41,9 @@ from ..robot.rigid_body import (
     UnsupportedModel,
     Workspace,
     body_arrays,
-    forward_dynamics_at,
+    forward_dynamics_of,
     inverse_dynamics_of,
+    planar_forward_dynamics,
     workspace,
 )
 from .disturbances import SinusoidalDisturbance, StepDisturbance
@@ -181,8 +183,9 @@ def rk4_substep(table, links, gravity, mass_scale, state, matrix, zeros, work, s
     ``state``, ``matrix``, ``zeros`` its :class:`~fxtrbf.robot.rigid_body.Workspace`; ``work`` is
     RK4's work array (state in rows ``Q``, ``V``), ``slopes`` the four stage accelerations
     ``(4, n)``. The arguments are plain arrays, not the tuples, so that numba passes them
-    without touching reference counts on every call; the four stages are one loop around one
-    inlined forward dynamics (one copy of its code, no call per stage).
+    without touching reference counts on every call. The four stages are one loop around one
+    forward dynamics: a planar arm's inlined (one small copy of its code, no call per stage),
+    any other arm's called (inlined, the spatial algorithms took 20 s more to compile).
     """
     half = 0.5 * h
     for stage in range(4):
@@ -192,8 +195,12 @@ def rk4_substep(table, links, gravity, mass_scale, state, matrix, zeros, work, s
             rk4_point(work, stage, slopes[stage - 1], h if stage == 3 else half,
                       tau_end if stage == 3 else tau_middle)
         row = Q if stage == 0 else Q2 + 2 * (stage - 1)
-        forward_dynamics_at(table, links, gravity, mass_scale, work[row], work[row + 1],
-                            work[TAU], state, matrix, zeros, slopes[stage])
+        if links[0, CHAIN] == PLANAR:  # inlined: no call per stage
+            planar_forward_dynamics(table, links, gravity, mass_scale, work[row], work[row + 1],
+                                    work[TAU], state, matrix, zeros, slopes[stage])
+        else:
+            forward_dynamics_of(table, links, gravity, mass_scale, work[row], work[row + 1],
+                                work[TAU], state, matrix, zeros, slopes[stage])
     rk4_finish(work, slopes[0], slopes[1], slopes[2], slopes[3], h)
 
 
