@@ -192,3 +192,26 @@ def test_summary_has_the_chattering_measures():
     assert coarse["chattering"] == [0.0]
     with pytest.raises(InvalidParameter, match="no sample"):
         metrics.summary(result, (10.0, 20.0))
+
+
+@pytest.mark.parametrize("window", [None, (0.0, 1.0), (0.2, 0.5), (0.25, 0.45), (0.3, np.inf),
+                                    (-1.0, 0.1), (0.9, 2.0)])
+def test_a_window_takes_the_samples_start_to_before_end(window):
+    rng = np.random.default_rng(0)
+    result = synthetic(rng.normal(size=(10, 2)), rng.normal(size=(10, 2)))
+    chosen = metrics.window_index(result, window)
+    expected = np.ones(10, bool) if window is None else \
+        (result.t >= window[0]) & (result.t < window[1])
+    np.testing.assert_array_equal(result.e[chosen], result.e[expected])
+    if window is not None:  # and every metric of the window is the one of those samples
+        np.testing.assert_array_equal(metrics.rmse(result, window),
+                                      np.sqrt(np.mean(result.e[expected] ** 2, axis=0)))
+
+
+def test_a_window_of_times_that_do_not_increase_is_a_mask():
+    result = synthetic(np.arange(8.0)[:, None], np.zeros((8, 1)))
+    result.t[:] = [0.0, 0.3, 0.1, 0.2, 0.7, 0.4, 0.5, 0.6]
+    chosen = metrics.window_index(result, (0.15, 0.45))
+    np.testing.assert_array_equal(result.e[chosen][:, 0], [1.0, 3.0, 5.0])
+    with pytest.raises(InvalidParameter, match="no sample"):
+        metrics.window_index(result, (0.8, 0.9))

@@ -103,8 +103,7 @@ def run_metrics(result: Result, window: tuple[float, float] | None, band: float)
     except InvalidParameter:  # a diverged run that stopped before the window
         window = None
         per_joint = metrics.rmse(result, window)
-    mask = np.ones(len(result.t), bool) if window is None else \
-        (result.t >= window[0]) & (result.t < window[1])
+    mask = metrics.window_index(result, window)
     e, tau = result.e[mask], result.tau[mask]
     changes = len(e) > 1
     return {
