@@ -49,12 +49,14 @@ def f_and_h(e, mu, ka, kb):  # pragma: no cover - compiled
     for every finite ``e`` (including 0 and ``|e| = mu``).
     """
     a = abs(e)
+    root = a ** (1.0 - mu)  # |e|^(1-mu); |e|^(2-mu) = |e| root and |e|^(-mu) = root / |e|
     if a < mu:
-        mu_a = mu**a
-        f = ka * a ** (2.0 - mu) * sign_of(e) + kb * mu_a * e
-        h = ka * (2.0 - mu) * a ** (1.0 - mu) + kb * (a * math.log(mu) + 1.0) * mu_a
+        log_mu = math.log(mu)
+        mu_a = math.exp(a * log_mu)  # mu^|e|
+        f = ka * a * root * sign_of(e) + kb * mu_a * e
+        h = ka * (2.0 - mu) * root + kb * (a * log_mu + 1.0) * mu_a
         return f, h
-    return a ** (1.0 - mu) * sign_of(e), (1.0 - mu) * a ** (-mu)
+    return root * sign_of(e), (1.0 - mu) * root / a
 
 
 @jit
@@ -77,6 +79,9 @@ def surface_joint(e, e_dot, c1, c2, mu, ka, kb, delta):  # pragma: no cover - co
     """
     f, h = f_and_h(e, mu, ka, kb)
     a = abs(e)
-    s = e_dot + c1 * f + c2 * a**delta * sign_of(e)
-    d = (c1 * h + c2 * delta * a ** (delta - 1.0)) * e_dot
+    power = a**delta
+    # |e|^(delta-1) = |e|^delta / |e| (0 at e = 0, as delta > 1): one power, not two
+    slope = power / a if a > 0.0 else 0.0
+    s = e_dot + c1 * f + c2 * power * sign_of(e)
+    d = (c1 * h + c2 * delta * slope) * e_dot
     return s, d
