@@ -179,6 +179,45 @@ def test_the_planar_algorithms_equal_the_spatial_ones(name):
             assert relative(mine, theirs) < 1e-12
 
 
+def _tree(parents, first_turn):
+    """A Pinocchio model of revolute-z joints with the given parents (-1: on the base)."""
+    rng = np.random.default_rng(7)
+    model = pin.Model()
+    ids = [0]
+    for k, parent in enumerate(parents):
+        turn = first_turn if k == 0 else pin.rpy.rpyToMatrix(0.0, 0.0, 0.4 * k - 0.5)
+        placement = pin.SE3(turn, rng.normal(size=3) * 0.3)
+        joint = model.addJoint(ids[parent + 1], pin.JointModelRZ(), placement, f"j{k}")
+        spread = rng.normal(size=(3, 3)) * 0.05
+        model.appendBodyToJoint(joint, pin.Inertia(1.0 + k, rng.normal(size=3) * 0.1,
+                                                   spread @ spread.T + 0.01 * np.eye(3)),
+                                pin.SE3.Identity())
+        model.addFrame(pin.Frame(f"b{k}", joint, 0, pin.SE3.Identity(), pin.FrameType.BODY))
+        ids.append(joint)
+    model.gravity.linear = np.array([0.0, -9.81, 0.0])
+    return RobotModel(model, name="tree")
+
+
+@pytest.mark.parametrize("parents, planar", [([-1, 0, 0], True), ([-1, 0, 1, 0], True),
+                                             ([-1, -1], False), ([-1, 0, -1], False)])
+@pytest.mark.parametrize("first_turn", [np.eye(3), pin.rpy.rpyToMatrix(0.6, -0.4, 0.9)])
+def test_trees_and_arms_of_several_roots_match_pinocchio(parents, planar, first_turn):
+    # a second joint on the base is placed relative to the base, not to the first joint: such an
+    # arm takes the spatial algorithms; and on a tree the pairs of M on different branches are
+    # zero however the workspace was left (it holds the last Cholesky factor)
+    robot = _tree(parents, first_turn)
+    bodies, work, n = rigid_body.body_arrays(robot), rigid_body.workspace(len(parents)), len(parents)
+    assert np.all(bodies.links[:, rigid_body.CHAIN]
+                  == (rigid_body.PLANAR if planar else rigid_body.SPATIAL))
+    model, data = robot.pinocchio_model, robot.pinocchio_model.createData()
+    for q, v, a in random_states(robot, 5, seed=6):  # one workspace for every call
+        tau, acceleration = np.empty(n), np.empty(n)
+        rigid_body.rnea(bodies, np.ones(n), q, v, a, work, tau)
+        assert relative(tau, pin.rnea(model, data, q, v, a)) < 1e-10
+        assert rigid_body.forward_dynamics(bodies, np.ones(n), q, v, tau, work, acceleration)
+        assert relative(acceleration, a) < 1e-9
+
+
 def test_a_singular_mass_matrix_gives_nan_not_garbage():
     matrix, rhs = np.array([[1.0, 2.0], [2.0, 4.0]]), np.ones(2)
     assert not rigid_body.cholesky_solve(matrix, rhs)
@@ -280,8 +319,8 @@ print(repr(float(mass[0, 0])), rigid_body.mass_matrix.stats.cache_hits.total() >
 
 def test_a_cached_kernel_sees_a_change_in_the_kernels_it_inlines(tmp_path):
     # numba keys a kernel's cache on its own file: a change in planar.py (inlined into
-    # rigid_body.mass_matrix) left the stale machine code in use until jit added the digest
-    # of every kernel module to the key
+    # rigid_body.mass_matrix) or body_columns.py (constants compiled in) left the stale machine
+    # code in use until jit added the digest of every module a kernel can reach to the key
     import shutil
 
     import fxtrbf
@@ -301,6 +340,11 @@ def test_a_cached_kernel_sees_a_change_in_the_kernels_it_inlines(tmp_path):
     first, _ = mass()
     again, from_cache = mass()
     assert from_cache and again == first
+    # a module without kernels whose constants the kernels compile in is in the key too
+    columns = source / "fxtrbf" / "robot" / "body_columns.py"
+    columns.write_text(columns.read_text() + "# changed\n")
+    again, from_cache = mass()
+    assert not from_cache and again == first
     planar = source / "fxtrbf" / "robot" / "planar.py"
     text = planar.read_text()
     assert "+ 2.0 * (px * rx + py * ry)" in text

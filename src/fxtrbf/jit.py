@@ -56,21 +56,24 @@ def jit(function: F | None = None, *, inline: bool = False):
 
 
 def kernel_sources_digest() -> str:
-    """A digest of every module of fxtrbf that defines compiled functions (their text).
+    """A digest of the text of every module a compiled function can reach (all but ``app/``).
 
-    numba keys a kernel's disk cache on the text of its own file only; a kernel inlines or
+    numba keys a kernel's disk cache on the text of its own file only, yet a kernel inlines or
     calls kernels of other files (the closed loop the dynamics, the dynamics the planar
-    algorithms), whose changes it would not see, and would load stale machine code after an
-    edit or an upgrade that left its own file alone. :func:`jit` adds this digest to the key.
+    algorithms) and compiles in the constants of others (the column numbers of
+    :mod:`fxtrbf.robot.body_columns`): after an edit or an upgrade that left its own file
+    alone it would load stale machine code. :func:`jit` adds this digest to every kernel's key.
+    The application layer (``app/``) is left out: no kernel can import it
+    (``tests/test_architecture.py``), and an edit there keeps the kernels cached.
     """
     global _DIGEST
     if _DIGEST is None:
         digest = hashlib.blake2b(digest_size=16)
         package = Path(__file__).parent
         for path in sorted(package.rglob("*.py")):
-            text = path.read_bytes()
-            if b"@jit" in text:
-                digest.update(str(path.relative_to(package)).encode() + b"\0" + text + b"\0")
+            relative = path.relative_to(package)
+            if relative.parts[0] != "app":
+                digest.update(str(relative).encode() + b"\0" + path.read_bytes() + b"\0")
         _DIGEST = digest.hexdigest()
     return _DIGEST
 

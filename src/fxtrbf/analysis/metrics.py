@@ -39,7 +39,7 @@ def window_index(result: Result, window: Window) -> slice | np.ndarray:
 
     A slice where the times increase (every simulation's record): a view, not a copy, of the
     arrays, with the same samples in the same order as the boolean mask it stands for (each
-    metric 0.7 -> 0.45 ms on a 25 s run); else that boolean mask.
+    metric 0.75 -> 0.45 ms on a 25 s run); else that boolean mask.
 
     Raises:
         InvalidParameter: ``result`` is not a Result, or ``window`` is not ``(start, end)``

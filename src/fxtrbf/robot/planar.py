@@ -118,6 +118,8 @@ def planar_mass_matrix(table, links, mass_scale, state, out):  # pragma: no cove
     """CRBA of a planar arm, the turns already in ``state``: ``M(q)`` (10) into ``out``."""
     n = state.shape[0]
     for i in range(n):
+        for j in range(n):  # a tree's pairs on different branches stay 0
+            out[i, j] = 0.0
         scale = mass_scale[i]
         state[i, COMPOSITE_MASS] = scale * table[i, MASS]
         state[i, COMPOSITE_MOMENT] = scale * table[i, FIRST_MOMENT]

@@ -177,11 +177,12 @@ PLANAR_TOLERANCE = 1e-12
 
 
 def _is_planar(table: np.ndarray, links: np.ndarray) -> bool:
-    """Every joint revolute, and every placement after the first a turn about z (axes parallel).
+    """Every joint revolute, one root, every later placement a turn about z (axes as the first).
 
-    The first placement may be any rotation (the planar algorithms turn gravity by it).
+    The first placement may be any rotation (the planar algorithms turn gravity by it); a
+    second joint on the base would be placed relative to the base, not to the first joint.
     """
-    if np.any(links[:, KIND] != REVOLUTE):
+    if np.any(links[:, KIND] != REVOLUTE) or np.any(links[1:, PARENT] < 0):
         return False
     rotations = table[1:, PLACEMENT_ROTATION:PLACEMENT_ORIGIN].reshape(-1, 3, 3)
     off_plane = np.concatenate([rotations[:, 2, :2], rotations[:, :2, 2]], axis=1)
@@ -383,6 +384,8 @@ def mass_matrix_at(table, links, mass_scale, state, out):  # pragma: no cover - 
     """
     n = state.shape[0]
     for i in range(n):
+        for j in range(n):  # a tree's pairs on different branches stay 0
+            out[i, j] = 0.0
         scale = mass_scale[i]
         state[i, COMPOSITE_MASS] = scale * table[i, MASS]
         for r in range(3):

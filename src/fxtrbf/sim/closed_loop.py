@@ -185,7 +185,7 @@ def rk4_substep(table, links, gravity, mass_scale, state, matrix, zeros, work, s
     ``(4, n)``. The arguments are plain arrays, not the tuples, so that numba passes them
     without touching reference counts on every call. The four stages are one loop around one
     forward dynamics: a planar arm's inlined (one small copy of its code, no call per stage),
-    any other arm's called (inlined, the spatial algorithms took 20 s more to compile).
+    any other arm's called (inlined, the spatial algorithms took 15 s more to compile).
     """
     half = 0.5 * h
     for stage in range(4):
