@@ -8,7 +8,8 @@ and :mod:`fxtrbf.robot.planar` (parallel axes) read the same rows by these colum
 REVOLUTE, PRISMATIC = 0, 1
 #: The algorithms an arm's dynamics take (column :data:`CHAIN` of ``links``, the same on every
 #: row): the spatial ones, or the planar ones when every joint is revolute about an axis
-#: parallel to the first joint's (:func:`fxtrbf.robot.rigid_body.body_arrays` decides).
+#: along the first joint's, the same direction, from one root (an antiparallel axis takes the
+#: spatial ones; :func:`fxtrbf.robot.rigid_body.body_arrays` decides).
 SPATIAL, PLANAR = 0, 1
 #: Columns of ``links``: the parent joint (-1 for the base), the kind, the chain.
 PARENT, KIND, CHAIN = 0, 1, 2

@@ -1,6 +1,6 @@
 """Featherstone's algorithms in planar vectors, for arms whose joint axes are all parallel.
 
-When every joint of an arm is revolute and every joint axis is parallel to the first one (the
+When every joint of an arm is revolute and every joint axis points along the first one (the
 paper's 2-DoF arm, a double pendulum, any "planar" chain), each body moves in a plane normal to
 the axes, and the joint torques depend on the in-plane quantities only: per body an angle, an
 angular velocity and acceleration about the common axis, a 2-D linear acceleration and force,
@@ -18,10 +18,11 @@ origin, which need no linear velocity at all:
 * the composite inertia of a subtree, carried to the parent, is ``(m, R h + m p,
   I_o + 2 p . R h + m |p|^2)``.
 
-One forward dynamics costs about a fifth of the spatial one of :mod:`fxtrbf.robot.rigid_body`
-on the paper's arm (``benchmarks/dynamics_kernels.py``). :func:`fxtrbf.robot.rigid_body.body_arrays`
-marks an arm planar (column :data:`~fxtrbf.robot.rigid_body.CHAIN` of ``links``) when its exported
-frames allow it, and the kernels there call the ones here; the tests hold both to Pinocchio's
+One forward dynamics of the paper's arm takes 0.22 us against the spatial algorithms' 0.30 us
+of :mod:`fxtrbf.robot.rigid_body` (``benchmarks/dynamics_kernels.py --baseline``, inside a compiled
+loop; two ``sincos`` of the 0.22 us). :func:`fxtrbf.robot.rigid_body.body_arrays` marks an arm
+planar (column :data:`~fxtrbf.robot.body_columns.CHAIN` of ``links``) when its exported frames
+allow it, and the kernels there call the ones here; the tests hold both to Pinocchio's
 ``rnea``, ``crba`` and ``aba`` to 1e-10.
 
 The frames are the exported ones of :mod:`fxtrbf.robot.rigid_body` (each joint's axis on its

@@ -94,8 +94,8 @@ class BodyArrays(NamedTuple):
         table: Placement, inertia and armature, ``(n, TABLE_COLUMNS)`` (columns
             :data:`PLACEMENT_ROTATION` ... :data:`ARMATURE`), in the frames with the axis on z.
         links: Parent (-1 for the base), kind (:data:`REVOLUTE`, :data:`PRISMATIC`) and chain
-            (:data:`PLANAR` when every joint is revolute about an axis parallel to the first's,
-            else :data:`SPATIAL`; the same on every row), ``(n, 3)`` ints
+            (:data:`PLANAR` when every joint is revolute about an axis along the first's, from
+            one root, else :data:`SPATIAL`; the same on every row), ``(n, 3)`` ints
             (:mod:`fxtrbf.robot.body_columns`).
         gravity: Gravity in the base frame [m/s^2], ``(3,)``.
         axis_frame: ``Q_i``, the turn of each joint's frame (``Q_i e_z`` is the joint's axis in
