@@ -1,5 +1,6 @@
 """The compiled closed loop runs what the Python loop runs: the same trajectories to 1e-8 rad."""
 
+import sys
 import warnings
 
 import numpy as np
@@ -12,6 +13,7 @@ from fxtrbf import (
     SlidingModeControl,
     simulate,
 )
+from fxtrbf import jit
 from fxtrbf.control.base import TorqueSaturationWarning
 from fxtrbf.errors import InvalidParameter, SimulationDiverged
 from fxtrbf.robot.perturb import LinearRamp, TimeVaryingMass, add_payload, scale_link_mass
@@ -246,3 +248,27 @@ def test_every_composition(paper_arm, surface, reaching, compensator):
                                    compensator=compensator, scaling=scaling),
         reference, duration=0.5, q0=reference.sample(0.0)[0] + 0.02)
     assert_same(python, compiled)
+
+
+@pytest.mark.skipif(not jit.ENABLED, reason="the compiler is off")
+def test_every_kernel_compiles_without_reference_counting():
+    """No kernel allocates, so none is compiled with numba's runtime (fxtrbf.jit, ``_nrt``).
+
+    With it, every row view and every array passed on to a kernel cost an atomic reference-count
+    increment and decrement, 43 % of a Section 5.1 tick; a kernel written with ``numba.njit``
+    instead of :func:`fxtrbf.jit.jit`, or a change of its options, brings them back.
+    """
+    from numba.core.registry import CPUDispatcher
+
+    import fxtrbf.sim.kernels  # noqa: F401 - imports every module with kernels
+
+    kernels = {}
+    for name, module in list(sys.modules.items()):
+        if name.startswith("fxtrbf."):
+            for attribute, value in vars(module).items():
+                if isinstance(value, CPUDispatcher):
+                    kernels[f"{value.py_func.__module__}.{value.py_func.__name__}"] = value
+    assert "fxtrbf.sim.closed_loop.run_ticks" in kernels and len(kernels) > 40
+    counted = sorted(name for name, kernel in kernels.items()
+                     if kernel.targetoptions.get("_nrt", True))
+    assert not counted, f"kernels compiled with reference counting: {counted}"

@@ -11,6 +11,15 @@ run both and check they agree. :func:`fxtrbf.sim.kernels.warm_up` compiles every
 Compiled functions call each other freely (the tick of a controller composes the surface, the
 reaching law and the network); with the switch off they are ordinary Python calls.
 
+**No reference counting.** Every kernel works in arrays its caller allocated (the workspaces,
+the records) and allocates none itself, so :func:`jit` compiles without numba's runtime
+(``_nrt=False``). With it, each row view (``work[Q]``, ``out[S_OUT]``) and each array passed on
+to a kernel that is not inlined cost a call and an atomic increment, and its decrement: 43 % of
+the samples of a Section 5.1 tick under ``perf``, which this halves (2.2-2.4 us to 1.2-1.3 us a
+tick, ``benchmarks/speed_targets.py``). A kernel that allocates (``np.empty`` and the like) or
+returns a new array fails to compile ("Only accept returning of array passed into the function
+as argument"): give it an output argument.
+
 numba is imported by the first :func:`jit`, i.e. when a module of equations is imported, not by
 ``import fxtrbf``.
 """
@@ -36,10 +45,13 @@ def jit(function: F | None = None, *, inline: bool = False):
     """Compile ``function`` with numba (``nopython``, cached), unless the switch is off.
 
     ``@jit(inline=True)`` marks a helper that numba inlines into its callers' code before
-    optimising, rather than calling it. No kernel is compiled with ``fastmath``: with its
-    reassociation, the code numba compiles in a process and the code it loads from its cache
-    gave results that differ in the last bit (so a campaign's numbers depended on which worker
-    had compiled), and it bought no speed here (``benchmarks/dynamics_kernels.py``).
+    optimising, rather than calling it. Kernels compile without numba's reference-counting
+    runtime (``_nrt=False``, see the module's docstring): they must not allocate.
+
+    No kernel is compiled with ``fastmath``: with its reassociation, the code numba compiles in
+    a process and the code it loads from its cache gave results that differ in the last bit (so
+    a campaign's numbers depended on which worker had compiled), and it bought no speed here
+    (``benchmarks/dynamics_kernels.py``).
     """
     if function is None:
         return lambda f: jit(f, inline=inline)
@@ -47,7 +59,7 @@ def jit(function: F | None = None, *, inline: bool = False):
         return function
     from numba import njit
 
-    options: dict = {"cache": True}
+    options: dict = {"cache": True, "_nrt": False}  # no kernel allocates: no reference counts
     if inline:
         options["inline"] = "always"
     kernel = njit(**options)(function)

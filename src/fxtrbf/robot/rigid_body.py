@@ -19,9 +19,10 @@ torque one component of the body force.
 **Plain arrays.** A joint's numbers are one row of a float table (:data:`TABLE_COLUMNS` columns)
 and one row of an int table (parent, kind); the scratch of one evaluation is one float array,
 a row per joint, indexed in two dimensions. The closed loop hands the kernels these arrays, not
-the tuples that hold them (numba passes a tuple of arrays by touching each array's reference
-count): with the axes on z, one forward dynamics costs half as much on the paper's arm and two
-thirds on UR5 and Panda (``benchmarks/dynamics_kernels.py``).
+the tuples that hold them: with the axes on z, one forward dynamics costs half as much on the
+paper's arm and two thirds on UR5 and Panda (``benchmarks/dynamics_kernels.py``). No kernel
+allocates, so none touches a reference count (:mod:`fxtrbf.jit` compiles them without numba's
+runtime).
 
 The algorithms (R. Featherstone, *Rigid Body Dynamics Algorithms*, Springer 2008, ch. 5-6), with
 spatial vectors written as pairs of 3-vectors (angular, linear) in each body's own frame:
