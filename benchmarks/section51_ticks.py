@@ -1,0 +1,110 @@
+"""A Section 5.1 run per controller: the whole call and its ticks, optionally against another tree.
+
+    python benchmarks/section51_ticks.py                       # this tree
+    python benchmarks/section51_ticks.py --baseline OLD/src    # and another tree, alternated
+
+For each controller of the packaged scenario ``section5`` (FxTSMC-RBF in both modes, FxTSMC,
+SMC): the median over 9 runs of one 25 s run at 1 kHz (``Scenario.run``, the whole call: the
+arm, the reference, the checks, the compiled loop, the end-effector paths) and of the compiled
+calls of its ticks alone (``fxtrbf.sim.closed_loop.run_ticks``, timed around each call), in
+milliseconds and microseconds per tick. With ``--baseline`` the same measurement runs in a fresh
+interpreter on the other tree's ``src`` folder, alternating with this tree three times, and the
+table gives the medians of both and their ratio.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import time
+
+CONTROLLERS = ("fxtsmc_rbf", "fxtsmc_rbf_residual", "fxtsmc", "smc")
+REPEATS = 9
+
+
+def measure() -> dict[str, dict[str, float]]:
+    """Per controller: ``call_ms``, ``ticks_ms`` and ``us_per_tick`` (this interpreter's fxtrbf)."""
+    from fxtrbf.app.scenario import load_scenario
+    from fxtrbf.sim import closed_loop
+
+    scenario = load_scenario("section5")
+    ticks = round(scenario.duration / scenario.dt)
+    compiled = closed_loop.run_ticks
+    spent = [0.0]
+
+    def timed(*args):
+        started = time.perf_counter()
+        try:
+            return compiled(*args)
+        finally:
+            spent[0] += time.perf_counter() - started
+
+    closed_loop.run_ticks = timed  # the simulator looks it up on the module at each call
+    results = {}
+    try:
+        for name in CONTROLLERS:
+            scenario.run(name, duration=1.0)  # kernels loaded, tables of this process built
+            calls, loops = [], []
+            for _ in range(REPEATS):
+                spent[0] = 0.0
+                started = time.perf_counter()
+                scenario.run(name)
+                calls.append(time.perf_counter() - started)
+                loops.append(spent[0])
+            loop = statistics.median(loops)
+            results[name] = {"call_ms": 1e3 * statistics.median(calls), "ticks_ms": 1e3 * loop,
+                             "us_per_tick": 1e6 * loop / ticks}
+    finally:
+        closed_loop.run_ticks = compiled
+    return results
+
+
+def in_tree(src: str) -> dict[str, dict[str, float]]:
+    """:func:`measure` in a fresh interpreter on the fxtrbf of ``src``."""
+    env = {**os.environ, "PYTHONPATH": os.path.abspath(src)}
+    done = subprocess.run([sys.executable, __file__, "--json"], env=env, check=True,
+                          capture_output=True, text=True)
+    return json.loads(done.stdout)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--baseline", help="the src folder of another fxtrbf tree")
+    parser.add_argument("--json", action="store_true", help=argparse.SUPPRESS)
+    args = parser.parse_args(argv)
+    if args.json:
+        print(json.dumps(measure()))
+        return 0
+    here = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "src")
+    rounds = 3 if args.baseline else 1
+    ours, theirs = [], []
+    for _ in range(rounds):
+        if args.baseline:
+            theirs.append(in_tree(args.baseline))
+        ours.append(in_tree(here))
+
+    def median(runs, name, what):
+        return statistics.median(r[name][what] for r in runs)
+
+    header = "| controller | call [ms] | ticks [ms] | per tick [us] |"
+    if theirs:
+        header += " baseline call [ms] | baseline ticks [ms] | baseline per tick [us] | ticks ratio |"
+    print(header)
+    print("|---" * (header.count("|") - 1) + "|")
+    for name in CONTROLLERS:
+        row = (f"| {name} | {median(ours, name, 'call_ms'):.1f} | "
+               f"{median(ours, name, 'ticks_ms'):.1f} | {median(ours, name, 'us_per_tick'):.2f} |")
+        if theirs:
+            before, now = median(theirs, name, "ticks_ms"), median(ours, name, "ticks_ms")
+            row += (f" {median(theirs, name, 'call_ms'):.1f} | {before:.1f} | "
+                    f"{median(theirs, name, 'us_per_tick'):.2f} | {before / now:.2f}x |")
+        print(row)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
