@@ -195,3 +195,20 @@ def test_bad_configurations_of_masses(paper_arm, qs, match):
 def test_unknown_link_lists_valid_names(paper_arm):
     with pytest.raises(LinkNotFound, match="link1"):
         paper_arm.joint_id("link7")
+
+
+def test_each_paper_arm_description_has_a_model_of_its_own():
+    """The URDF is parsed once per process (``paper_arm._parsed``); no caller shares its model."""
+    from fxtrbf.robot.paper_arm import paper_arm_description
+
+    heavy = TwoLinkParameters(m2=12.0)
+    first = paper_arm_description(heavy)
+    first.model.inertias[2].mass = 99.0  # a caller changes its own copy
+    second = paper_arm_description(heavy)
+    assert second.model is not first.model
+    assert second.model.inertias[2].mass == pytest.approx(12.0)
+    assert paper_arm_description().model.inertias[2].mass == pytest.approx(9.0)  # Table 1
+    paper = paper_arm_description(heavy, "paper")
+    assert paper.name == "paper_arm[paper]"
+    assert paper.model.armature[1] == pytest.approx(heavy.i2)
+    assert paper_arm_description(heavy).model.armature[1] == 0.0

@@ -15,6 +15,7 @@ Two inertia conventions exist (see ``docs/model.md``):
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass, fields
 from pathlib import Path
@@ -170,11 +171,20 @@ def paper_arm_description(
 
     Returns:
         The :class:`~fxtrbf.robot.description.Description` of a model named ``paper_arm`` with
-        end-effector frame ``ee_link``.
+        end-effector frame ``ee_link``, with a Pinocchio model of its own: the URDF is parsed
+        once per process for each ``(params, convention)`` (2 ms of each Section 5.1 run
+        otherwise), and each call gets a copy.
     """
     p = params or TwoLinkParameters()
     if convention not in ("rigid", "paper"):
         raise InvalidParameter(f"convention must be 'rigid' or 'paper', got {convention!r}")
+    described = _parsed(p, convention)
+    return dataclasses.replace(described, model=pin.Model(described.model))
+
+
+@functools.lru_cache(maxsize=8)
+def _parsed(p: TwoLinkParameters, convention: Convention) -> Description:
+    """:func:`paper_arm_description` parsed; its model is never handed out (callers copy it)."""
     described = from_urdf_string(
         paper_arm_urdf(p),
         name="paper_arm",
