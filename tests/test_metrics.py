@@ -204,8 +204,8 @@ def test_a_window_takes_the_samples_start_to_before_end(window):
         (result.t >= window[0]) & (result.t < window[1])
     np.testing.assert_array_equal(result.e[chosen], result.e[expected])
     if window is not None:  # and every metric of the window is the one of those samples
-        np.testing.assert_array_equal(metrics.rmse(result, window),
-                                      np.sqrt(np.mean(result.e[expected] ** 2, axis=0)))
+        np.testing.assert_allclose(metrics.rmse(result, window),
+                                   np.sqrt(np.mean(result.e[expected] ** 2, axis=0)), rtol=1e-14)
 
 
 def test_a_window_of_times_that_do_not_increase_is_a_mask():

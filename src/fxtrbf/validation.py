@@ -18,6 +18,8 @@ from .errors import FxtrbfError, InvalidParameter, InvalidState
 
 #: Python types accepted as one entry of a state vector (bool, str and complex are refused).
 _REAL = (int, float, np.integer, np.floating)
+#: The longest vector :func:`check_vector` checks entry by entry in Python rather than in numpy.
+SHORT_VECTOR = 32
 
 
 def check_vector(name: str, x: Any, n: int, *, owner: str = "robot") -> np.ndarray:
@@ -28,7 +30,10 @@ def check_vector(name: str, x: Any, n: int, *, owner: str = "robot") -> np.ndarr
     """
     if isinstance(x, np.ndarray):
         if x.dtype == np.float64 and x.shape == (n,):  # the common case, kept cheap (~0.5 us)
-            if not all(map(math.isfinite, x.tolist())):
+            # a joint vector: Python's isfinite over its few floats beats numpy's call; a long
+            # one (a run's 25 001 tick times) is numpy's (1.5 ms -> 0.02 ms)
+            if not (all(map(math.isfinite, x.tolist())) if n <= SHORT_VECTOR
+                    else np.isfinite(x).all()):
                 raise InvalidState(f"{name} has NaN or inf entries: {x}")
             return x
         if x.dtype.kind not in "fiu":

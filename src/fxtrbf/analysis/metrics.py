@@ -79,15 +79,30 @@ def _masked(result: Result, name: str, window: Window) -> np.ndarray:
     return getattr(result, name)[mask]
 
 
+def _joint_rows(values: np.ndarray) -> np.ndarray:
+    """``(samples, joints)`` values as ``(joints, samples)``, each joint's samples contiguous.
+
+    numpy reduces a ``(samples, joints)`` array over its samples one short row of joints at a
+    time, 20-30x slower than along contiguous rows: the metrics of a campaign's 25 s run took
+    3.8 ms, most of it there. The per-joint metrics reduce these rows instead.
+    """
+    return np.ascontiguousarray(values.T)
+
+
+def _joints(result: Result, name: str, window: Window) -> np.ndarray:
+    """:func:`_masked` as :func:`_joint_rows`: ``(joints, samples in the window)``."""
+    return _joint_rows(_masked(result, name, window))
+
+
 def rmse(result: Result, window: Window = None) -> np.ndarray:
     """Root mean square position error per joint [rad] over ``window``."""
-    e = _masked(result, "e", window)
-    return np.sqrt(np.mean(e**2, axis=0))
+    e = _joints(result, "e", window)
+    return np.sqrt(np.mean(e**2, axis=1))
 
 
 def max_error(result: Result, window: Window = None) -> np.ndarray:
     """Largest absolute position error per joint [rad]."""
-    return np.max(np.abs(_masked(result, "e", window)), axis=0)
+    return np.max(np.abs(_joints(result, "e", window)), axis=1)
 
 
 def settling_time(result: Result, tolerance: float, t_start: float = 0.0) -> float:
@@ -99,7 +114,7 @@ def settling_time(result: Result, tolerance: float, t_start: float = 0.0) -> flo
     tolerance = _number("tolerance [rad]", tolerance, positive=True)
     t_start = _number("t_start [s]", t_start)
     after = result.t >= t_start
-    outside = np.any(np.abs(result.e) > tolerance, axis=1) & after
+    outside = np.any(np.abs(_joint_rows(result.e)) > tolerance, axis=0) & after
     if not np.any(outside):
         return float(t_start)
     last = int(np.flatnonzero(outside)[-1])
@@ -108,8 +123,8 @@ def settling_time(result: Result, tolerance: float, t_start: float = 0.0) -> flo
 
 def rms_torque(result: Result, window: Window = None) -> np.ndarray:
     """Root mean square applied torque per joint [N m]."""
-    tau = _masked(result, "tau", window)
-    return np.sqrt(np.mean(tau**2, axis=0))
+    tau = _joints(result, "tau", window)
+    return np.sqrt(np.mean(tau**2, axis=1))
 
 
 #: Default cutoff of :func:`high_frequency_power_fraction` [Hz]. The references of the scenarios
@@ -148,10 +163,10 @@ def torque_change_per_tick(result: Result, window: Window = None) -> np.ndarray:
     Raises:
         InvalidParameter: The window holds no sample.
     """
-    tau = _windowed_torque(result, window)
-    if len(tau) < 2:
+    tau = _joint_rows(_windowed_torque(result, window))
+    if tau.shape[1] < 2:
         return np.zeros(result.n)
-    return np.mean(np.abs(np.diff(tau, axis=0)), axis=0)
+    return np.mean(np.abs(np.diff(tau, axis=1)), axis=1)
 
 
 #: Older name of :func:`torque_change_per_tick` (the same function object), kept because other
@@ -189,7 +204,7 @@ def total_variation_rate(result: Result, window: Window = None) -> np.ndarray:
     duration = float(t[-1] - t[0]) if len(t) else 0.0
     if len(tau) < 2 or duration <= 0.0:
         return np.zeros(result.n)
-    return np.sum(np.abs(np.diff(tau, axis=0)), axis=0) / duration
+    return np.sum(np.abs(np.diff(_joint_rows(tau), axis=1)), axis=1) / duration
 
 
 def high_frequency_power_fraction(
@@ -276,19 +291,19 @@ def _interval(result: Result, mask: slice | np.ndarray) -> np.ndarray:
 
 def mae(result: Result, window: Window = None) -> np.ndarray:
     """Mean absolute position error per joint [rad]."""
-    return np.mean(np.abs(_masked(result, "e", window)), axis=0)
+    return np.mean(np.abs(_joints(result, "e", window)), axis=1)
 
 
 def ise(result: Result, window: Window = None) -> np.ndarray:
     """Integral of the squared error per joint, ``sum_k e_k^2 h_k`` [rad^2 s]."""
     mask = window_index(result, window)
-    return np.sum(result.e[mask] ** 2 * _interval(result, mask)[:, None], axis=0)
+    return np.sum(_joint_rows(result.e[mask]) ** 2 * _interval(result, mask), axis=1)
 
 
 def iae(result: Result, window: Window = None) -> np.ndarray:
     """Integral of the absolute error per joint, ``sum_k |e_k| h_k`` [rad s]."""
     mask = window_index(result, window)
-    return np.sum(np.abs(result.e[mask]) * _interval(result, mask)[:, None], axis=0)
+    return np.sum(np.abs(_joint_rows(result.e[mask])) * _interval(result, mask), axis=1)
 
 
 def itae(result: Result, window: Window = None) -> np.ndarray:
@@ -299,13 +314,14 @@ def itae(result: Result, window: Window = None) -> np.ndarray:
     """
     mask = window_index(result, window)
     elapsed = result.t[mask] - result.t[mask][0]
-    return np.sum((elapsed * _interval(result, mask))[:, None] * np.abs(result.e[mask]), axis=0)
+    return np.sum(elapsed * _interval(result, mask) * np.abs(_joint_rows(result.e[mask])),
+                  axis=1)
 
 
 def control_effort(result: Result, window: Window = None) -> np.ndarray:
     """Control effort per joint, ``integral tau^2 dt`` [N^2 m^2 s]."""
     mask = window_index(result, window)
-    return np.sum(result.tau[mask] ** 2 * _interval(result, mask)[:, None], axis=0)
+    return np.sum(_joint_rows(result.tau[mask]) ** 2 * _interval(result, mask), axis=1)
 
 
 def steady_state_error(result: Result, window: Window = None, fraction: float = 0.1) -> np.ndarray:
@@ -315,7 +331,7 @@ def steady_state_error(result: Result, window: Window = None, fraction: float = 
     samples = window_index(result, window)  # checks the result first
     index = np.arange(len(result.t))[samples]
     tail = index[int(np.floor((1 - fraction) * len(index))):]
-    return np.mean(np.abs(result.e[tail]), axis=0)
+    return np.mean(np.abs(_joint_rows(result.e[tail])), axis=1)
 
 
 def overshoot(result: Result, window: Window = None) -> np.ndarray:
