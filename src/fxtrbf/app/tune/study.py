@@ -86,16 +86,20 @@ class _Active:
     reported: int = 0
 
 
-def optuna_study(spec: TuneSpec, storage_path: Path):
-    """Create or load the optuna study in ``storage_path`` (refusing another study's file)."""
+def optuna_study(spec: TuneSpec, storage_path: Path, storage=None):
+    """Create or load the optuna study in ``storage_path`` (refusing another study's file).
+
+    ``storage``: the file's :func:`sqlite_storage` when the caller has opened it already (each
+    opening checks the file's schema, ~0.3 s before the first trial).
+    """
     import optuna
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    existed = storage_path.exists()
     try:
-        storage = sqlite_storage(storage_path)
+        storage = storage if storage is not None else sqlite_storage(storage_path)
+        names = optuna.study.get_all_study_names(storage)
+        existed = bool(names)  # a file without a study (one just opened) is a new study's
         if existed:
-            names = optuna.study.get_all_study_names(storage)
             if names != [spec.name]:
                 raise CampaignDatabaseError(
                     f"{storage_path} holds the studies {names}, not only {spec.name!r}: resume with "
@@ -173,9 +177,9 @@ def run_study(spec: TuneSpec, storage_path: Path, *, workers: int = 1,
     """
     import optuna
 
-    optuna_study(spec, storage_path)  # created, or checked to be this study's
-    record = StudyRecord.open(sqlite_storage(storage_path), spec.name, *_sampler_and_pruner(spec),
-                              _directions(spec))
+    storage = sqlite_storage(storage_path)
+    optuna_study(spec, storage_path, storage)  # created, or checked to be this study's
+    record = StudyRecord.open(storage, spec.name, *_sampler_and_pruner(spec), _directions(spec))
     study = record.study
     samples = draw_samples(spec.training)
     work = [(i, dict(zip(spec.training.columns, map(float, row)))) for i, row in enumerate(samples)]
