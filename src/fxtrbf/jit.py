@@ -15,10 +15,10 @@ reaching law and the network); with the switch off they are ordinary Python call
 the records) and allocates none itself, so :func:`jit` compiles without numba's runtime
 (``_nrt=False``). With it, each row view (``work[Q]``, ``out[S_OUT]``) and each array passed on
 to a kernel that is not inlined cost a call and an atomic increment, and its decrement: 43 % of
-the samples of a Section 5.1 tick under ``perf``, which this halves (2.2-2.4 us to 1.2-1.3 us a
-tick, ``benchmarks/speed_targets.py``). A kernel that allocates (``np.empty`` and the like) or
-returns a new array fails to compile ("Only accept returning of array passed into the function
-as argument"): give it an output argument.
+the samples of a Section 5.1 tick under ``perf``; without them a tick takes 1.5-1.6x less
+(2.23 to 1.47 us for FxTSMC-RBF, ``benchmarks/section51_ticks.py``). A kernel that allocates
+(``np.empty`` and the like) or returns a new array fails to compile ("Only accept returning of
+array passed into the function as argument"): give it an output argument.
 
 numba is imported by the first :func:`jit`, i.e. when a module of equations is imported, not by
 ``import fxtrbf``.
