@@ -1,6 +1,7 @@
 """The compiled closed loop runs what the Python loop runs: the same trajectories to 1e-8 rad."""
 
-import sys
+import importlib
+import pkgutil
 import warnings
 
 import numpy as np
@@ -260,15 +261,23 @@ def test_every_kernel_compiles_without_reference_counting():
     """
     from numba.core.registry import CPUDispatcher
 
-    import fxtrbf.sim.kernels  # noqa: F401 - imports every module with kernels
+    import fxtrbf
 
     kernels = {}
-    for name, module in list(sys.modules.items()):
-        if name.startswith("fxtrbf."):
-            for attribute, value in vars(module).items():
-                if isinstance(value, CPUDispatcher):
-                    kernels[f"{value.py_func.__module__}.{value.py_func.__name__}"] = value
-    assert "fxtrbf.sim.closed_loop.run_ticks" in kernels and len(kernels) > 40
+    for info in pkgutil.walk_packages(fxtrbf.__path__, "fxtrbf."):
+        if info.name.startswith("fxtrbf.app"):  # no kernel there (tests/test_architecture.py)
+            continue
+        try:
+            module = importlib.import_module(info.name)
+        except ImportError:  # an optional dependency (MuJoCo, franky) that is not installed
+            continue
+        for value in vars(module).values():
+            if isinstance(value, CPUDispatcher):
+                kernels[f"{value.py_func.__module__}.{value.py_func.__name__}"] = value
+    for kernel in ("fxtrbf.sim.closed_loop.run_ticks", "fxtrbf.hardware.safety.state_guard",
+                   "fxtrbf.analysis.plots._distances_to_segments"):
+        assert kernel in kernels
+    assert len(kernels) > 60
     counted = sorted(name for name, kernel in kernels.items()
                      if kernel.targetoptions.get("_nrt", True))
     assert not counted, f"kernels compiled with reference counting: {counted}"

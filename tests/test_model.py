@@ -212,3 +212,19 @@ def test_each_paper_arm_description_has_a_model_of_its_own():
     assert paper.name == "paper_arm[paper]"
     assert paper.model.armature[1] == pytest.approx(heavy.i2)
     assert paper_arm_description(heavy).model.armature[1] == 0.0
+
+
+def test_paper_arm_parameters_from_numpy_build_the_same_arm():
+    """numpy numbers are stored as floats (their repr in the URDF was not a number)."""
+    params = TwoLinkParameters(m2=np.float64(13.0), effort_limit=(np.float64(300.0), 200))
+    assert type(params.m2) is float and params.effort_limit == (300.0, 200.0)
+    assert RobotModel.paper_arm(params).pinocchio_model.inertias[2].mass == pytest.approx(13.0)
+    assert RobotModel.paper_arm(params).effort_limit[0] == 300.0
+
+
+def test_paper_arm_refuses_parameters_of_another_type():
+    from fxtrbf.errors import InvalidParameter
+    from fxtrbf.robot.paper_arm import paper_arm_description
+
+    with pytest.raises(InvalidParameter, match="params must be a TwoLinkParameters"):
+        paper_arm_description({"m2": 3.0})

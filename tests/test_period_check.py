@@ -74,41 +74,6 @@ def test_the_period_is_checked_along_the_reference_not_only_at_the_neutral_pose(
         simulate(paper_arm, controller, stretched, duration=3.0)
 
 
-def test_simulate_skips_the_check_only_when_told(paper_arm):
-    """``check_period=False`` is for a controller built along the reference it runs: the check
-    that would refuse the stretched reference above is then not made."""
-    gains = FixedTimeGains(k1=1.0, k2=1.0, k3=2.0, boundary_layer=0.02, scaling="none")
-    folded = QuinticMove([0.0, 2.0], [0.2, 2.8], 0.5, 2.0)
-    controller = FixedTimeSMC(paper_arm, gains, period=7.5e-3,
-                              operating_points=folded.tabulate(np.linspace(0.0, 3.0, 50)))
-    stretched = QuinticMove([0.0, 0.5], [0.2, 0.0], 0.5, 2.0)
-    with pytest.raises(InvalidParameter, match="too long"):
-        simulate(paper_arm, controller, stretched, duration=0.3, check_period=True)
-    result = simulate(paper_arm, controller, stretched, duration=0.3, check_period=False)
-    assert len(result) == 40
-
-
-def test_a_scenario_run_checks_its_period_once_along_its_reference(monkeypatch):
-    """``Scenario.run`` builds the controller along 101 samples of its reference and duration,
-    and ``simulate`` does not check again (~1.5 ms of a Section 5.1 run)."""
-    from fxtrbf.app.scenario import load_scenario
-    from fxtrbf.control.base import Controller
-
-    checked = []
-    original = Controller.check_period
-
-    def counted(self, operating_points=None):
-        checked.append(None if operating_points is None else len(operating_points[0]))
-        return original(self, operating_points)
-
-    monkeypatch.setattr(Controller, "check_period", counted)
-    scenario = load_scenario("section5")
-    for name in ("fxtsmc_rbf", "smc"):
-        checked.clear()
-        scenario.run(name, duration=0.2)
-        assert checked == [101]
-
-
 @pytest.mark.parametrize("points, match", [
     ((np.zeros((3, 2)),), "operating_points must be"),
     ((np.zeros((3, 3)), np.zeros((3, 3)), np.zeros((3, 3))), r"shape \(N, 2\)"),

@@ -352,20 +352,3 @@ def test_a_cached_kernel_sees_a_change_in_the_kernels_it_inlines(tmp_path):
     changed, from_cache = mass()
     assert not from_cache
     assert changed != first
-
-
-def test_a_model_is_exported_once_and_every_caller_gets_its_own_arrays():
-    """``body_arrays`` keeps each model's export (its Pinocchio model never changes) and hands
-    out copies: a caller that writes into them changes nothing for the next one."""
-    robot = RobotModel.paper_arm()
-    first = rigid_body.body_arrays(robot)
-    expected = [array.copy() for array in first]
-    for array in first:
-        array[...] = 0
-    again = rigid_body.body_arrays(robot)
-    for array, before in zip(again, expected):
-        np.testing.assert_array_equal(array, before)
-    heavier = rigid_body.body_arrays(scale_link_mass(robot, "link2", 2.0))  # another model
-    mass = rigid_body.MASS
-    assert heavier.table[1, mass] == pytest.approx(2.0 * expected[0][1, mass])
-    assert heavier.table[0, mass] == expected[0][0, mass]

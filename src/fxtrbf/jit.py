@@ -17,8 +17,9 @@ the records) and allocates none itself, so :func:`jit` compiles without numba's 
 to a kernel that is not inlined cost a call and an atomic increment, and its decrement: 43 % of
 the samples of a Section 5.1 tick under ``perf``; without them a tick takes 1.5-1.6x less
 (2.23 to 1.47 us for FxTSMC-RBF, ``benchmarks/section51_ticks.py``). A kernel that allocates
-(``np.empty`` and the like) or returns a new array fails to compile ("Only accept returning of
-array passed into the function as argument"): give it an output argument.
+fails to compile (numba has no ``np.empty`` and the like without its runtime), and so does one
+that returns an array ("Only accept returning of array passed into the function as
+argument"): give it an output argument.
 
 numba is imported by the first :func:`jit`, i.e. when a module of equations is imported, not by
 ``import fxtrbf``.

@@ -143,7 +143,6 @@ def _cases() -> list[Case]:
         bad(ENTRY, "progress_not_callable", _run(progress=5), InvalidParameter, "progress"),
         bad(ENTRY, "metadata_a_list", _run(metadata=[1, 2]), InvalidParameter, "metadata"),
         bad(ENTRY, "check_limits_string", _run(check_limits="no"), InvalidParameter, "check_limits"),
-        bad(ENTRY, "check_period_an_int", _run(check_period=0), InvalidParameter, "check_period"),
         bad(ENTRY, "record_end_effector_string", _run(record_end_effector="no"), InvalidParameter,
             "record_end_effector"),
         bad(ENTRY, "disturbance_returns_a_list", _run(disturbances=[_disturbance([0.5, 0.5])]),
@@ -164,7 +163,7 @@ def _cases() -> list[Case]:
             q0=[0.31, 0.59], v0=[0.0, 0.0], substeps=2, disturbances=[_disturbance(np.ones(2))],
             sensing=SensorModel(position_noise=1e-4, velocity="low_pass"), error_bound=2.0,
             frame="link2", nominal=arm(), progress=lambda fraction: None, metadata={"case": 1},
-            check_limits=False, check_period=False, record_end_effector=False)),
+            check_limits=False, record_end_effector=False)),
         valid(ENTRY, "valid_noise", _run(noise=MeasurementNoise(1e-4, 1e-3, seed=3))),
         valid(ENTRY, "valid_int_duration", lambda d: _run(
             duration=1, controller=ComputedTorque(arm(), period=0.05))(d)),

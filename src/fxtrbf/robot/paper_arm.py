@@ -74,6 +74,9 @@ class TwoLinkParameters:
                     raise InvalidParameter(
                         f"TwoLinkParameters.{field.name} must be a positive finite number, got {v!r}"
                     )
+            # plain floats: the URDF writes their repr (np.float64(2.0) is not a number there)
+            floats = tuple(float(v) for v in values)
+            object.__setattr__(self, field.name, floats if isinstance(value, tuple) else floats[0])
 
 
 def paper_arm_urdf(params: TwoLinkParameters | None = None) -> str:
@@ -175,7 +178,10 @@ def paper_arm_description(
         once per process for each ``(params, convention)`` (2 ms of each Section 5.1 run
         otherwise), and each call gets a copy.
     """
-    p = params or TwoLinkParameters()
+    p = TwoLinkParameters() if params is None else params
+    if not isinstance(p, TwoLinkParameters):
+        raise InvalidParameter(f"params must be a TwoLinkParameters (or None: Table 1), got "
+                               f"{type(p).__name__}: {p!r}")
     if convention not in ("rigid", "paper"):
         raise InvalidParameter(f"convention must be 'rigid' or 'paper', got {convention!r}")
     described = _parsed(p, convention)

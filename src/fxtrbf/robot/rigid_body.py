@@ -48,7 +48,6 @@ centre of mass kept and the rotational inertia scaled with it, as
 from __future__ import annotations
 
 import math
-import weakref
 from typing import NamedTuple
 
 import numpy as np
@@ -133,28 +132,10 @@ def workspace(n: int) -> Workspace:
 def body_arrays(robot: RobotModel) -> BodyArrays:
     """The arrays of ``robot``'s Pinocchio model that the compiled algorithms read.
 
-    Exported once per model (0.45 ms on the paper's arm; a simulation asks for its plant's and
-    its controller's model twice each): a :class:`RobotModel` never changes its Pinocchio model
-    (:attr:`~RobotModel.pinocchio_model` hands out copies), so neither do its arrays. Each call
-    gets copies of them.
-
     Raises:
         UnsupportedModel: A joint other than revolute or prismatic (one degree of freedom), or
             a gravity with an angular part.
     """
-    exported = _EXPORTED.get(robot)
-    if exported is None:
-        exported = _export(robot)
-        _EXPORTED[robot] = exported
-    return BodyArrays(*(array.copy() for array in exported))
-
-
-#: The arrays of each model alive, by model (:func:`body_arrays`).
-_EXPORTED: weakref.WeakKeyDictionary[RobotModel, BodyArrays] = weakref.WeakKeyDictionary()
-
-
-def _export(robot: RobotModel) -> BodyArrays:
-    """:func:`body_arrays`, computed."""
     model = robot.pinocchio_model
     n = model.nv
     if model.nq != n or model.njoints != n + 1:

@@ -120,7 +120,6 @@ def simulate(
     progress: Callable[[float], None] | None = None,
     metadata: dict[str, Any] | None = None,
     check_limits: bool = True,
-    check_period: bool = True,
     record_end_effector: bool = True,
     loop: Loop = "auto",
 ) -> Result:
@@ -148,12 +147,6 @@ def simulate(
         metadata: Extra metadata stored in the result (overrides the simulator's keys).
         check_limits: Refuse a reference that leaves the controller model's joint position or
             speed limits (:class:`~fxtrbf.errors.InvalidParameter`), rather than track it.
-        check_period: Refuse a control period too long for the arm along the reference
-            (:meth:`Controller.check_period <fxtrbf.control.Controller.check_period>`, at about
-            100 of its samples). False skips it, for a controller built with ``operating_points``
-            along this same reference and duration, which made that check already
-            (:meth:`Scenario.run_on <fxtrbf.app.scenario.Scenario.run_on>` does: ~1.5 ms of a
-            Section 5.1 run).
         record_end_effector: Compute the end-effector paths (NaN when false, to save time).
         loop: ``"auto"`` (default): the compiled closed loop (:mod:`fxtrbf.sim.closed_loop`) when
             every part has a compiled form, else the Python loop; ``"compiled"``: refuse a run
@@ -196,8 +189,7 @@ def simulate(
         raise InvalidParameter(f"error_bound must be > 0 [rad], got {error_bound!r}")
     if loop not in LOOPS:
         raise InvalidParameter(f"loop must be one of {', '.join(LOOPS)}, got {loop!r}")
-    for name, flag in (("check_limits", check_limits), ("check_period", check_period),
-                       ("record_end_effector", record_end_effector)):
+    for name, flag in (("check_limits", check_limits), ("record_end_effector", record_end_effector)):
         if not isinstance(flag, bool):
             raise InvalidParameter(f"{name} must be True or False, got {flag!r}")
     if progress is not None and not callable(progress):
@@ -249,8 +241,7 @@ def simulate(
         reference.check_limits(controller.model, times, table=table)
     else:
         check_finite_table(table, times, controller.model)
-    if check_period:
-        controller.check_period(operating_points(table))
+    controller.check_period(operating_points(table))
     q = table[0][0].copy() if q0 is None else check_physical("q0", check_vector("q0", q0, n),
                                                              "rad").copy()
     v = table[1][0].copy() if v0 is None else check_physical("v0", check_vector("v0", v0, n),

@@ -492,7 +492,6 @@ class Scenario:
             error_bound=self.error_bound,
             progress=progress,
             metadata=metadata,
-            check_period=False,  # built above along 101 samples of this reference and duration
             record_end_effector=record_end_effector,
             loop=loop,
         )

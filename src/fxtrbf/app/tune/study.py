@@ -86,20 +86,20 @@ class _Active:
     reported: int = 0
 
 
-def optuna_study(spec: TuneSpec, storage_path: Path, storage=None):
+def optuna_study(spec: TuneSpec, storage_path: Path):
     """Create or load the optuna study in ``storage_path`` (refusing another study's file).
 
-    ``storage``: the file's :func:`sqlite_storage` when the caller has opened it already (each
-    opening checks the file's schema, ~0.3 s before the first trial).
+    Returns ``(study, storage)``: the study and the file's :func:`sqlite_storage`, which the
+    caller goes on with (each opening checks the file's schema, ~0.3 s before the first trial).
     """
     import optuna
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
+    existed = storage_path.exists()
     try:
-        storage = storage if storage is not None else sqlite_storage(storage_path)
-        names = optuna.study.get_all_study_names(storage)
-        existed = bool(names)  # a file without a study (one just opened) is a new study's
+        storage = sqlite_storage(storage_path)
         if existed:
+            names = optuna.study.get_all_study_names(storage)
             if names != [spec.name]:
                 raise CampaignDatabaseError(
                     f"{storage_path} holds the studies {names}, not only {spec.name!r}: resume with "
@@ -119,7 +119,7 @@ def optuna_study(spec: TuneSpec, storage_path: Path, storage=None):
     if not existed:
         study.set_user_attr("fingerprint", spec.fingerprint)
         study.set_user_attr("space", [r.name for r in spec.space.searched])
-    return study
+    return study, storage
 
 
 def _directions(spec: TuneSpec) -> list[Any]:
@@ -177,8 +177,7 @@ def run_study(spec: TuneSpec, storage_path: Path, *, workers: int = 1,
     """
     import optuna
 
-    storage = sqlite_storage(storage_path)
-    optuna_study(spec, storage_path, storage)  # created, or checked to be this study's
+    _, storage = optuna_study(spec, storage_path)  # created, or checked to be this study's
     record = StudyRecord.open(storage, spec.name, *_sampler_and_pruner(spec), _directions(spec))
     study = record.study
     samples = draw_samples(spec.training)
