@@ -15,11 +15,10 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import statistics
-import subprocess
-import sys
 import time
+
+from trees import alternate
 
 ARMS = ("paper_arm", "ur5", "panda")
 REPS = 100_000
@@ -96,14 +95,6 @@ def measure() -> dict[str, dict[str, float]]:
     return results
 
 
-def in_tree(src: str) -> dict[str, dict[str, float]]:
-    """:func:`measure` in a fresh interpreter on the fxtrbf of ``src``."""
-    env = {**os.environ, "PYTHONPATH": os.path.abspath(src)}
-    done = subprocess.run([sys.executable, __file__, "--json"], env=env, check=True,
-                          capture_output=True, text=True)
-    return json.loads(done.stdout)
-
-
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--baseline", help="the src folder of another fxtrbf tree")
@@ -112,13 +103,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.json:
         print(json.dumps(measure()))
         return 0
-    here = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "src")
-    rounds = 3 if args.baseline else 1
-    ours, theirs = [], []
-    for _ in range(rounds):
-        if args.baseline:
-            theirs.append(in_tree(args.baseline))
-        ours.append(in_tree(here))
+    ours, theirs = alternate(__file__, args.baseline)
 
     def median(runs, arm, kernel):
         return statistics.median(r[arm][kernel] for r in runs)
