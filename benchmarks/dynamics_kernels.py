@@ -13,12 +13,10 @@ cache), alternating with this tree three times, and the table gives both and the
 
 from __future__ import annotations
 
-import argparse
-import json
 import statistics
 import time
 
-from trees import alternate
+from trees import command_line, median_of
 
 ARMS = ("paper_arm", "ur5", "panda")
 REPS = 100_000
@@ -96,27 +94,20 @@ def measure() -> dict[str, dict[str, float]]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--baseline", help="the src folder of another fxtrbf tree")
-    parser.add_argument("--json", action="store_true", help=argparse.SUPPRESS)
-    args = parser.parse_args(argv)
-    if args.json:
-        print(json.dumps(measure()))
+    measured = command_line(__file__, __doc__.splitlines()[0], measure, argv)
+    if measured is None:  # --json: printed
         return 0
-    ours, theirs = alternate(__file__, args.baseline)
-
-    def median(runs, arm, kernel):
-        return statistics.median(r[arm][kernel] for r in runs)
+    ours, theirs = measured
 
     header = "| arm | kernel | this tree [us] |" + (" baseline [us] | ratio |" if theirs else "")
     print(header)
     print("|---" * (header.count("|") - 1) + "|")
     for arm in ARMS:
         for kernel in ("forward_dynamics", "rnea", "crba"):
-            now = median(ours, arm, kernel)
+            now = median_of(ours, arm, kernel)
             row = f"| {arm} | {kernel} | {now:.3f} |"
             if theirs:
-                before = median(theirs, arm, kernel)
+                before = median_of(theirs, arm, kernel)
                 row += f" {before:.3f} | {before / now:.2f}x |"
             print(row)
     return 0

@@ -14,12 +14,10 @@ table gives the medians of both and their ratio.
 
 from __future__ import annotations
 
-import argparse
-import json
 import statistics
 import time
 
-from trees import alternate
+from trees import command_line, median_of
 
 CONTROLLERS = ("fxtsmc_rbf", "fxtsmc_rbf_residual", "fxtsmc", "smc")
 REPEATS = 9
@@ -63,17 +61,10 @@ def measure() -> dict[str, dict[str, float]]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--baseline", help="the src folder of another fxtrbf tree")
-    parser.add_argument("--json", action="store_true", help=argparse.SUPPRESS)
-    args = parser.parse_args(argv)
-    if args.json:
-        print(json.dumps(measure()))
+    measured = command_line(__file__, __doc__.splitlines()[0], measure, argv)
+    if measured is None:  # --json: printed
         return 0
-    ours, theirs = alternate(__file__, args.baseline)
-
-    def median(runs, name, what):
-        return statistics.median(r[name][what] for r in runs)
+    ours, theirs = measured
 
     header = "| controller | call [ms] | ticks [ms] | per tick [us] |"
     if theirs:
@@ -81,12 +72,12 @@ def main(argv: list[str] | None = None) -> int:
     print(header)
     print("|---" * (header.count("|") - 1) + "|")
     for name in CONTROLLERS:
-        row = (f"| {name} | {median(ours, name, 'call_ms'):.1f} | "
-               f"{median(ours, name, 'ticks_ms'):.1f} | {median(ours, name, 'us_per_tick'):.2f} |")
+        row = (f"| {name} | {median_of(ours, name, 'call_ms'):.1f} | "
+               f"{median_of(ours, name, 'ticks_ms'):.1f} | {median_of(ours, name, 'us_per_tick'):.2f} |")
         if theirs:
-            before, now = median(theirs, name, "ticks_ms"), median(ours, name, "ticks_ms")
-            row += (f" {median(theirs, name, 'call_ms'):.1f} | {before:.1f} | "
-                    f"{median(theirs, name, 'us_per_tick'):.2f} | {before / now:.2f}x |")
+            before, now = median_of(theirs, name, "ticks_ms"), median_of(ours, name, "ticks_ms")
+            row += (f" {median_of(theirs, name, 'call_ms'):.1f} | {before:.1f} | "
+                    f"{median_of(theirs, name, 'us_per_tick'):.2f} | {before / now:.2f}x |")
         print(row)
     return 0
 

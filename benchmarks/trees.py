@@ -8,10 +8,13 @@ machine whose speed changes over the minutes weighs on both alike.
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
+import statistics
 import subprocess
 import sys
+from collections.abc import Callable
 from typing import Any
 
 #: This tree's ``src`` folder.
@@ -35,3 +38,30 @@ def alternate(script: str, baseline: str | None) -> tuple[list[Any], list[Any]]:
             theirs.append(in_tree(script, baseline))
         ours.append(in_tree(script, HERE))
     return ours, theirs
+
+
+def command_line(script: str, description: str, measure: Callable[[], Any],
+                 argv: list[str] | None) -> tuple[list[Any], list[Any]] | None:
+    """The command line of a script that compares trees: ``[--baseline SRC]``.
+
+    With the hidden ``--json`` (how :func:`in_tree` runs it) it prints ``measure()`` as JSON
+    and returns None; otherwise it returns :func:`alternate`'s measurements to tabulate.
+    """
+    parser = argparse.ArgumentParser(description=description)
+    parser.add_argument("--baseline", help="the src folder of another fxtrbf tree")
+    parser.add_argument("--json", action="store_true", help=argparse.SUPPRESS)
+    args = parser.parse_args(argv)
+    if args.json:
+        print(json.dumps(measure()))
+        return None
+    return alternate(script, args.baseline)
+
+
+def median_of(runs: list[Any], *keys: str) -> float:
+    """The median over ``runs`` of ``run[key][key]...``."""
+    values = []
+    for run in runs:
+        for key in keys:
+            run = run[key]
+        values.append(run)
+    return statistics.median(values)

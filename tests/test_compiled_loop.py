@@ -12,9 +12,9 @@ from fxtrbf import (
     FixedTimeSMC,
     FixedTimeSMCRBF,
     SlidingModeControl,
+    jit,
     simulate,
 )
-from fxtrbf import jit
 from fxtrbf.control.base import TorqueSaturationWarning
 from fxtrbf.errors import InvalidParameter, SimulationDiverged
 from fxtrbf.robot.perturb import LinearRamp, TimeVaryingMass, add_payload, scale_link_mass
