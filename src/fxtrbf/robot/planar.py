@@ -18,12 +18,14 @@ origin, which need no linear velocity at all:
 * the composite inertia of a subtree, carried to the parent, is ``(m, R h + m p,
   I_o + 2 p . R h + m |p|^2)``.
 
-One forward dynamics of the paper's arm takes 0.22 us against the spatial algorithms' 0.30 us
-of :mod:`fxtrbf.robot.rigid_body` (``benchmarks/dynamics_kernels.py --baseline``, inside a compiled
-loop; two ``sincos`` of the 0.22 us). :func:`fxtrbf.robot.rigid_body.body_arrays` marks an arm
-planar (column :data:`~fxtrbf.robot.body_columns.CHAIN` of ``links``) when its exported frames
-allow it, and the kernels there call the ones here; the tests hold both to Pinocchio's
-``rnea``, ``crba`` and ``aba`` to 1e-10.
+One forward dynamics of the paper's arm took 0.22 us against the spatial algorithms' 0.30 us
+of :mod:`fxtrbf.robot.rigid_body` when they came in (``benchmarks/dynamics_kernels.py
+--baseline``, inside a compiled loop; two ``sincos`` of it), and 0.14 us since the kernels are
+compiled without reference counting (:mod:`fxtrbf.jit`).
+:func:`fxtrbf.robot.rigid_body.body_arrays` marks an arm planar (column
+:data:`~fxtrbf.robot.body_columns.CHAIN` of ``links``) when its exported frames allow it, and
+the kernels there call the ones here; the tests hold both to Pinocchio's ``rnea``, ``crba``
+and ``aba`` to 1e-10.
 
 The frames are the exported ones of :mod:`fxtrbf.robot.rigid_body` (each joint's axis on its
 ``z``): a planar arm's placements beyond the first are turns about ``z`` (and a shift along it,

@@ -182,8 +182,8 @@ def rk4_substep(table, links, gravity, mass_scale, state, matrix, zeros, work, s
     ``table``, ``links``, ``gravity`` are the plant's :class:`~fxtrbf.robot.rigid_body.BodyArrays`,
     ``state``, ``matrix``, ``zeros`` its :class:`~fxtrbf.robot.rigid_body.Workspace`; ``work`` is
     RK4's work array (state in rows ``Q``, ``V``), ``slopes`` the four stage accelerations
-    ``(4, n)``. The arguments are plain arrays, not the tuples, so that numba passes them
-    without touching reference counts on every call. The four stages are one loop around one
+    ``(4, n)``. The arguments are plain arrays, not the tuples that hold them (each element of a
+    tuple is passed on at every call). The four stages are one loop around one
     forward dynamics: a planar arm's inlined (one small copy of its code, no call per stage),
     any other arm's called (inlined, the spatial algorithms took 15 s more to compile).
     """
