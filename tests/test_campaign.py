@@ -326,10 +326,10 @@ def test_resume_refuses_another_campaign_and_leaves_a_complete_folder_complete(t
 
 
 # ---------------------------------------------------------------- kills and resume
-def _driver(path, out, *extra):
+def _driver(path, out, *extra, duration=3.0):
     return subprocess.Popen(
         [sys.executable, "-m", "fxtrbf.app.cli", "campaign", str(path), "--out", str(out),
-         "--duration", "3", "--quiet", *extra],
+         "--duration", str(duration), "--quiet", *extra],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
@@ -350,7 +350,7 @@ def _wait_for_rows(database: Path, count: int, process, timeout: float = 120.0) 
 
 
 def test_a_driver_killed_mid_campaign_resumes_to_the_same_results(tmp_path):
-    path = write_campaign(tmp_path, samples=10)
+    path = write_campaign(tmp_path, samples=20)  # 40 runs: enough left when the kill comes
     out = tmp_path / "out"
     driver = _driver(path, out)
     _wait_for_rows(out / "campaign.sqlite", 3, driver)
@@ -358,7 +358,7 @@ def test_a_driver_killed_mid_campaign_resumes_to_the_same_results(tmp_path):
     driver.wait(timeout=30)
     assert driver.returncode == -signal.SIGKILL
     stored = _rows(out / "campaign.sqlite")
-    assert 3 <= stored < 20
+    assert 3 <= stored < 40
     assert not (out / "manifest.json").exists()
     with sqlite3.connect(out / "campaign.sqlite") as db:
         assert db.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
@@ -367,7 +367,7 @@ def test_a_driver_killed_mid_campaign_resumes_to_the_same_results(tmp_path):
     fresh = run_campaign(path, tmp_path / "fresh", duration=3.0)
     assert comparable(resumed) == comparable(fresh)
     with sqlite3.connect(out / "campaign.sqlite") as db:
-        assert db.execute("SELECT count(*) FROM runs").fetchone()[0] == 20
+        assert db.execute("SELECT count(*) FROM runs").fetchone()[0] == 40
 
 
 def _children(pid: int) -> list[int]:
@@ -489,12 +489,15 @@ def test_the_workers_of_a_killed_driver_end_with_it():
 
 
 def test_a_killed_worker_is_replaced_and_the_campaign_completes(tmp_path):
-    path = write_campaign(tmp_path, samples=10)
+    # 80 runs of 20 s: ~2 s of work for two workers, so that the kill comes while they work
+    # (20 runs of 3 s had all been done when the kill came, on a fast machine).
+    path = write_campaign(tmp_path, samples=40)
     out = tmp_path / "out"
-    driver = _driver(path, out, "--workers", "2")
+    driver = _driver(path, out, "--workers", "2", duration=20.0)
     _wait_for_rows(out / "campaign.sqlite", 2, driver)
     workers = _children(driver.pid)
     assert workers, "no worker processes found"
+    assert _rows(out / "campaign.sqlite") < 80, "the campaign ended before the kill: make it longer"
     os.kill(workers[0], signal.SIGKILL)
     _, stderr = driver.communicate(timeout=300)
     assert driver.returncode == 0, stderr
@@ -502,7 +505,7 @@ def test_a_killed_worker_is_replaced_and_the_campaign_completes(tmp_path):
     check_complete(out)
     with sqlite3.connect(out / "campaign.sqlite") as db:
         assert db.execute("SELECT count(*), count(DISTINCT sample || controller) FROM runs"
-                          ).fetchone() == (20, 20)
+                          ).fetchone() == (80, 80)
 
 
 # ---------------------------------------------------------------- the same numbers everywhere
