@@ -228,3 +228,16 @@ def test_paper_arm_refuses_parameters_of_another_type():
 
     with pytest.raises(InvalidParameter, match="params must be a TwoLinkParameters"):
         paper_arm_description({"m2": 3.0})
+
+
+def test_a_copy_is_the_same_arm_and_an_edit_is_checked_again(paper_arm):
+    copy, qs = paper_arm.copy(), np.array([[0.3, -0.5], [1.0, 0.2]])
+    np.testing.assert_array_equal(copy.masses(qs), paper_arm.masses(qs))
+    assert copy.pinocchio_model is not paper_arm.pinocchio_model
+
+    def negative_mass(model):
+        model.inertias[2].mass = -1.0
+
+    with pytest.raises(ModelError, match="mass -1.0 kg"):  # the copy skips no check of an edit
+        paper_arm.modified(negative_mass)
+

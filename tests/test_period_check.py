@@ -103,3 +103,53 @@ def test_the_default_adaptation_gain_is_lowered_where_the_loop_needs_it():
     assert result.metadata["adaptation_gain"] == automatic.adaptation_gain
     assert np.abs(result.e[result.t > 2.0]).max() < 0.05
     assert FixedTimeSMCRBF(z1, period=1e-3).adaptation_gain == 400.0  # fast loop: the default
+
+
+# ---------------------------------------------------------------- made once per set of inputs
+def _counting_full_checks(monkeypatch):
+    """A list that grows by one at each period check that is made, not found made already."""
+    from fxtrbf.control.sliding_mode import SlidingMode
+
+    made = []
+    mode_rates = SlidingMode._mode_rates
+    monkeypatch.setattr(SlidingMode, "_mode_rates",
+                        lambda self, *args: made.append(1) or mode_rates(self, *args))
+    return made
+
+
+def test_the_period_check_is_made_once_per_set_of_inputs(paper_arm, monkeypatch):
+    made = _counting_full_checks(monkeypatch)
+    points = MOVE.tabulate(np.linspace(0.0, 2.0, 40))
+    controller = FixedTimeSMCRBF(paper_arm, rbf=RBFParameters(adaptation_gain=2000.0),
+                                 operating_points=points)
+    rate = controller.fastest_rate
+    controller.check_period(tuple(p.copy() for p in points))  # the same numbers: found made
+    assert len(made) == 1 and controller.fastest_rate == rate
+    controller.check_period(MOVE.tabulate(np.linspace(0.0, 2.0, 41)))  # other points
+    assert len(made) == 2
+    controller.network.set_adaptation_gain(2500.0)  # another gain: checked again
+    controller.check_period(MOVE.tabulate(np.linspace(0.0, 2.0, 41)))
+    assert len(made) == 3
+    controller.period = 5e-4  # another period
+    controller.check_period(MOVE.tabulate(np.linspace(0.0, 2.0, 41)))
+    assert len(made) == 4
+    controller.model = add_payload(paper_arm, "ee_link", 1.0)  # other masses along the points
+    controller.check_period(MOVE.tabulate(np.linspace(0.0, 2.0, 41)))
+    assert len(made) == 5
+
+
+def test_a_refused_period_is_refused_again(paper_arm):
+    controller = FixedTimeSMCRBF(paper_arm, rbf=RBFParameters(adaptation_gain=2000.0))
+    controller.period = 0.2
+    for _ in range(2):  # nothing of the first refusal is kept as passed
+        with pytest.raises(InvalidParameter, match="too long|too large"):
+            controller.check_period()
+
+
+def test_a_scenario_run_checks_its_period_once(monkeypatch):
+    """The scenario builds its controller on the points simulate checks: simulate finds it done."""
+    from fxtrbf.app.scenario import load_scenario
+
+    made = _counting_full_checks(monkeypatch)
+    load_scenario("section5").run("fxtsmc_rbf", duration=0.5)
+    assert len(made) == 1

@@ -5,7 +5,7 @@ import pytest
 
 from fxtrbf.errors import InvalidParameter
 from fxtrbf.robot.model import RobotModel
-from fxtrbf.sim.reference import JointSinusoid, QuinticMove, TwoLinkCircle
+from fxtrbf.sim.reference import JointSinusoid, QuinticMove, Tabulated, TwoLinkCircle
 
 REFERENCES = {
     "circle": lambda: TwoLinkCircle(hold=1.0, duration=4.0),
@@ -141,3 +141,21 @@ def test_two_classes_with_equal_attributes_never_share_a_table():
     faster = Faster([0.3, 0.1], 0.25, 0.4).tabulate(times)
     np.testing.assert_array_equal(faster[0], _fresh_table(Faster([0.3, 0.1], 0.25, 0.4), times)[0])
     assert not np.array_equal(plain[0], faster[0])
+
+
+@pytest.mark.parametrize("name", [*REFERENCES, "tabulated"])
+@pytest.mark.parametrize("jitter", [0.0, 2e-4])
+def test_the_period_check_points_are_the_run_table_s_rows(name, jitter):
+    """check_points tabulates the rows simulate checks: the same numbers, bit for bit.
+
+    Else a scenario's controller, built on them, would have its period checked twice.
+    """
+    from fxtrbf.sim.sensing import SensorModel
+    from fxtrbf.sim.simulator import check_points, operating_points, tick_count
+
+    reference = (Tabulated(0.01, np.sin(np.linspace(0.0, 3.0, 300))[:, None] * [1.0, -0.5])
+                 if name == "tabulated" else REFERENCES[name]())
+    times = SensorModel(jitter=jitter, seed=3).tick_times(tick_count(5.5, 1e-3), 1e-3)
+    for ours, simulate_s in zip(check_points(reference, times),
+                                operating_points(reference.tabulate(times))):
+        np.testing.assert_array_equal(ours, simulate_s)

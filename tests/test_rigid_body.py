@@ -117,6 +117,15 @@ def test_frame_path_matches_pinocchio(arm):
         assert relative(rigid_body.frame_path(arm, qs, frame), arm.frame_path(qs, frame)) < 1e-10
 
 
+def test_a_frame_path_on_arrays_exported_already_is_the_same(arm):
+    """The simulator hands frame_path the arrays its loop exported: of the same kinematics."""
+    qs = np.array([q for q, _, _ in random_states(arm, 20, seed=4)])
+    heavier = scale_link_mass(arm, arm.link_names[-1], 1.5)  # a mass change moves no frame
+    np.testing.assert_array_equal(
+        rigid_body.frame_path(arm, qs, bodies=rigid_body.body_arrays(heavier)),
+        rigid_body.frame_path(arm, qs))
+
+
 @pytest.mark.parametrize("name", ["ur5", "mixed"])
 def test_armature_enters_like_pinocchio(name):
     robot = with_armature(load(name), np.linspace(0.1, 0.5, load(name).n))

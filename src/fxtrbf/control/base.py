@@ -123,6 +123,7 @@ class Controller(ABC):
         # torque limits (inf everywhere when saturation is off: the clip then only checks)
         self._limit = model.effort_limit if saturate else np.full(model.n, np.inf)
         self.fastest_rate: float | None = None
+        self._passed_check: tuple = ()  # the inputs of the last period check passed
         self.last_output: ControlOutput | None = None
         self.saturated_ticks = 0
         self._last_time: float | None = None
@@ -290,6 +291,10 @@ class Controller(ABC):
         configuration, or along ``operating_points`` when given; :func:`fxtrbf.simulate`
         calls it again along the reference it runs.
 
+        The check is made once per set of inputs: called again with the same points, the same
+        ``M(q)`` there, period and adaptation gain (a scenario builds its controller on the
+        points :func:`fxtrbf.simulate` checks), it returns at once with the same outcome.
+
         Args:
             operating_points: ``(q_d, qd_d, qdd_d)``, arrays of shape ``(N, n)``: the reference
                 samples the loop will visit (default: the neutral configuration at rest).
@@ -306,7 +311,10 @@ class Controller(ABC):
                 f"the slope of the robust term at s = 0 (gain / boundary_layer) is not finite "
                 f"for these gains ({slope}): no control period can sample it; give a "
                 "boundary_layer of a physical size (e.g. 0.01 to 1) or smaller gains")
-        rates = self._mode_rates(slope, points[0])
+        masses = self.model.masses(points[0])
+        if _same_arrays(self._passed_check, self._check_inputs(points, masses)):
+            return
+        rates = self._mode_rates(slope, masses)
         rate = float(np.max(rates))
         self.fastest_rate = rate
         if self.period * rate > 2.0:
@@ -316,7 +324,12 @@ class Controller(ABC):
                 f"sampled loop needs period x rate < 2 (here {self.period * rate:.2f}); use a "
                 f"period below {2e3 / rate:.3g} ms, smaller gains, or a wider boundary layer"
             )
-        self._check_adaptation(points, slope)
+        self._check_adaptation(points, masses, slope)
+        self._passed_check = self._check_inputs(points, masses)
+
+    def _check_inputs(self, points: OperatingPoints, masses: np.ndarray) -> tuple:
+        """What the period check reads besides the fixed gains: its outcome is a function of it."""
+        return (np.float64(self.period), *points, masses)
 
     def _operating_points(self, points: OperatingPoints | None) -> OperatingPoints:
         n = self.n
@@ -335,11 +348,13 @@ class Controller(ABC):
             raise InvalidParameter("operating_points must hold at least one sample")
         return arrays  # type: ignore[return-value]
 
-    def _mode_rates(self, slope: np.ndarray, configurations: np.ndarray) -> np.ndarray:
-        """``|eig(A)|`` of the linearised sliding dynamics at each configuration [1/s]."""
+    def _mode_rates(self, slope: np.ndarray, masses: np.ndarray) -> np.ndarray:
+        """``|eig(A)|`` of the linearised sliding dynamics at each configuration [1/s].
+
+        ``masses`` is ``M(q)`` at the configurations, ``(N, n, n)``.
+        """
         if self._robust_through_mass:
             return slope
-        masses = self.model.masses(configurations)
         return np.abs(np.linalg.eigvals(np.linalg.solve(masses, np.diag(slope)))).ravel()
 
     def _robust_slope(self) -> np.ndarray | None:
@@ -349,8 +364,12 @@ class Controller(ABC):
     #: Whether the robust term is an acceleration applied through M(q).
     _robust_through_mass = False
 
-    def _check_adaptation(self, points: OperatingPoints, slope: np.ndarray) -> None:  # noqa: B027
-        """Adaptive controllers refuse an adaptation gain too large for the period (none here)."""
+    def _check_adaptation(self, points: OperatingPoints, masses: np.ndarray,  # noqa: B027
+                          slope: np.ndarray) -> None:
+        """Adaptive controllers refuse an adaptation gain too large for the period (none here).
+
+        ``masses`` is ``M(q)`` at the points' configurations.
+        """
 
     # ------------------------------------------------------------------ adaptive state
     def get_state(self) -> dict[str, np.ndarray]:
@@ -385,6 +404,12 @@ class Controller(ABC):
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}({self.model.name!r}, period={self.period:g} s)"
+
+
+def _same_arrays(first: tuple, second: tuple) -> bool:
+    """Whether two tuples of arrays hold the same shapes and numbers (NaN equal to NaN), entry by entry."""
+    return len(first) == len(second) and all(
+        a.shape == b.shape and np.array_equal(a, b, equal_nan=True) for a, b in zip(first, second))
 
 
 def check_fingerprint(state: dict, ours: dict, fix: str) -> None:

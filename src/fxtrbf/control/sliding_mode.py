@@ -294,15 +294,21 @@ class SlidingMode(Controller):
         gain = self.surface.input_gain_bound()
         return slope if gain == 1.0 else gain * slope
 
-    def _mode_rates(self, slope: np.ndarray, configurations: np.ndarray) -> np.ndarray:
+    def _mode_rates(self, slope: np.ndarray, masses: np.ndarray) -> np.ndarray:
         """The base rates, and for super-twisting the mode ``sqrt(k2 / phi)`` of its integral."""
-        rates = super()._mode_rates(slope, configurations)
+        rates = super()._mode_rates(slope, masses)
         if isinstance(self.reaching, laws.SuperTwisting):
             stiffness = self._reach[1] / self.reaching.boundary_layer
-            rates = np.concatenate([rates, np.sqrt(super()._mode_rates(stiffness, configurations))])
+            rates = np.concatenate([rates, np.sqrt(super()._mode_rates(stiffness, masses))])
         return rates
 
-    def _check_adaptation(self, points: OperatingPoints, slope: np.ndarray) -> None:
+    def _check_inputs(self, points: OperatingPoints, masses: np.ndarray) -> tuple:
+        """The base's, and the adaptation gain in use (it sets how fast the weights move)."""
+        gain = self.adaptation_gain
+        return (*super()._check_inputs(points, masses), np.float64(np.nan if gain is None else gain))
+
+    def _check_adaptation(self, points: OperatingPoints, masses: np.ndarray,
+                          slope: np.ndarray) -> None:
         """Refuse an RBF adaptation gain F_W too large for the sampled loop (with a network).
 
         Near s = 0 and with the features ``phi`` of the reference held, the sliding variable
@@ -320,7 +326,7 @@ class SlidingMode(Controller):
             return
         automatic = self.network.params.adaptation_gain is None
         rate = 2.0 * DEFAULT_ADAPTATION_GAIN if automatic else self.network.adaptation_gain
-        if self._adaptation_radius(points, slope, rate) <= 1.0:
+        if self._adaptation_radius(points, masses, slope, rate) <= 1.0:
             if automatic:
                 self._use_adaptation_gain(DEFAULT_ADAPTATION_GAIN)
             return
@@ -330,7 +336,8 @@ class SlidingMode(Controller):
         low, high = rate * 1e-6, rate
         for _ in range(16):
             middle = math.sqrt(low * high)
-            low, high = (middle, high) if self._adaptation_radius(few, slope, middle) <= 1.0 \
+            low, high = (middle, high) \
+                if self._adaptation_radius(few, masses[::every], slope, middle) <= 1.0 \
                 else (low, middle)
         if automatic:  # half the limit: margin for what the linearisation does not see
             self._use_adaptation_gain(0.5 * low)
@@ -346,11 +353,15 @@ class SlidingMode(Controller):
         self.network.set_adaptation_gain(gain)
         self._arguments = None  # repacked with the new rate at the next tick
 
-    def _adaptation_radius(self, points: OperatingPoints, slope: np.ndarray, rate: float) -> float:
-        """The largest spectral radius of the sampled (s, w) loop over the operating points."""
+    def _adaptation_radius(self, points: OperatingPoints, masses: np.ndarray, slope: np.ndarray,
+                           rate: float) -> float:
+        """The largest spectral radius of the sampled (s, w) loop over the operating points.
+
+        ``masses`` is ``M(q)`` at the points' configurations.
+        """
         n, dt, net = self.n, self.period, self.network
         assert net is not None
-        inverse_mass = np.linalg.inv(self.model.masses(points[0]))
+        inverse_mass = np.linalg.inv(masses)
         # the features at each operating point (e = e_dot = 0), in one call
         phi = net.features_along(np.hstack((np.zeros((len(points[0]), 2 * n)), *points)))
         phi2 = np.array([float(row @ row) for row in phi])

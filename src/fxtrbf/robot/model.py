@@ -97,6 +97,10 @@ class UncheckedDynamics:
         return out
 
 
+def _UNCHANGED(model: pin.Model) -> None:
+    """The edit of :meth:`RobotModel.modified` that changes nothing (a copy: no physics to check)."""
+
+
 class RobotModel:
     """A serial arm with ``n`` revolute or prismatic joints, backed by Pinocchio.
 
@@ -128,11 +132,13 @@ class RobotModel:
         friction: ArrayLike | None = None,
         source: ModelSource | None = None,
         geometry_loader: Callable[[], tuple[Any, Any]] | None = None,
+        _checked: bool = False,
     ) -> None:
         if not isinstance(model, pin.Model):
             raise ModelError(f"model must be a pinocchio.Model, got {type(model).__name__}")
         check_joints(model)
-        check_physics(model)
+        if not _checked:  # (a copy of a model checked already: the same inertias and limits)
+            check_physics(model)
         self._model = pin.Model(model)
         self._data = self._model.createData()
         self.name = name
@@ -218,10 +224,12 @@ class RobotModel:
         perturbations of :mod:`fxtrbf.robot.perturb` are built on this.
         """
         model = pin.Model(self._model)
-        edit(model)
+        if edit is not _UNCHANGED:
+            edit(model)
         return RobotModel(model, name=name or self.name, ee_frame=self.ee_frame,
                           friction=self._friction if friction is None else friction,
-                          source=self.source, geometry_loader=self._geometry.loader)
+                          source=self.source, geometry_loader=self._geometry.loader,
+                          _checked=edit is _UNCHANGED)
 
     def with_drive_train(self, *, armature: ArrayLike | None = None,
                          friction: ArrayLike | None = None) -> RobotModel:
@@ -234,7 +242,7 @@ class RobotModel:
             friction: Viscous friction per joint [N m s/rad]; None keeps the model's.
         """
         if armature is None:
-            return self.modified(lambda model: None, friction=friction)
+            return self.modified(_UNCHANGED, friction=friction)
         values = self._vector("armature", armature, self.n)
         if np.any(values < 0):
             raise ModelError(f"armature must be >= 0 per joint [kg m^2], got {values}")
@@ -246,11 +254,11 @@ class RobotModel:
 
     def with_friction(self, friction: ArrayLike) -> RobotModel:
         """Return a copy with another viscous friction per joint [N m s/rad]."""
-        return self.modified(lambda model: None, friction=friction)
+        return self.modified(_UNCHANGED, friction=friction)
 
     def copy(self) -> RobotModel:
         """An independent copy (own Pinocchio model and data)."""
-        return self.modified(lambda model: None)
+        return self.modified(_UNCHANGED)
 
     def at(self, t: float) -> RobotModel:
         """The model at time ``t`` [s]: itself, since a RobotModel does not vary in time.

@@ -587,8 +587,12 @@ def frame_positions(table, links, joint, point, qs, state, out):  # pragma: no c
         out[k, 0], out[k, 1], out[k, 2] = x0, x1, x2
 
 
-def frame_path(robot: RobotModel, qs: np.ndarray, frame: str | None = None) -> np.ndarray:
+def frame_path(robot: RobotModel, qs: np.ndarray, frame: str | None = None,
+               bodies: BodyArrays | None = None) -> np.ndarray:
     """:meth:`RobotModel.frame_path` compiled: frame origins [m] along ``qs`` ``(N, n)``.
+
+    ``bodies`` is ``body_arrays(robot)`` (or of a model with the same kinematics) when the
+    caller has exported it already; else it is exported here.
 
     Raises:
         UnsupportedModel: As :func:`body_arrays`.
@@ -596,7 +600,7 @@ def frame_path(robot: RobotModel, qs: np.ndarray, frame: str | None = None) -> n
     model = robot.pinocchio_model
     frame_id = robot.frame_id(frame or robot.ee_frame)
     joint = int(model.frames[frame_id].parentJoint) - 1
-    bodies = body_arrays(robot)
+    bodies = body_arrays(robot) if bodies is None else bodies
     point = np.array(model.frames[frame_id].placement.translation, dtype=float)
     if joint >= 0:
         point = bodies.axis_frame[joint].T @ point

@@ -224,7 +224,7 @@ def simulate(
         frame_name = frame or model.ee_frame
         model.frame_id(frame_name)  # an unknown frame fails now, not after the run
         nominal.frame_id(frame_name)
-    ticks = max(1, int(round(duration / dt)))
+    ticks = tick_count(duration, dt)
     if ticks > MAX_TICKS or ticks * substeps > MAX_STEPS:
         raise InvalidParameter(
             f"duration {duration:g} s at a {dt:g} s period and {substeps} substeps asks for "
@@ -288,8 +288,13 @@ def simulate(
     info["loop_fallback"] = None if compiled is not None else fallback
     info.update(metadata or {})
     if record_end_effector:
-        ee = _frame_path(model, recorder.q[:count], frame_name)  # a mass change moves no frame
-        ee_reference = _frame_path(nominal, table[0][:count], frame_name)
+        # the compiled loop's exported arrays, where they are the same model's (a mass change
+        # moves no frame)
+        plant_bodies = compiled.plant.bodies if compiled is not None else None
+        nominal_bodies = compiled.nominal.bodies \
+            if compiled is not None and nominal is controller.model else None
+        ee = _frame_path(model, recorder.q[:count], frame_name, plant_bodies)
+        ee_reference = _frame_path(nominal, table[0][:count], frame_name, nominal_bodies)
     else:
         ee = ee_reference = np.full((count, 3), np.nan)
     result = recorder.result(count, times, table, ee, ee_reference, info)
@@ -346,21 +351,47 @@ def check_finite_table(table: tuple[np.ndarray, ...], times: np.ndarray, robot: 
                                    f"{values[k, j]} at t={times[k]:.3f} s: it must be finite")
 
 
+def tick_count(duration: float, dt: float) -> int:
+    """The number of control ticks of a run of ``duration`` [s] at period ``dt`` [s] (at least 1)."""
+    return max(1, int(round(duration / dt)))
+
+
+def check_points(reference: Reference, times: np.ndarray, count: int = 100) -> OperatingPoints:
+    """``operating_points(reference.tabulate(times), count)`` without tabulating every time.
+
+    With ``times`` a run's tick times (``sensing.tick_times(tick_count(duration, dt), dt)``)
+    these are the points :func:`simulate` checks the controller's period along. A controller
+    built on them (``operating_points=``) has made that check already, and simulate's call
+    returns at once (:meth:`~fxtrbf.control.Controller.check_period`), where the reference
+    computes each sample on its own (every reference of :mod:`fxtrbf.sim.reference`); were
+    the numbers to differ in a last bit, simulate would just check again.
+    """
+    return reference.tabulate(np.ascontiguousarray(times[::_every(len(times), count)]))
+
+
+def _every(samples: int, count: int) -> int:
+    return max(1, samples // count)
+
+
 def operating_points(table: tuple[np.ndarray, ...], count: int = 100) -> OperatingPoints:
     """About ``count`` evenly spaced samples of a tabulated reference ``(q_d, qd_d, qdd_d)``.
 
     :meth:`~fxtrbf.control.Controller.check_period` evaluates the sampled loop there.
     """
-    every = max(1, len(table[0]) // count)
+    every = _every(len(table[0]), count)
     q_d, qd_d, qdd_d = (np.ascontiguousarray(t[::every]) for t in table)
     return q_d, qd_d, qdd_d
 
 
-def _frame_path(model: RobotModel, qs: np.ndarray, frame: str) -> np.ndarray:
-    """The frame's path along ``qs``, compiled where the model allows it."""
+def _frame_path(model: RobotModel, qs: np.ndarray, frame: str,
+                bodies: rigid_body.BodyArrays | None = None) -> np.ndarray:
+    """The frame's path along ``qs``, compiled where the model allows it.
+
+    ``bodies``: the model's exported arrays, when the caller has them.
+    """
     if jit.ENABLED and jit.cached(rigid_body.frame_positions):  # else Pinocchio, no compile
         try:
-            return rigid_body.frame_path(model, qs, frame)
+            return rigid_body.frame_path(model, qs, frame, bodies)
         except rigid_body.UnsupportedModel:
             pass
     return model.frame_path(qs, frame)

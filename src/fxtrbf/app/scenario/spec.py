@@ -33,7 +33,7 @@ from ...sim.disturbances import Disturbance
 from ...sim.reference import JointSinusoid, QuinticMove, Reference, TwoLinkCircle
 from ...sim.result import Result
 from ...sim.sensing import MeasurementNoise, SensorModel
-from ...sim.simulator import Loop, check_disturbances, simulate
+from ...sim.simulator import Loop, check_disturbances, check_points, simulate, tick_count
 from ...validation import finite_real
 
 
@@ -463,7 +463,11 @@ class Scenario:
         except FxtrbfError as error:
             raise self._error(f"plant: {error}") from error
         duration = self.duration if duration is None else duration
-        samples = reference.tabulate(np.linspace(0.0, duration, 101))
+        # the points simulate checks the period along: its check then finds it made
+        sensing = self.noise.sensor_model() if self.noise is not None else \
+            (self.sensing or SensorModel())
+        samples = check_points(reference, sensing.tick_times(tick_count(duration, self.dt),
+                                                             self.dt))
         try:
             ctrl = spec.build(nominal, self.dt, operating_points=samples)
             check_disturbances(self.disturbances, nominal.n)
