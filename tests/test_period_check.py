@@ -153,3 +153,12 @@ def test_a_scenario_run_checks_its_period_once(monkeypatch):
     made = _counting_full_checks(monkeypatch)
     load_scenario("section5").run("fxtsmc_rbf", duration=0.5)
     assert len(made) == 1
+
+
+def test_a_run_too_long_to_draw_its_tick_times_is_sampled_evenly():
+    from fxtrbf.sim.simulator import MAX_CHECK_TICKS, period_check_points
+
+    long = period_check_points(MOVE, (MAX_CHECK_TICKS + 1) * 1e-3, 1e-3)  # no 80 MB of times
+    assert all(p.shape == (101, 2) for p in long)
+    short = period_check_points(MOVE, 2.0, 1e-3)
+    assert all(p.shape == (100, 2) for p in short)  # every 20th of the 2000 ticks

@@ -369,6 +369,26 @@ def check_points(reference: Reference, times: np.ndarray, count: int = 100) -> O
     return reference.tabulate(np.ascontiguousarray(times[::_every(len(times), count)]))
 
 
+#: Longest run whose tick times :func:`period_check_points` draws to find simulate's points
+#: (80 MB of times); beyond, it samples the reference evenly.
+MAX_CHECK_TICKS = 10_000_000
+
+
+def period_check_points(reference: Reference, duration: float, dt: float,
+                        sensing: SensorModel | None = None) -> OperatingPoints:
+    """The points ``simulate(..., duration=duration, sensing=sensing)`` checks the period along.
+
+    Build the run's controller on them (``operating_points=``) and simulate finds the check
+    made (:func:`check_points`). Beyond :data:`MAX_CHECK_TICKS` ticks (or for a duration
+    simulate refuses) they are 101 evenly spaced samples of the reference instead, and
+    simulate checks along its own.
+    """
+    ticks = tick_count(duration, dt)
+    if ticks > MAX_CHECK_TICKS:
+        return reference.tabulate(np.linspace(0.0, duration, 101))
+    return check_points(reference, (sensing or SensorModel()).tick_times(ticks, dt))
+
+
 def _every(samples: int, count: int) -> int:
     return max(1, samples // count)
 

@@ -33,7 +33,7 @@ from ...sim.disturbances import Disturbance
 from ...sim.reference import JointSinusoid, QuinticMove, Reference, TwoLinkCircle
 from ...sim.result import Result
 from ...sim.sensing import MeasurementNoise, SensorModel
-from ...sim.simulator import Loop, check_disturbances, check_points, simulate, tick_count
+from ...sim.simulator import Loop, check_disturbances, period_check_points, simulate
 from ...validation import finite_real
 
 
@@ -464,10 +464,9 @@ class Scenario:
             raise self._error(f"plant: {error}") from error
         duration = self.duration if duration is None else duration
         # the points simulate checks the period along: its check then finds it made
-        sensing = self.noise.sensor_model() if self.noise is not None else \
-            (self.sensing or SensorModel())
-        samples = check_points(reference, sensing.tick_times(tick_count(duration, self.dt),
-                                                             self.dt))
+        samples = period_check_points(
+            reference, duration, self.dt,
+            self.noise.sensor_model() if self.noise is not None else self.sensing)
         try:
             ctrl = spec.build(nominal, self.dt, operating_points=samples)
             check_disturbances(self.disturbances, nominal.n)
