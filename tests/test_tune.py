@@ -209,6 +209,22 @@ def test_other_samplers_and_parallel_trials(tmp_path, sampler, workers):
     assert study.trials[0].user_attrs.get("defaults") is True
 
 
+def test_the_figures_imports_start_once_the_workers_run(tmp_path, monkeypatch):
+    """matplotlib is imported beside the running trials, after the fork (not amid it), once."""
+    import multiprocessing
+    import threading
+
+    from fxtrbf.app.tune import run
+
+    calls = []
+    monkeypatch.setattr(run, "_import_matplotlib", lambda: calls.append(
+        (threading.current_thread().name, len(multiprocessing.active_children()))))
+    path = write_study(tmp_path, trials=3)
+    run_tuning(path, tmp_path / "out", duration=0.5, workers=2, validate=False)
+    assert calls == [("fxtrbf-figure-imports", 2)]  # in its thread, with both workers forked
+    assert (tmp_path / "out" / "figures" / "history.png").stat().st_size > 0
+
+
 def test_track_runs_the_written_gains_beside_the_defaults(tmp_path, capsys):
     from fxtrbf.app.cli import main
 

@@ -10,6 +10,7 @@ report is written, and ``manifest.json`` last.
 from __future__ import annotations
 
 import shlex
+import threading
 import time
 from concurrent.futures import Executor
 from pathlib import Path
@@ -80,8 +81,16 @@ def run_tuning(
         optuna_study(spec, Path(out) / STUDY_FILE)  # refuses another study's file before any change
     folder = OutputFolder(out, "tune", force=force, resume=resume)
     folder.adopt(STUDY_FILE)
-    study = run_study(spec, folder.path(STUDY_FILE), workers=workers, scheduler=scheduler,
-                      executor=executor, progress=progress)
+    # matplotlib's import (half a second) for the figures, made while the workers run the
+    # trials: started once they are forked (a fork amid an import would copy its locks)
+    imports = threading.Thread(target=_import_matplotlib, name="fxtrbf-figure-imports",
+                               daemon=True)
+    try:
+        study = run_study(spec, folder.path(STUDY_FILE), workers=workers, scheduler=scheduler,
+                          executor=executor, progress=progress, running=imports.start)
+    finally:
+        if imports.ident is not None:
+            imports.join()
     tuned = tuned_controller(spec, best_values(study, spec))
     write_gain_files(folder, spec, tuned)
     write_trials(folder, study, spec)
@@ -96,3 +105,11 @@ def run_tuning(
                                           time.perf_counter() - started))
     folder.finish(study=spec.name, trials=len(study.trials))
     return study, tuned, validation
+
+
+def _import_matplotlib() -> None:
+    """Import matplotlib (Agg) as the figures will (:func:`fxtrbf.analysis.plots.prepare`)."""
+    from ...analysis import plots
+
+    plots.prepare()
+

@@ -169,8 +169,11 @@ def sqlite_storage(path: Path):
 
 def run_study(spec: TuneSpec, storage_path: Path, *, workers: int = 1,
               scheduler: str | None = None, executor: Executor | None = None,
-              progress: bool = False):
+              progress: bool = False, running: Callable[[], None] | None = None):
     """Run the study's missing trials; returns the optuna study.
+
+    ``running`` is called once, when the first trial's runs are submitted (a local pool's
+    workers are forked by then): what the driver may do while its workers run.
 
     Raises:
         CampaignInterrupted: Ctrl-C or workers that kept dying (the finished trials are kept).
@@ -211,6 +214,9 @@ def run_study(spec: TuneSpec, storage_path: Path, *, workers: int = 1,
                         _require_references(study)
                     else:
                         active.append(started)
+                        if running is not None:
+                            running()
+                            running = None
                 if not active:
                     continue
                 if isinstance(executor, _Deferred):
