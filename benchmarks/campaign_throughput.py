@@ -79,7 +79,7 @@ def peak_memory(samples: int) -> dict[str, float]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--samples", type=int, default=64, help="the packaged campaign has 64")
-    parser.add_argument("--out", default="benchmarks/results/campaign_throughput.md")
+    parser.add_argument("--out", default=str(Path(__file__).parent / "results" / "campaign_throughput.md"))
     args = parser.parse_args()
     spec = load_campaign("ur5_payload_campaign", samples=args.samples)
     scratch = Path(tempfile.mkdtemp(prefix="fxtrbf-throughput-"))

@@ -409,7 +409,8 @@ def main(argv: list[str] | None = None) -> int:
                         help="ticks of each allocation loop (at most --ticks)")
     parser.add_argument("--where", action="store_true",
                         help="print the lines that allocate what each tick keeps")
-    parser.add_argument("--out", default="benchmarks/results", help="folder for latency.*")
+    parser.add_argument("--out", default=str(Path(__file__).parent / "results"),
+                        help="folder for latency.*")
     args = parser.parse_args(argv)
     ticks = 50_000 if args.quick else args.ticks
     if ticks < 1 or args.warmup < 1 or args.allocation_ticks < 1:

@@ -82,7 +82,7 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--baseline", help="a folder holding another fxtrbf package to time too")
     parser.add_argument("--keep", help="copy the last output folder here (to compare outputs)")
-    parser.add_argument("--out", default="benchmarks/results/reproduce.md")
+    parser.add_argument("--out", default=str(Path(__file__).parent / "results" / "reproduce.md"))
     args = parser.parse_args()
     versions = {"this tree": None}
     if args.baseline:

@@ -1,5 +1,6 @@
 """The period check: along the reference, and of the sampled adaptation of FxTSMC-RBF."""
 
+import math
 import re
 import warnings
 
@@ -162,3 +163,69 @@ def test_a_run_too_long_to_draw_its_tick_times_is_sampled_evenly():
     assert all(p.shape == (101, 2) for p in long)
     short = period_check_points(MOVE, 2.0, 1e-3)
     assert all(p.shape == (100, 2) for p in short)  # every 20th of the 2000 ticks
+
+
+def test_the_rate_of_a_check_found_made_is_the_one_it_found(paper_arm):
+    """A refused check in between leaves fastest_rate as the passed one found it."""
+    gains = FixedTimeGains(k1=1.0, k2=1.0, k3=2.0, boundary_layer=0.02, scaling="none")
+    folded = QuinticMove([0.0, 2.0], [0.2, 2.8], 0.5, 2.0)
+    stretched = QuinticMove([0.0, 0.5], [0.2, 0.0], 0.5, 2.0)
+    controller = FixedTimeSMC(paper_arm, gains, period=7.5e-3,
+                              operating_points=folded.tabulate(np.linspace(0, 3, 50)))
+    simulate(paper_arm, controller, folded, duration=3.0)
+    rate = controller.fastest_rate
+    with pytest.raises(InvalidParameter, match="too long"):
+        simulate(paper_arm, controller, stretched, duration=3.0)
+    simulate(paper_arm, controller, folded, duration=3.0)  # found made
+    assert controller.fastest_rate == rate and controller.period * rate <= 2.0
+
+
+def test_points_written_over_after_a_check_are_checked_again(paper_arm):
+    """The check keeps copies of its points: a caller that reuses its buffers is checked anew."""
+    move = QuinticMove([0.3, 0.6], [0.6, 0.9], 0.5, 2.0)
+    near = move.tabulate(np.linspace(0, 2, 40))
+    far = tuple(p.copy() for p in near)
+    far[0][:, 0] += 3.0  # q1 only: the same M(q), another network input
+    limits = [_largest_gain(paper_arm, 4e-3, points) for points in (near, far)]
+    gain = 0.5 * (limits[0] + limits[1])
+    passing, failing = (far, near) if limits[1] > limits[0] else (near, far)
+    controller = FixedTimeSMCRBF(paper_arm, rbf=RBFParameters(adaptation_gain=gain), period=4e-3,
+                                 operating_points=passing)
+    for buffer, numbers in zip(passing, tuple(p.copy() for p in failing)):
+        buffer[:] = numbers
+    with pytest.raises(InvalidParameter, match="too large"):
+        controller.check_period(passing)
+
+
+def test_a_scenario_refuses_a_period_where_simulate_would():
+    """The scenario checks its controller along simulate's points, naming the controller."""
+    import dataclasses
+
+    from fxtrbf.app.scenario import load_scenario
+    from fxtrbf.errors import FxtrbfError, InvalidScenario
+    from fxtrbf.sim.simulator import period_check_points
+
+    scenario = load_scenario("section5")
+    nominal = scenario.build_nominal()
+    reference = scenario.build_reference(nominal)
+    spec, duration = scenario.controller("fxtsmc_rbf"), 9.1
+
+    def passes(dt):
+        try:
+            spec.build(nominal, dt, operating_points=period_check_points(reference, duration, dt))
+            return True
+        except FxtrbfError:
+            return False
+
+    low, high = 1e-3, 1e-2  # the longest period that passes, by bisection
+    for _ in range(30):
+        middle = math.sqrt(low * high)
+        low, high = (middle, high) if passes(middle) else (low, middle)
+    # 101 even samples of the reference (what the scenario checked along before) refuse it
+    with pytest.raises(InvalidParameter, match="too long"):
+        spec.build(nominal, 0.999 * low,
+                   operating_points=reference.tabulate(np.linspace(0.0, duration, 101)))
+    dataclasses.replace(scenario, dt=0.999 * low).run("fxtsmc_rbf", duration=duration)
+    with pytest.raises(InvalidScenario, match="controllers.fxtsmc_rbf: control period"):
+        dataclasses.replace(scenario, dt=1.001 * high).run("fxtsmc_rbf", duration=duration)
+

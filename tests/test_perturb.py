@@ -124,3 +124,13 @@ def test_bad_payload(paper_arm):
         add_payload(paper_arm, "link2", -1.0)
     with pytest.raises(LinkNotFound, match="valid links"):
         add_payload(paper_arm, "gripper", 1.0)
+
+
+def test_a_copy_of_a_plant_edited_in_place_is_checked(paper_arm):
+    """TimeVaryingMass edits its model in place: a copy of it is checked like a new model."""
+    from fxtrbf.errors import ModelError
+
+    plant = TimeVaryingMass(paper_arm, "link2", lambda t: 5e5)
+    with pytest.raises(ModelError, match="beyond any arm"):
+        plant.at(1.0).copy()
+    assert TimeVaryingMass(paper_arm, "link2", lambda t: 1.5).at(1.0).copy().n == 2

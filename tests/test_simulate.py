@@ -103,3 +103,21 @@ def test_result_files_that_are_missing_truncated_or_of_another_version(paper_arm
     meta.write_text("{not json")
     with pytest.raises(ResultFileError, match="not valid JSON"):
         Result.load(path)
+
+
+def test_the_end_effector_paths_are_those_of_the_plant_and_of_the_given_nominal(paper_arm):
+    """The compiled loop's exported arrays draw the paths: the plant's (a varying mass moves no
+    frame) and the nominal's, or those of another nominal model when one is given."""
+    from fxtrbf.robot.perturb import scale_link_length
+
+    plant = TimeVaryingMass(scale_link_length(paper_arm, "link1", 1.2), "link2",
+                            LinearRamp(1.0, 1.5, 0.0, 1.0))
+    reference = TwoLinkCircle(hold=0.2, duration=2.0)
+    result = simulate(plant, FixedTimeSMCRBF(paper_arm), reference, duration=1.0)
+    assert result.metadata["loop"] == "compiled"
+    np.testing.assert_allclose(result.ee, plant.unscaled().frame_path(result.q), atol=1e-12)
+    np.testing.assert_allclose(result.ee_reference, paper_arm.frame_path(result.q_d), atol=1e-12)
+    longer = scale_link_length(paper_arm, "link2", 1.3)
+    other = simulate(plant, FixedTimeSMCRBF(paper_arm), reference, duration=1.0, nominal=longer)
+    np.testing.assert_allclose(other.ee_reference, longer.frame_path(other.q_d), atol=1e-12)
+    assert np.abs(other.ee_reference - result.ee_reference).max() > 1e-3

@@ -123,7 +123,8 @@ class Controller(ABC):
         # torque limits (inf everywhere when saturation is off: the clip then only checks)
         self._limit = model.effort_limit if saturate else np.full(model.n, np.inf)
         self.fastest_rate: float | None = None
-        self._passed_check: tuple = ()  # the inputs of the last period check passed
+        # the inputs of the last period check passed, and the fastest rate it found
+        self._passed_check: tuple[tuple, float | None] = ((), None)
         self.last_output: ControlOutput | None = None
         self.saturated_ticks = 0
         self._last_time: float | None = None
@@ -312,7 +313,10 @@ class Controller(ABC):
                 f"for these gains ({slope}): no control period can sample it; give a "
                 "boundary_layer of a physical size (e.g. 0.01 to 1) or smaller gains")
         masses = self.model.masses(points[0])
-        if _same_arrays(self._passed_check, self._check_inputs(points, masses)):
+        inputs = self._check_inputs(points, masses)
+        passed, rate = getattr(self, "_passed_check", ((), None))  # (unpickled from before it)
+        if _same_arrays(passed, inputs):
+            self.fastest_rate = rate  # as the check found it (a refused one may have come between)
             return
         rates = self._mode_rates(slope, masses)
         rate = float(np.max(rates))
@@ -325,11 +329,14 @@ class Controller(ABC):
                 f"period below {2e3 / rate:.3g} ms, smaller gains, or a wider boundary layer"
             )
         self._check_adaptation(points, masses, slope)
-        self._passed_check = self._check_inputs(points, masses)
+        self._passed_check = (self._check_inputs(points, masses), rate)
 
     def _check_inputs(self, points: OperatingPoints, masses: np.ndarray) -> tuple:
-        """What the period check reads besides the fixed gains: its outcome is a function of it."""
-        return (np.float64(self.period), *points, masses)
+        """What the period check reads besides the fixed gains: its outcome is a function of it.
+
+        Copies: a caller may write new numbers into the arrays it passed.
+        """
+        return (np.float64(self.period), *(np.array(p) for p in points), masses)
 
     def _operating_points(self, points: OperatingPoints | None) -> OperatingPoints:
         n = self.n

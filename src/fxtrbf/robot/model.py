@@ -139,6 +139,9 @@ class RobotModel:
         check_joints(model)
         if not _checked:  # (a copy of a model checked already: the same inertias and limits)
             check_physics(model)
+        #: Whether the model's physics are as checked; cleared by whatever edits it in place
+        #: (:class:`~fxtrbf.robot.perturb.TimeVaryingMass`), so that its copies are checked.
+        self._physics_checked = True
         self._model = pin.Model(model)
         self._data = self._model.createData()
         self.name = name
@@ -229,7 +232,7 @@ class RobotModel:
         return RobotModel(model, name=name or self.name, ee_frame=self.ee_frame,
                           friction=self._friction if friction is None else friction,
                           source=self.source, geometry_loader=self._geometry.loader,
-                          _checked=edit is _UNCHANGED)
+                          _checked=edit is _UNCHANGED and getattr(self, "_physics_checked", False))
 
     def with_drive_train(self, *, armature: ArrayLike | None = None,
                          friction: ArrayLike | None = None) -> RobotModel:

@@ -293,6 +293,7 @@ class TimeVaryingMass:
             self._body.mass = value * self._mass
             self._body.inertia = value * self._rotational
             self._current = value
+            self._robot._physics_checked = False  # its copies check the mass they copy
         return self._robot
 
     def __getattr__(self, name: str):
