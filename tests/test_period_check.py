@@ -147,12 +147,22 @@ def test_a_refused_period_is_refused_again(paper_arm):
             controller.check_period()
 
 
-def test_a_scenario_run_checks_its_period_once(monkeypatch):
-    """The scenario builds its controller on the points simulate checks: simulate finds it done."""
-    from fxtrbf.app.scenario import load_scenario
+@pytest.mark.parametrize("sensing", ["exact", "jittered ticks", "noise"])
+def test_a_scenario_run_checks_its_period_once(monkeypatch, sensing):
+    """The scenario builds its controller on the points simulate checks: simulate finds it done
+    (with the scenario's own sensing: jittered tick times move the points)."""
+    import dataclasses
 
+    from fxtrbf.app.scenario import load_scenario
+    from fxtrbf.sim.sensing import MeasurementNoise, SensorModel
+
+    scenario = load_scenario("section5")
+    if sensing == "jittered ticks":
+        scenario = dataclasses.replace(scenario, sensing=SensorModel(jitter=2e-4, seed=5))
+    elif sensing == "noise":
+        scenario = dataclasses.replace(scenario, noise=MeasurementNoise(1e-5, 1e-4, seed=2))
     made = _counting_full_checks(monkeypatch)
-    load_scenario("section5").run("fxtsmc_rbf", duration=0.5)
+    scenario.run("fxtsmc_rbf", duration=0.5)
     assert len(made) == 1
 
 

@@ -136,9 +136,10 @@ def preflight(spec: CampaignSpec) -> None:
     nominal, reference = nominal_and_reference(spec)
     times = np.linspace(0.0, sc.duration, 101)
     table = reference.tabulate(times)
+    points = sc.period_points(reference)  # those of the runs' own check
     for name in spec.controllers:
         try:
-            controller = sc.controller(name).build(nominal, sc.dt, operating_points=table)
+            controller = sc.controller(name).build(nominal, sc.dt, operating_points=points)
             reference.check_limits(controller.model, times, table=table)
         except InvalidScenario:
             raise

@@ -440,6 +440,16 @@ class Scenario:
                            duration=duration, progress=progress,
                            record_end_effector=record_end_effector, loop=loop)
 
+    def period_points(self, reference: Reference, duration: float | None = None) -> OperatingPoints:
+        """The reference samples a run's period check is made along (``simulate``'s own).
+
+        A controller built on them (``operating_points=``) has made the check of the run
+        (:func:`fxtrbf.sim.simulator.period_check_points`, with this scenario's sensing).
+        """
+        return period_check_points(
+            reference, self.duration if duration is None else duration, self.dt,
+            self.noise.sensor_model() if self.noise is not None else self.sensing)
+
     def run_on(
         self,
         nominal: RobotModel,
@@ -463,12 +473,10 @@ class Scenario:
         except FxtrbfError as error:
             raise self._error(f"plant: {error}") from error
         duration = self.duration if duration is None else duration
-        # the points simulate checks the period along: its check then finds it made
-        samples = period_check_points(
-            reference, duration, self.dt,
-            self.noise.sensor_model() if self.noise is not None else self.sensing)
         try:
-            ctrl = spec.build(nominal, self.dt, operating_points=samples)
+            # on the points simulate checks the period along: its check then finds it made
+            ctrl = spec.build(nominal, self.dt,
+                              operating_points=self.period_points(reference, duration))
             check_disturbances(self.disturbances, nominal.n)
         except FxtrbfError as error:
             where = "disturbance" if isinstance(error, InvalidParameter) and "disturbance" in \

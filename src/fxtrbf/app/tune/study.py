@@ -296,8 +296,7 @@ def _check_builds(spec: TuneSpec, controller) -> None:
     """Build the trial's controller on the nominal model (its own period check runs here)."""
     sc = spec.training.scenario
     nominal, reference = nominal_and_reference(spec.training)
-    table = reference.tabulate(np.linspace(0.0, sc.duration, 101))
-    controller.build(nominal, sc.dt, operating_points=table)
+    controller.build(nominal, sc.dt, operating_points=sc.period_points(reference))
 
 
 def _collect(record: StudyRecord, spec: TuneSpec, active: _Active, done) -> bool:
