@@ -314,7 +314,7 @@ class Controller(ABC):
                 "boundary_layer of a physical size (e.g. 0.01 to 1) or smaller gains")
         masses = self.model.masses(points[0])
         inputs = self._check_inputs(points, masses)
-        passed, rate = getattr(self, "_passed_check", ((), None))  # (unpickled from before it)
+        passed, rate = self._passed_check
         if _same_arrays(passed, inputs):
             self.fastest_rate = rate  # as the check found it (a refused one may have come between)
             return
@@ -329,6 +329,7 @@ class Controller(ABC):
                 f"period below {2e3 / rate:.3g} ms, smaller gains, or a wider boundary layer"
             )
         self._check_adaptation(points, masses, slope)
+        # the inputs again: an automatic adaptation gain is set by the check just made
         self._passed_check = (self._check_inputs(points, masses), rate)
 
     def _check_inputs(self, points: OperatingPoints, masses: np.ndarray) -> tuple:

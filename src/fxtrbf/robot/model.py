@@ -227,12 +227,11 @@ class RobotModel:
         perturbations of :mod:`fxtrbf.robot.perturb` are built on this.
         """
         model = pin.Model(self._model)
-        if edit is not _UNCHANGED:
-            edit(model)
+        edit(model)
         return RobotModel(model, name=name or self.name, ee_frame=self.ee_frame,
                           friction=self._friction if friction is None else friction,
                           source=self.source, geometry_loader=self._geometry.loader,
-                          _checked=edit is _UNCHANGED and getattr(self, "_physics_checked", False))
+                          _checked=edit is _UNCHANGED and self._physics_checked)
 
     def with_drive_train(self, *, armature: ArrayLike | None = None,
                          friction: ArrayLike | None = None) -> RobotModel:
