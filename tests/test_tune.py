@@ -1,5 +1,6 @@
 """Gain tuning: a tiny study that resumes, prunes for its reasons, and writes gains that run."""
 
+import math
 import sqlite3
 from pathlib import Path
 
@@ -294,3 +295,61 @@ def test_a_study_keeps_its_name_and_its_reports_name_the_packaged_file():
     assert spec.name == "section5_tune"  # not the last gain of its [space] table
     assert as_given(spec.path, "studies") == "section5_tune"
     assert as_given("my/own_study.toml", "studies") == "my/own_study.toml"
+
+
+def _trial_fields(trial) -> tuple:
+    """What a trial holds, but for its clock times (only said to be there)."""
+    return (trial.number, trial.state.name, trial.params, trial.distributions, trial.values,
+            trial.intermediate_values, trial.user_attrs, trial.datetime_start is not None,
+            (trial.datetime_complete is not None) == trial.state.is_finished())
+
+
+@pytest.mark.parametrize("direct", [True, False], ids=["sql rows", "optuna's storage API"])
+def test_the_study_file_holds_the_trials_of_the_study_in_memory(tmp_path, monkeypatch, direct):
+    # refused before any run (too large an adaptation gain), pruned by the chattering limit,
+    # reported steps and complete trials: the file optuna reads back holds each trial alike
+    import optuna
+
+    from fxtrbf.app.tune import record
+
+    if not direct:  # a schema record.py does not know: every write through optuna's API
+        monkeypatch.setattr(record, "KNOWN_SCHEMAS", frozenset())
+    extra = "max_chattering = 1.2\n[space.'rbf.adaptation_gain']\nlow = 0.5\nhigh = 60.0\n"
+    path = write_study(tmp_path, trials=8, extra=extra)
+    study, _, _ = run_tuning(path, tmp_path / "out", duration=0.5, validate=False)
+    states = {t.state.name for t in study.trials}
+    assert states == {"COMPLETE", "PRUNED"} and any(t.intermediate_values for t in study.trials)
+    stored = optuna.load_study(study_name="tiny_tune",
+                               storage=f"sqlite:///{tmp_path / 'out' / 'study.sqlite'}")
+    assert [_trial_fields(t) for t in stored.trials] == [_trial_fields(t) for t in study.trials]
+
+
+def test_infinite_values_and_nan_reports_are_stored_as_optuna_stores_them(tmp_path):
+    import optuna
+
+    from fxtrbf.app.tune.record import StudyRecord
+    from fxtrbf.app.tune.study import sqlite_storage
+
+    cases = {"single": ([math.inf], [-math.inf], [1.5]), "pareto": ([math.inf, -2.0], [0.0, 1.0])}
+    for name, told in cases.items():
+        directions = ["minimize"] * len(told[0])
+        storage = sqlite_storage(tmp_path / f"{name}.sqlite")
+        optuna.create_study(storage=storage, study_name=name, directions=directions)
+        record = StudyRecord.open(storage, name, optuna.samplers.RandomSampler(seed=1),
+                                  optuna.pruners.NopPruner(), directions)
+        assert record._tables is not None  # this optuna's schema is the one record.py writes
+        for number, values in enumerate(told):
+            trial = record.study.ask()
+            trial.suggest_float("x", 1e-3, 1.0, log=True)
+            trial.set_user_attr("tag", {"nested": [1, 2]})
+            record.started(trial)
+            if name == "single" and number == 0:
+                for step, value in ((1, math.nan), (2, math.inf), (3, -math.inf), (4, 0.25)):
+                    trial.report(value, step)
+            trial.set_user_attr("tag", "changed at the end")
+            record.ended(record.study.tell(trial, values if len(values) > 1 else values[0]))
+        stored = optuna.load_study(study_name=name, storage=storage)
+        # NaN != NaN: compare the reports' text
+        assert [repr(_trial_fields(t)) for t in stored.trials] == \
+            [repr(_trial_fields(t)) for t in record.study.trials]
+
