@@ -155,3 +155,37 @@ def test_names_that_would_leave_the_output_folder_are_refused(tmp_path, replace,
     path = _copy(tmp_path, replace)
     with pytest.raises(InvalidScenario, match=match):
         load_scenario(path)
+
+
+def test_a_plant_built_again_is_a_new_copy_of_the_same_perturbed_model():
+    # a process builds each perturbed model once (a study's trials share their training plants)
+    # and hands out copies: changing one plant changes no other, and another nominal model
+    # gets plants of its own
+    from fxtrbf.app.scenario.spec import PlantSpec
+
+    scenario = load_scenario("section5")
+    nominal = scenario.build_nominal()
+    q = np.array([0.3, -0.7])
+    spec = PlantSpec(mass_scale={"link2": 1.3}, length_scale={"link1": 0.9}, friction=(0.1, 0.2))
+    first, second = spec.build(nominal), spec.build(nominal)
+    assert first is not second and np.array_equal(first.mass(q), second.mass(q))
+    assert not np.allclose(first.mass(q), nominal.mass(q))
+    _scale_mass(first, 2, 2.0)  # in place: plants share no model
+    assert not np.allclose(first.mass(q), second.mass(q))
+    assert np.array_equal(spec.build(nominal).mass(q), second.mass(q))
+    other = scenario.build_nominal()
+    _scale_mass(other, 1, 1.5)
+    assert not np.allclose(spec.build(other).mass(q), second.mass(q))
+    assert np.array_equal(spec.build(nominal).friction, second.friction)
+    # the ramp of Section 5.1 starts from the static model each time, whatever a run left
+    ramp = scenario.plant.mass_ramp
+    ramped = PlantSpec(mass_scale={"link2": 1.3}, mass_ramp=ramp)
+    ramped.build(nominal).at(25.0)  # a run's end
+    expected = TimeVaryingMass(PlantSpec(mass_scale={"link2": 1.3}).build(nominal), ramp.link,
+                               ramp.factor())
+    assert np.array_equal(ramped.build(nominal).at(0.0).mass(q), expected.at(0.0).mass(q))
+
+
+def _scale_mass(robot, joint: int, factor: float) -> None:
+    """Edit ``robot``'s own model in place, as a ``TimeVaryingMass`` edits its copy."""
+    robot._model.inertias[joint].mass *= factor

@@ -51,8 +51,16 @@ def prepare() -> None:
 
 
 def _figure(rows: int = 1, cols: int = 1, **options):
-    """A new figure and its axes, laid out so that no label or title overlaps another panel."""
-    return _pyplot().subplots(rows, cols, layout="constrained", **options)
+    """A new figure and its axes, laid out so that no label or title overlaps another panel.
+
+    Each axes' title sits at its top (``axes.titley = 1``) rather than where matplotlib's
+    automatic rule puts it: that rule measures the axes' y tick labels for every title at
+    every layout pass and draw (a tenth of a figure's time) only to lift the title over a
+    y offset text ("1e-3") it would overlap; :func:`png` lifts the few that do.
+    """
+    plt = _pyplot()
+    with plt.rc_context({"axes.titley": 1.0}):
+        return plt.subplots(rows, cols, layout="constrained", **options)
 
 
 def save(figure, path: str | Path) -> Path:
@@ -74,6 +82,8 @@ def png(figure) -> bytes:
     pixels as ``savefig`` with its layout engine on, without the extra pass ``savefig`` makes
     to lay it out (a whole draw into a renderer that paints nothing). Its constrained layout
     already keeps every label inside the figure, so no ``bbox_inches="tight"`` (a third pass).
+    A title drawn over its y axis' offset text is lifted above it (:func:`_lift_titles`),
+    and the figure laid out and drawn again (up to :data:`LIFTS` times).
     """
     engine = figure.get_layout_engine()
     if engine is not None:
@@ -82,8 +92,40 @@ def png(figure) -> bytes:
         figure.set_layout_engine(None)  # no engine (not "none", a placeholder savefig lays out)
     buffer = io.BytesIO()
     figure.savefig(buffer, format="png", dpi=DPI)
+    for _ in range(LIFTS):
+        if not _lift_titles(figure):
+            break
+        if engine is not None:
+            engine.execute(figure)  # room for the lifted titles
+        buffer = io.BytesIO()
+        figure.savefig(buffer, format="png", dpi=DPI)
     _pyplot().close(figure)
     return buffer.getvalue()
+
+
+#: Times at most a figure is laid out and drawn again for lifted titles: the room the layout
+#: makes for a lifted title shortens its axes, which may bring the title down over the
+#: offset text again (by less each time).
+LIFTS = 3
+
+
+def _lift_titles(figure) -> bool:
+    """Lift each axes' title that overlaps its y offset text to just above it, as drawn last.
+
+    matplotlib's own rule for automatically placed titles (the title's pad then above the
+    offset text's top). Returns whether any title moved.
+    """
+    renderer = figure.canvas.get_renderer()
+    moved = False
+    for ax in figure.axes:
+        offset, title = ax.yaxis.get_offset_text(), ax.title
+        if not (title.get_text() and offset.get_visible() and offset.get_text()):
+            continue
+        top = offset.get_window_extent(renderer)
+        if top.overlaps(title.get_window_extent(renderer)):
+            title.set_y(ax.transAxes.inverted().transform((0.0, top.ymax))[1])
+            moved = True
+    return moved
 
 
 def _thin(count: int, limit: int = 5000) -> slice:

@@ -187,6 +187,13 @@ def _per_joint(model: RobotModel, factors: Mapping[str, float], name: str) -> np
     return np.array([factors.get(joint, 1.0) for joint in model.joint_names])
 
 
+#: The perturbed models :meth:`PlantSpec.build` made in this process: ``repr`` of the spec
+#: (without its ramp) -> (the nominal model it changed, the changed model).
+_STATIC_PLANTS: dict[str, tuple[RobotModel, RobotModel]] = {}
+#: At most this many are kept (the cache is emptied when full).
+MAX_STATIC_PLANTS = 64
+
+
 @dataclass(frozen=True)
 class PlantSpec:
     """How the true plant differs from the nominal model.
@@ -231,12 +238,30 @@ class PlantSpec:
                                    mass_ramp=self.mass_ramp if ramp else None)
 
     def build(self, nominal: RobotModel) -> Any:
-        """The plant: a perturbed (and possibly time-varying) copy of ``nominal``, or MuJoCo's."""
+        """The plant: a perturbed (and possibly time-varying) copy of ``nominal``, or MuJoCo's.
+
+        fxtrbf's own plant is a new copy each call, of a perturbed model this process builds
+        once per ``(nominal, spec)`` (:data:`_STATIC_PLANTS`): a study runs every trial on the
+        same few training plants, and a table's controllers share each row's plant.
+        """
         if self.mujoco is not None:
             return self._mujoco(nominal)
         if self.coulomb_scale:
             raise InvalidParameter("coulomb_scale needs a MuJoCo plant (plant.mujoco): fxtrbf's "
                                    "own plant has viscous friction only")
+        key = repr(dataclasses.replace(self, mass_ramp=None))
+        built = _STATIC_PLANTS.get(key)
+        if built is None or built[0] is not nominal:
+            if len(_STATIC_PLANTS) >= MAX_STATIC_PLANTS:
+                _STATIC_PLANTS.clear()
+            built = _STATIC_PLANTS[key] = (nominal, self._static(nominal))
+        robot = built[1]
+        if self.mass_ramp is not None:  # it keeps a copy of its own, edited as the mass varies
+            return TimeVaryingMass(robot, self.mass_ramp.link, self.mass_ramp.factor())
+        return robot.copy() if robot is not nominal else nominal
+
+    def _static(self, nominal: RobotModel) -> RobotModel:
+        """``nominal`` with every change but the mass ramp."""
         robot = nominal
         if self.armature_scale:
             factors = _per_joint(nominal, self.armature_scale, "armature_scale")
@@ -254,8 +279,6 @@ class PlantSpec:
             robot = add_friction(robot, self.friction)
         for payload in self.payloads:
             robot = add_payload(robot, payload.link, payload.mass, payload.com)
-        if self.mass_ramp is not None:
-            return TimeVaryingMass(robot, self.mass_ramp.link, self.mass_ramp.factor())
         return robot
 
     def _mujoco(self, nominal: RobotModel) -> Any:
