@@ -132,7 +132,7 @@ def main() -> None:
     phases = results["this tree"]["median_phase_end_s"]
     if phases:
         lines += ["When each phase of this tree's runs ended, in seconds from the start of the "
-                  "work (median; the workers draw the figures once the runs are done):", "",
+                  "work (median; the workers draw the figures between the table runs):", "",
                   "| phase | ended at [s] |", "|---|---|"]
         lines += [f"| {name} | {value:.2f} |" for name, value in phases.items()]
         lines.append("")

@@ -85,6 +85,25 @@ def test_figures_drawn_by_workers_are_those_drawn_here(tmp_path):
         assert here[name] == workers[name], name
 
 
+
+def test_the_runs_the_figures_draw_from_run_first():
+    # the Section 5.1 runs, then the last table row (Figs. 14-17), then the other rows: the
+    # figures are drawn while the table runs go on, and the work ends on short runs
+    from fxtrbf.app.reproduce import _outputs, _requests, _run_order
+    from fxtrbf.app.scenario import load_scenario
+
+    scenario = load_scenario("section5")
+    requests = _requests(scenario)
+    order = _run_order(requests, _outputs(scenario, requests, html=True))
+    assert sorted(order) == list(range(len(requests)))
+    rows = [requests[i].row for i in order]
+    last = scenario.tables.rows[-1].label
+    section51 = len(scenario.controllers)
+    assert rows[:section51] == [None] * section51
+    drawn = len(scenario.tables.controllers) * len(scenario.tables.factors)
+    assert rows[section51:section51 + drawn] == [last] * drawn
+    assert last not in rows[section51 + drawn:]
+
 # ---------------------------------------------------------------------- the HTML replay
 def _meshcat_rotation(matrix):
     from meshcat.transformations import quaternion_from_matrix

@@ -8,7 +8,8 @@ paper's printed values (:mod:`.paper_tables`), ``summary.md``, the metric suite 
 ``.json``) for ``fxtrbf plot`` and ``fxtrbf play``.
 
 The worker processes draw too: each figure and the HTML replay is an :class:`Output`, queued
-behind the runs as soon as the runs it shows are in, so that both cores stay busy to the end;
+as soon as the runs it shows are in, behind only a few runs (the runs it needs go first), so
+that the figures are drawn while the table runs go on and both cores stay busy to the end;
 this process saves the results and writes what the workers send back. ``manifest.json`` gives
 the time each phase ended (``"phases"``, seconds from the start of the work).
 
@@ -25,6 +26,7 @@ import functools
 import io
 import math
 import time
+from collections import deque
 from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, Future, wait
 from dataclasses import dataclass, field
@@ -234,15 +236,19 @@ def _run_all(path: str, requests: list[RunRequest], duration: float | None, jobs
              mark: Callable[[str], None]) -> list[RunOutcome]:
     """Run every request and draw every output, in worker processes when ``jobs > 1``.
 
-    An output is drawn as soon as the runs it needs are in: queued behind the runs, so that
-    the workers go from the last run to the figures and no core waits. The outputs of the same
-    runs go to a worker together, :data:`OUTPUTS_PER_CALL` at a time, with the runs sent once
-    for them all (a Section 5.1 result is 4.8 MB to pickle, send and unpickle). This process gets
+    The runs an output draws from go first (:func:`_run_order`), and only
+    :data:`RUNS_AHEAD` runs per worker wait in the pool at a time: an output is queued as soon
+    as its runs are in, behind a few runs, not behind all of them. The figures are then drawn
+    while the other runs go on, and the work ends on runs of ~50 ms rather than on figures of
+    ~0.3 s, so that both cores stay busy to the end. The outputs of the same runs go to a
+    worker together, :data:`OUTPUTS_PER_CALL` at a time, with the runs sent once for them all
+    (a Section 5.1 result is 4.8 MB to pickle, send and unpickle). This process gets
     ``run_done(index, outcomes so far)`` after each run and ``output_done(index, PNG bytes or
     HTML text)`` after each output (it writes them), in the order they finish; ``mark(phase)``
     when the workers are started, the runs are all in and the outputs are all drawn.
     """
     work = [(path, request, duration) for request in requests]
+    order = _run_order(requests, outputs)
     outcomes: dict[int, RunOutcome] = {}
     drawn: set[int] = set()
 
@@ -270,8 +276,8 @@ def _run_all(path: str, requests: list[RunRequest], duration: float | None, jobs
 
         warm_up()  # compile or load every kernel now: the runs then take the compiled loop
         mark("workers started")
-        for index, item in enumerate(work):
-            outcomes[index] = _run(item)
+        for index in order:
+            outcomes[index] = _run(work[index])
             run_done(index, outcomes)
             for indices, call in ready():
                 for i, content in zip(indices, _draw(call)):
@@ -284,7 +290,15 @@ def _run_all(path: str, requests: list[RunRequest], duration: float | None, jobs
 
         plots.prepare()  # import matplotlib once here: the workers fork with it
     with local_pool(jobs) as pool:  # forked with every kernel loaded (on Linux)
-        runs = {pool.submit(_run, item): index for index, item in enumerate(work)}
+        waiting = deque(order)
+        runs: dict[Future, int] = {}  # the runs in the pool, by future
+
+        def submit_runs() -> None:
+            while waiting and len(runs) < RUNS_AHEAD * jobs:
+                index = waiting.popleft()
+                runs[pool.submit(_run, work[index])] = index
+
+        submit_runs()
         mark("workers started")
         pending: dict[Future, tuple[int, ...]] = {}  # the outputs being drawn
         try:
@@ -298,6 +312,7 @@ def _run_all(path: str, requests: list[RunRequest], duration: float | None, jobs
                         mark("all runs")
                     pending.update({pool.submit(_draw, call): indices
                                     for indices, call in ready()})
+                submit_runs()
                 for future in [f for f in done if f in pending]:
                     for i, content in zip(pending.pop(future), future.result()):
                         output_done(i, content)
@@ -306,6 +321,24 @@ def _run_all(path: str, requests: list[RunRequest], duration: float | None, jobs
             pool.shutdown(wait=False, cancel_futures=True)
             raise
     return [outcomes[i] for i in range(len(work))]
+
+
+#: Runs per worker that wait in the pool at most (:func:`_run_all`): enough that a worker
+#: never waits for this process to hand it the next, few enough that an output queued behind
+#: them starts soon.
+RUNS_AHEAD = 2
+
+
+def _run_order(requests: list[RunRequest], outputs: list[Output]) -> list[int]:
+    """The order to run the requests in: those the outputs wait for first.
+
+    The Section 5.1 runs, then the other runs the outputs draw from (the last table row, of
+    Figs. 14-17), then the rest in the plan's order.
+    """
+    section51 = [i for i, request in enumerate(requests) if request.row is None]
+    first = list(dict.fromkeys([*section51, *(i for output in outputs for i in output.runs)]))
+    taken = set(first)
+    return first + [i for i in range(len(requests)) if i not in taken]
 
 
 def _result_of(outcome: RunOutcome) -> Result:
