@@ -189,3 +189,38 @@ def test_a_plant_built_again_is_a_new_copy_of_the_same_perturbed_model():
 def _scale_mass(robot, joint: int, factor: float) -> None:
     """Edit ``robot``'s own model in place, as a ``TimeVaryingMass`` edits its copy."""
     robot._model.inertias[joint].mass *= factor
+
+
+def test_the_runs_of_a_process_share_the_nominal_model_until_its_urdf_changes(tmp_path):
+    # built once per process (campaigns, studies and reproduce run many times on it); a URDF
+    # edited between two runs is read again
+    import os
+    import shutil
+
+    urdf = tmp_path / "arm.urdf"
+    shutil.copy(scenario_path("section5").parents[4] / "urdf" / "paper_arm.urdf", urdf)
+    path = tmp_path / "arm.toml"
+    path.write_text(f"""
+[run]
+duration = 0.2
+[robot]
+urdf = "{urdf}"
+[reference]
+kind = "joint_sinusoid"
+amplitude = [0.1, 0.1]
+frequency = [0.5, 0.5]
+[controllers.a]
+type = "fxtsmc"
+""")
+    scenario = load_scenario(path)
+    nominal, reference = scenario.nominal_and_reference()
+    assert scenario.nominal_and_reference() == (nominal, reference)  # the same objects
+    assert scenario.nominal_and_reference()[0] is nominal
+    q = np.array([0.2, -0.4])
+    heavier = urdf.read_text().replace('<mass value="', '<mass value="2', 1)
+    assert heavier != urdf.read_text()
+    urdf.write_text(heavier)
+    os.utime(urdf, ns=(os.stat(urdf).st_atime_ns, os.stat(urdf).st_mtime_ns + 10**9))
+    edited = scenario.nominal_and_reference()[0]
+    assert edited is not nominal and not np.allclose(edited.mass(q), nominal.mass(q))
+    assert np.array_equal(scenario.run("a").q_d, load_scenario(path).run("a").q_d)

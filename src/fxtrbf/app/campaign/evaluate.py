@@ -8,7 +8,6 @@ run on each. :func:`run_chunk` returns one row per run, with the metrics of
 
 from __future__ import annotations
 
-import hashlib
 import time
 import warnings
 from collections.abc import Mapping
@@ -34,20 +33,9 @@ class Chunk:
     work: tuple[tuple[int, Mapping[str, float], tuple[str, ...]], ...]
 
 
-# Per process: the nominal model and reference of the last few campaigns, built once.
-_BUILT: dict[str, tuple[RobotModel, Reference]] = {}
-
-
 def nominal_and_reference(spec: CampaignSpec) -> tuple[RobotModel, Reference]:
     """The campaign's nominal model and reference, built once per process."""
-    sc = spec.scenario
-    key = hashlib.sha256(repr((sc.robot, sc.reference, sc.duration)).encode()).hexdigest()
-    if key not in _BUILT:
-        if len(_BUILT) > 4:
-            _BUILT.clear()
-        nominal = spec.scenario.build_nominal()
-        _BUILT[key] = (nominal, spec.scenario.build_reference(nominal))
-    return _BUILT[key]
+    return spec.scenario.nominal_and_reference()
 
 
 def run_chunk(chunk: Chunk) -> list[dict[str, Any]]:

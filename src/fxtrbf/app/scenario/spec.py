@@ -8,6 +8,7 @@ also be made in Python and changed with :func:`dataclasses.replace`.
 from __future__ import annotations
 
 import dataclasses
+import os
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -186,6 +187,11 @@ def _per_joint(model: RobotModel, factors: Mapping[str, float], name: str) -> np
                                f"{', '.join(model.joint_names)}")
     return np.array([factors.get(joint, 1.0) for joint in model.joint_names])
 
+
+#: The nominal models and references :meth:`Scenario.nominal_and_reference` built in this
+#: process, by robot, reference and duration; at most :data:`MAX_BUILT`.
+_BUILT: dict[str, tuple[RobotModel, Reference]] = {}
+MAX_BUILT = 8
 
 #: The perturbed models :meth:`PlantSpec.build` made in this process: ``repr`` of the spec
 #: (without its ramp) -> (the nominal model it changed, the changed model).
@@ -458,10 +464,26 @@ class Scenario:
         whose only use is a joint-error metric; ``loop`` is :func:`~fxtrbf.simulate`'s (the
         compiled closed loop where it can run).
         """
-        nominal = self.build_nominal()
-        return self.run_on(nominal, self.build_reference(nominal), controller, plant=plant,
-                           duration=duration, progress=progress,
-                           record_end_effector=record_end_effector, loop=loop)
+        nominal, reference = self.nominal_and_reference()
+        return self.run_on(nominal, reference, controller, plant=plant, duration=duration,
+                           progress=progress, record_end_effector=record_end_effector, loop=loop)
+
+    def nominal_and_reference(self) -> tuple[RobotModel, Reference]:
+        """The nominal model and the reference, built once per process (:data:`_BUILT`).
+
+        The runs of a process share them (neither is ever changed: a plant is a copy, a
+        controller only reads its model). A URDF or MJCF file counts by its path and its last
+        change, so that a file edited between two runs is read again.
+        """
+        changed = [os.stat(path).st_mtime_ns for path in (self.robot.urdf, self.robot.drive_train)
+                   if path is not None and os.path.isfile(path)]
+        key = repr((self.robot, changed, self.reference, self.duration))
+        if key not in _BUILT:
+            if len(_BUILT) >= MAX_BUILT:
+                _BUILT.clear()
+            nominal = self.build_nominal()
+            _BUILT[key] = (nominal, self.build_reference(nominal))
+        return _BUILT[key]
 
     def period_points(self, reference: Reference, duration: float | None = None) -> OperatingPoints:
         """The reference samples a run's period check is made along (``simulate``'s own).
