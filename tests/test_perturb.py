@@ -134,3 +134,21 @@ def test_a_copy_of_a_plant_edited_in_place_is_checked(paper_arm):
     with pytest.raises(ModelError, match="beyond any arm"):
         plant.at(1.0).copy()
     assert TimeVaryingMass(paper_arm, "link2", lambda t: 1.5).at(1.0).copy().n == 2
+
+
+def test_the_unscaled_plant_is_the_model_at_factor_one_whatever_time_it_was_set_to(monkeypatch):
+    from fxtrbf.robot import model
+    from fxtrbf.robot.perturb import LinearRamp, TimeVaryingMass
+
+    robot = RobotModel.paper_arm()
+    plant = TimeVaryingMass(robot, "link2", LinearRamp(2.0, 3.0, 0.0, 1.0))
+    q, v = np.array([0.4, -0.9]), np.array([0.3, 0.1])
+    plant.at(0.7)  # the private model now carries 2.7 x the link's mass
+    checks = []
+    monkeypatch.setattr(model, "check_physics",
+                        lambda *a, **k: checks.append(a))  # a copy of a checked model: none
+    unscaled = plant.unscaled()
+    assert np.array_equal(unscaled.mass(q), robot.mass(q))
+    assert np.array_equal(unscaled.bias(q, v), robot.bias(q, v)) and unscaled is not robot
+    assert not np.allclose(plant.at(0.7).mass(q), robot.mass(q))
+    assert not checks

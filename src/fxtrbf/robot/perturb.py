@@ -245,6 +245,7 @@ class TimeVaryingMass:
         if not callable(factor):
             raise InvalidParameter(f"factor must be a function of time t [s] (e.g. a LinearRamp), "
                                    f"got {factor!r}")
+        self._unscaled = robot  # as given (a RobotModel is never changed in place)
         self._robot = robot.copy()
         self._joint = robot.joint_id(link)
         # A reference into the private model's inertia of that body, edited in place by at().
@@ -271,12 +272,12 @@ class TimeVaryingMass:
         return self._joint - 1
 
     def unscaled(self) -> RobotModel:
-        """A copy of the plant at mass factor 1 (what ``factor(t)`` multiplies)."""
-        robot = self._robot.copy()
-        body = robot._model.inertias[self._joint]
-        body.mass = self._mass
-        body.inertia = self._rotational.copy()
-        return robot
+        """A copy of the plant at mass factor 1 (what ``factor(t)`` multiplies).
+
+        A copy of the model it was made from: its physics checked once, not again for each
+        copy as a copy of the private model, edited by :meth:`at`, would be.
+        """
+        return self._unscaled.copy()
 
     def mass_factor(self, t: float) -> float:
         """The mass multiplier at time ``t`` [s]."""
