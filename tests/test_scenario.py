@@ -95,11 +95,12 @@ def test_a_copied_file_with_one_change_runs(tmp_path):
     assert len(result) == 200 and np.all(np.isfinite(result.q))
 
 
-def test_defaults_of_optional_keys_are_accepted(tmp_path):
-    """A URDF robot without gravity, a sinusoid without phase, a payload without com."""
-    urdf = scenario_path("section5").parents[4] / "urdf" / "paper_arm.urdf"
-    path = tmp_path / "minimal.toml"
-    path.write_text(f"""
+PAPER_URDF = scenario_path("section5").parents[4] / "urdf" / "paper_arm.urdf"
+
+
+def _on_a_urdf(urdf) -> str:
+    """The start of a scenario file: a 0.2 s joint sinusoid on the robot of ``urdf``."""
+    return f"""
 [run]
 duration = 0.2
 [robot]
@@ -108,13 +109,20 @@ urdf = "{urdf}"
 kind = "joint_sinusoid"
 amplitude = [0.1, 0.1]
 frequency = [0.5, 0.5]
+"""
+
+
+def test_defaults_of_optional_keys_are_accepted(tmp_path):
+    """A URDF robot without gravity, a sinusoid without phase, a payload without com."""
+    path = tmp_path / "minimal.toml"
+    path.write_text(_on_a_urdf(PAPER_URDF) + """
 [[plant.payload]]
 link = "link2"
 mass = 0.5
 [controllers.a]
 type = "fxtsmc_rbf"
-gains = {{ smoothing = "add", linear_fractional = false, boundary_layer = 0.05 }}
-rbf = {{ normalise_inputs = false, width = 3.0 }}
+gains = { smoothing = "add", linear_fractional = false, boundary_layer = 0.05 }
+rbf = { normalise_inputs = false, width = 3.0 }
 """)
     scenario = load_scenario(path)
     assert scenario.robot.gravity == (0.0, 0.0, -9.81)
@@ -198,20 +206,9 @@ def test_the_runs_of_a_process_share_the_nominal_model_until_its_urdf_changes(tm
     import shutil
 
     urdf = tmp_path / "arm.urdf"
-    shutil.copy(scenario_path("section5").parents[4] / "urdf" / "paper_arm.urdf", urdf)
+    shutil.copy(PAPER_URDF, urdf)
     path = tmp_path / "arm.toml"
-    path.write_text(f"""
-[run]
-duration = 0.2
-[robot]
-urdf = "{urdf}"
-[reference]
-kind = "joint_sinusoid"
-amplitude = [0.1, 0.1]
-frequency = [0.5, 0.5]
-[controllers.a]
-type = "fxtsmc"
-""")
+    path.write_text(_on_a_urdf(urdf) + '[controllers.a]\ntype = "fxtsmc"\n')
     scenario = load_scenario(path)
     nominal, reference = scenario.nominal_and_reference()
     assert scenario.nominal_and_reference() == (nominal, reference)  # the same objects
