@@ -152,22 +152,28 @@ def test_end_effector_path_tells_the_controllers_apart():
     assert path_lines["A"].get_marker() != path_lines["B"].get_marker()
 
 
-@pytest.mark.parametrize("title", ["short", "a title long enough to run over the offset text at its left"])
-def test_a_title_is_lifted_over_the_y_offset_text_only_where_it_would_overlap_it(title):
+@pytest.mark.parametrize("title, loc", [
+    ("short", "center"), ("a title long enough to run over the offset text at its left", "center"),
+    ("left", "left")])
+def test_a_title_is_lifted_over_the_y_offset_text_only_where_it_would_overlap_it(title, loc):
     # titles sit at the top of their axes; one that would overlap the y axis' "1e-4" is
     # lifted above it, as matplotlib's automatic placement does, and laid out again
     figure, ax = plots._figure(figsize=(4, 3))
     ax.plot([0.0, 1.0], [1e-4, 3e-4])
     ax.ticklabel_format(axis="y", style="sci", scilimits=(-2, 2))
-    ax.set_title(title, fontsize=9)
+    ax.set_title(title, fontsize=9, loc=loc)
+    if loc != "center":
+        ax.set_title("centre", fontsize=9)  # level with the lifted one
     plots.png(figure)  # closes the figure: measure it on a canvas of its own
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
     figure.set_dpi(plots.DPI)
     renderer = FigureCanvasAgg(figure).get_renderer()
     offset = ax.yaxis.get_offset_text().get_window_extent(renderer)
-    drawn = ax.title.get_window_extent(renderer)
+    title = ax.title if loc == "center" else ax._left_title
+    drawn = title.get_window_extent(renderer)
     overlapped = offset.x1 > drawn.x0  # the title's box reaches over the offset text's column
     assert ax.yaxis.get_offset_text().get_text() and not offset.overlaps(drawn)
-    assert (ax.title.get_position()[1] > 1.0) == overlapped
+    assert (title.get_position()[1] > 1.0) == overlapped
+    assert ax.title.get_position()[1] == title.get_position()[1]
     assert drawn.y1 <= figure.bbox.y1  # the layout made room for it

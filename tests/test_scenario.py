@@ -185,6 +185,10 @@ def test_a_plant_built_again_is_a_new_copy_of_the_same_perturbed_model():
     _scale_mass(other, 1, 1.5)
     assert not np.allclose(spec.build(other).mass(q), second.mass(q))
     assert np.array_equal(spec.build(nominal).friction, second.friction)
+    # specs that differ in a digit numpy's printing drops are other plants
+    close = PlantSpec(friction=np.array([0.1, 0.5 + 1e-9]))
+    assert not np.array_equal(PlantSpec(friction=np.array([0.1, 0.5])).build(nominal).friction,
+                              close.build(nominal).friction)
     # the ramp of Section 5.1 starts from the static model each time, whatever a run left
     ramp = scenario.plant.mass_ramp
     ramped = PlantSpec(mass_scale={"link2": 1.3}, mass_ramp=ramp)

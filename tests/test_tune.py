@@ -304,7 +304,7 @@ def _trial_fields(trial) -> tuple:
             (trial.datetime_complete is not None) == trial.state.is_finished())
 
 
-@pytest.mark.parametrize("direct", [True, False], ids=["sql rows", "optuna's storage API"])
+@pytest.mark.parametrize("direct", [True, False], ids=["optuna's rows", "optuna's storage API"])
 def test_the_study_file_holds_the_trials_of_the_study_in_memory(tmp_path, monkeypatch, direct):
     # refused before any run (too large an adaptation gain), pruned by the chattering limit,
     # reported steps and complete trials: the file optuna reads back holds each trial alike
@@ -312,8 +312,8 @@ def test_the_study_file_holds_the_trials_of_the_study_in_memory(tmp_path, monkey
 
     from fxtrbf.app.tune import record
 
-    if not direct:  # a schema record.py does not know: every write through optuna's API
-        monkeypatch.setattr(record, "KNOWN_SCHEMAS", frozenset())
+    if not direct:  # optuna models record.py does not know: every write through its API
+        monkeypatch.setattr(record._TrialRows, "of", classmethod(lambda cls, *args: None))
     extra = "max_chattering = 1.2\n[space.'rbf.adaptation_gain']\nlow = 0.5\nhigh = 60.0\n"
     path = write_study(tmp_path, trials=8, extra=extra)
     study, _, _ = run_tuning(path, tmp_path / "out", duration=0.5, validate=False)
@@ -325,7 +325,27 @@ def test_the_study_file_holds_the_trials_of_the_study_in_memory(tmp_path, monkey
 
 
 def test_infinite_values_and_nan_reports_are_stored_as_optuna_stores_them(tmp_path):
+    # and the times as optuna stores them (UTC in optuna 5): a clock that is not UTC's reads
+    # back the times the study in memory has
+    import os
+    import time
+
     import optuna
+
+    clock = os.environ.get("TZ")
+    os.environ["TZ"] = "Asia/Tokyo"
+    time.tzset()
+    try:
+        _infinite_values_and_nan_reports(tmp_path, optuna)
+    finally:
+        if clock is None:
+            del os.environ["TZ"]
+        else:
+            os.environ["TZ"] = clock
+        time.tzset()
+
+
+def _infinite_values_and_nan_reports(tmp_path, optuna):
 
     from fxtrbf.app.tune.record import StudyRecord
     from fxtrbf.app.tune.study import sqlite_storage
@@ -337,7 +357,7 @@ def test_infinite_values_and_nan_reports_are_stored_as_optuna_stores_them(tmp_pa
         optuna.create_study(storage=storage, study_name=name, directions=directions)
         record = StudyRecord.open(storage, name, optuna.samplers.RandomSampler(seed=1),
                                   optuna.pruners.NopPruner(), directions)
-        assert record._tables is not None  # this optuna's schema is the one record.py writes
+        assert record._rows is not None  # this optuna's models are those record.py knows
         for number, values in enumerate(told):
             trial = record.study.ask()
             trial.suggest_float("x", 1e-3, 1.0, log=True)
@@ -352,4 +372,8 @@ def test_infinite_values_and_nan_reports_are_stored_as_optuna_stores_them(tmp_pa
         # NaN != NaN: compare the reports' text
         assert [repr(_trial_fields(t)) for t in stored.trials] == \
             [repr(_trial_fields(t)) for t in record.study.trials]
+        for ours, theirs in zip(record.study.trials, stored.trials):
+            for field in ("datetime_start", "datetime_complete"):
+                difference = getattr(ours, field) - getattr(theirs, field)
+                assert abs(difference.total_seconds()) < 1.0, (field, difference)
 

@@ -1,6 +1,9 @@
 """Figures of runs (matplotlib, Agg backend), reading only :class:`~fxtrbf.sim.result.Result` objects.
 
-Each function returns a matplotlib ``Figure``; :func:`save` writes it as PNG and closes it.
+Each function returns a matplotlib ``Figure``; :func:`save` writes it as PNG and closes it
+(:func:`png` gives the bytes). Save them so: a title sits at the top of its axes and these two
+lift it over a y offset text ("1e-3") it would overlap, which a figure's own ``savefig`` does
+not.
 Figures use constrained layout (no label overlaps another panel), references are thin black lines
 drawn over the actual ones, and deviation panels are scaled to the steady part of the run
 (:func:`steady_limits`), a larger start transient clipped. matplotlib is imported here, not at
@@ -110,20 +113,25 @@ LIFTS = 3
 
 
 def _lift_titles(figure) -> bool:
-    """Lift each axes' title that overlaps its y offset text to just above it, as drawn last.
+    """Lift an axes' titles to just above its y offset text where one overlaps it, as drawn last.
 
-    matplotlib's own rule for automatically placed titles (the title's pad then above the
-    offset text's top). Returns whether any title moved.
+    matplotlib's own rule for automatically placed titles: each title of the axes (centre,
+    left, right) goes up to the top of the offset text (the title's pad then above it), and
+    they stay level. Returns whether any title moved.
     """
     renderer = figure.canvas.get_renderer()
     moved = False
     for ax in figure.axes:
-        offset, title = ax.yaxis.get_offset_text(), ax.title
-        if not (title.get_text() and offset.get_visible() and offset.get_text()):
+        offset = ax.yaxis.get_offset_text()
+        if not (offset.get_visible() and offset.get_text()):
             continue
+        titles = [title for title in (ax.title, *(getattr(ax, name, None) for name in (
+            "_left_title", "_right_title"))) if title is not None and title.get_text()]
         top = offset.get_window_extent(renderer)
-        if top.overlaps(title.get_window_extent(renderer)):
-            title.set_y(ax.transAxes.inverted().transform((0.0, top.ymax))[1])
+        if any(top.overlaps(title.get_window_extent(renderer)) for title in titles):
+            y = ax.transAxes.inverted().transform((0.0, top.ymax))[1]
+            for title in titles:
+                title.set_y(max(y, title.get_position()[1]))
             moved = True
     return moved
 

@@ -8,7 +8,9 @@ also be made in Python and changed with :func:`dataclasses.replace`.
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import os
+import pickle
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -193,9 +195,15 @@ def _per_joint(model: RobotModel, factors: Mapping[str, float], name: str) -> np
 _BUILT: dict[str, tuple[RobotModel, Reference]] = {}
 MAX_BUILT = 8
 
-#: The perturbed models :meth:`PlantSpec.build` made in this process: ``repr`` of the spec
-#: (without its ramp) -> (the nominal model it changed, the changed model).
-_STATIC_PLANTS: dict[str, tuple[RobotModel, RobotModel]] = {}
+def _stamp(path: str) -> tuple[int, int, int]:
+    """A file's last change [ns], size and inode: another when it is edited or replaced."""
+    status = os.stat(path)
+    return status.st_mtime_ns, status.st_size, status.st_ino
+
+
+#: The perturbed models :meth:`PlantSpec.build` made in this process: digest of the pickled
+#: spec (without its ramp) -> (the nominal model it changed, the changed model).
+_STATIC_PLANTS: dict[bytes, tuple[RobotModel, RobotModel]] = {}
 #: At most this many are kept (the cache is emptied when full).
 MAX_STATIC_PLANTS = 64
 
@@ -255,7 +263,8 @@ class PlantSpec:
         if self.coulomb_scale:
             raise InvalidParameter("coulomb_scale needs a MuJoCo plant (plant.mujoco): fxtrbf's "
                                    "own plant has viscous friction only")
-        key = repr(dataclasses.replace(self, mass_ramp=None))
+        # the pickle, not the repr: numpy elides long arrays and rounds to 8 digits
+        key = hashlib.blake2b(pickle.dumps(dataclasses.replace(self, mass_ramp=None))).digest()
         built = _STATIC_PLANTS.get(key)
         if built is None or built[0] is not nominal:
             if len(_STATIC_PLANTS) >= MAX_STATIC_PLANTS:
@@ -472,10 +481,11 @@ class Scenario:
         """The nominal model and the reference, built once per process (:data:`_BUILT`).
 
         The runs of a process share them (neither is ever changed: a plant is a copy, a
-        controller only reads its model). A URDF or MJCF file counts by its path and its last
-        change, so that a file edited between two runs is read again.
+        controller only reads its model). A URDF or MJCF file counts by its path, its last
+        change, its size and its inode, so that a file edited or replaced between two runs is
+        read again (files it includes are not followed).
         """
-        changed = [os.stat(path).st_mtime_ns for path in (self.robot.urdf, self.robot.drive_train)
+        changed = [_stamp(path) for path in (self.robot.urdf, self.robot.drive_train)
                    if path is not None and os.path.isfile(path)]
         key = repr((self.robot, changed, self.reference, self.duration))
         if key not in _BUILT:

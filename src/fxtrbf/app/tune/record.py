@@ -14,10 +14,10 @@ must survive the driver:
 
 Even through its batch path (``create_new_trial`` with a template) optuna's storage checks and
 writes each value with its own ORM queries: ~25 ms of the driver's CPU per trial, ~5 s over a
-hundred trials, half a core for a tenth of the study. On a file of the schema this module
-knows (:data:`KNOWN_SCHEMAS`, optuna's Alembic revision), a trial's start and its end are
-therefore each written as a few SQL statements in one transaction (:class:`_TrialTables`),
-the rows optuna itself writes; on any other schema, through optuna's storage API as before.
+hundred trials, half a core for a tenth of the study. A trial's start and its end are
+therefore each written as optuna's own rows (its ORM models, so that values, states and times
+are stored as the installed optuna stores them) in one transaction (:class:`_TrialRows`);
+where those models are not what this module knows, through optuna's storage API as before.
 Either way ``optuna.load_study`` reads the same trials (tested).
 
 A killed driver leaves its trials in flight RUNNING in the file; :meth:`StudyRecord.open`
@@ -29,12 +29,7 @@ from __future__ import annotations
 
 import datetime
 import json
-import math
 from typing import Any
-
-#: optuna's schema revisions (``alembic_version`` of the file) whose trial tables
-#: :class:`_TrialTables` writes: that of optuna 4.x and 5.x.
-KNOWN_SCHEMAS = frozenset({"v3.2.0.a"})
 
 
 class StudyRecord:
@@ -44,15 +39,15 @@ class StudyRecord:
         storage: The file's optuna RDB storage.
         study_id: The study's id in it.
         study: A new in-memory study with the sampler and pruner of the run.
-        direct: Write trials as SQL rows (:class:`_TrialTables`) when the file's schema is
-            known; False: always through optuna's storage API.
+        direct: Write trials as optuna's rows (:class:`_TrialRows`) where its models are
+            those this module knows; False: always through optuna's storage API.
     """
 
     def __init__(self, storage, study_id: int, study, *, direct: bool = True) -> None:
         self.storage = storage
         self.study_id = study_id
         self.study = study
-        self._tables = _TrialTables.of(storage, study_id) if direct else None
+        self._rows = _TrialRows.of(storage, study_id) if direct else None
         # in-memory trial number -> (the file's trial id, the attributes written with it)
         self._twins: dict[int, tuple[int, dict[str, Any]]] = {}
 
@@ -91,8 +86,8 @@ class StudyRecord:
         import optuna
 
         start = datetime.datetime.now()
-        if self._tables is not None:
-            twin = self._tables.start(start, trial.params, trial.distributions, trial.user_attrs)
+        if self._rows is not None:
+            twin = self._rows.start(start, trial.params, trial.distributions, trial.user_attrs)
         else:
             template = optuna.trial.FrozenTrial(
                 number=trial.number, state=optuna.trial.TrialState.RUNNING, value=None,
@@ -109,10 +104,10 @@ class StudyRecord:
         twin, written = self._twins.pop(frozen.number)
         changed = {key: value for key, value in frozen.user_attrs.items()
                    if written.get(key, _MISSING) != value}
-        if self._tables is not None:
-            self._tables.end(twin, frozen.state.name, frozen.values or [],
-                             frozen.datetime_complete or datetime.datetime.now(), changed,
-                             frozen.intermediate_values)
+        if self._rows is not None:
+            self._rows.end(twin, frozen.state, frozen.values or [],
+                           frozen.datetime_complete or datetime.datetime.now(), changed,
+                           set(written), frozen.intermediate_values)
             return
         storage = self.storage
         for key, value in changed.items():
@@ -130,106 +125,123 @@ class StudyRecord:
 _MISSING = object()
 
 
-class _TrialTables:
-    """One study's trial tables in an optuna SQLite file, written one transaction per event.
+class _TrialRows:
+    """One study's trials in an optuna SQLite file, written one transaction per event.
 
-    The rows are those optuna's RDB storage writes for the same calls (schema
-    :data:`KNOWN_SCHEMAS`): a trial's number is the count of the study's trials before it,
-    states are the ``TrialState`` names, parameters their distribution's internal value and
-    JSON, attributes JSON, and infinite (or, for reports, NaN) values a NULL with their type.
+    The rows are those of optuna's ORM models (``optuna.storages._rdb.models``, the tables of
+    the installed optuna, whose storage checked the file's schema on opening it), inserted
+    and updated on their tables in a few statements; what a model converts (a state, a value's
+    or a report's kind for infinities and NaN, a time: UTC in optuna 5) is converted by the
+    model itself. A trial's number is the count of the study's trials before it, as optuna's.
     """
 
-    _NAMES = ("trials", "trial_params", "trial_values", "trial_intermediate_values",
-              "trial_user_attributes")
-
-    def __init__(self, engine, study_id: int, tables: dict) -> None:
+    def __init__(self, engine, study_id: int, models) -> None:
         self.engine = engine
         self.study_id = study_id
-        self.tables = tables
+        self.models = models
 
     @classmethod
-    def of(cls, storage, study_id: int) -> _TrialTables | None:
-        """The tables of ``storage``'s file, or None when its schema is not a known one."""
-        import sqlalchemy
+    def of(cls, storage, study_id: int) -> _TrialRows | None:
+        """The rows of ``storage``'s file, or None where optuna's models are not those known."""
+        try:
+            from optuna.storages._rdb import models
 
-        if storage.get_current_version() not in KNOWN_SCHEMAS:
+            for name, (columns, uses) in _MODELS.items():
+                model = getattr(models, name)
+                if not (set(columns) <= set(model.__table__.c.keys())
+                        and all(hasattr(model, attribute) for attribute in uses)):
+                    return None
+        except (ImportError, AttributeError):
             return None
-        metadata = sqlalchemy.MetaData()
-        tables = {name: sqlalchemy.Table(name, metadata, autoload_with=storage.engine)
-                  for name in cls._NAMES}
-        return cls(storage.engine, study_id, tables)
+        return cls(storage.engine, study_id, models)
 
     def start(self, start: datetime.datetime, params: dict[str, Any], distributions: dict,
               user_attrs: dict[str, Any]) -> int:
         """Insert a RUNNING trial with its parameters and attributes; returns its trial id."""
+        import optuna
         import sqlalchemy
         from optuna.distributions import distribution_to_json
 
-        trials = self.tables["trials"]
+        m = self.models
+        trials = m.TrialModel.__table__
         with self.engine.begin() as connection:
-            number = connection.execute(
-                sqlalchemy.select(sqlalchemy.func.count()).select_from(trials)
-                .where(trials.c.study_id == self.study_id)).scalar_one()
             trial_id = connection.execute(trials.insert().values(
-                number=number, study_id=self.study_id, state="RUNNING",
-                datetime_start=start)).inserted_primary_key[0]
+                study_id=self.study_id, number=None, state=optuna.trial.TrialState.RUNNING,
+                datetime_start=_stored(m.TrialModel, "datetime_start", start),
+            )).inserted_primary_key[0]
+            before = connection.execute(  # counted once the insert holds the write lock
+                sqlalchemy.select(sqlalchemy.func.count(trials.c.trial_id)).where(
+                    trials.c.study_id == self.study_id, trials.c.trial_id < trial_id)).scalar_one()
+            connection.execute(trials.update().where(trials.c.trial_id == trial_id)
+                               .values(number=before))
             if params:
-                connection.execute(self.tables["trial_params"].insert(), [
+                connection.execute(m.TrialParamModel.__table__.insert(), [
                     {"trial_id": trial_id, "param_name": name,
                      "param_value": distributions[name].to_internal_repr(value),
                      "distribution_json": distribution_to_json(distributions[name])}
                     for name, value in params.items()])
-            self._set_attrs(connection, trial_id, user_attrs)
+            if user_attrs:
+                connection.execute(m.TrialUserAttributeModel.__table__.insert(), [
+                    {"trial_id": trial_id, "key": key, "value_json": json.dumps(value)}
+                    for key, value in user_attrs.items()])
         return int(trial_id)
 
-    def end(self, trial_id: int, state: str, values: list[float],
-            complete: datetime.datetime, user_attrs: dict[str, Any],
-            reports: dict[int, float]) -> None:
-        """Write a trial's changed attributes, reports, values and final state."""
-        from sqlalchemy.dialects.sqlite import insert
+    def end(self, trial_id: int, state, values: list[float], complete: datetime.datetime,
+            user_attrs: dict[str, Any], written: set[str], reports: dict[int, float]) -> None:
+        """Write a trial's changed attributes, its reports, values and final state.
 
+        ``written``: the attributes its start wrote (updated, where the others are added).
+        """
+        m = self.models
+        attributes = m.TrialUserAttributeModel.__table__
         with self.engine.begin() as connection:
-            self._set_attrs(connection, trial_id, user_attrs)
+            for key, value in user_attrs.items():
+                if key in written:
+                    connection.execute(attributes.update().where(
+                        attributes.c.trial_id == trial_id, attributes.c.key == key)
+                        .values(value_json=json.dumps(value)))
+            added = [{"trial_id": trial_id, "key": key, "value_json": json.dumps(value)}
+                     for key, value in user_attrs.items() if key not in written]
+            if added:
+                connection.execute(attributes.insert(), added)
             if reports:
-                table = self.tables["trial_intermediate_values"]
-                statement = insert(table)
-                connection.execute(statement.on_conflict_do_update(
-                    index_elements=[table.c.trial_id, table.c.step],
-                    set_={"intermediate_value": statement.excluded.intermediate_value,
-                          "intermediate_value_type": statement.excluded.intermediate_value_type}),
-                    [{"trial_id": trial_id, "step": step,
-                      **dict(zip(("intermediate_value", "intermediate_value_type"),
-                                 _stored(value, report=True)))}
-                     for step, value in reports.items()])
+                kinds = m.TrialIntermediateValueModel
+                connection.execute(kinds.__table__.insert(), [
+                    dict(zip(("trial_id", "step", "intermediate_value",
+                              "intermediate_value_type"),
+                             (trial_id, step, *kinds.intermediate_value_to_stored_repr(value))))
+                    for step, value in reports.items()])
             if values:
-                connection.execute(self.tables["trial_values"].insert(), [
-                    {"trial_id": trial_id, "objective": objective,
-                     **dict(zip(("value", "value_type"), _stored(value)))}
+                connection.execute(m.TrialValueModel.__table__.insert(), [
+                    dict(zip(("trial_id", "objective", "value", "value_type"),
+                             (trial_id, objective, *m.TrialValueModel.value_to_stored_repr(value))))
                     for objective, value in enumerate(values)])
-            trials = self.tables["trials"]
+            trials = m.TrialModel.__table__
             connection.execute(trials.update().where(trials.c.trial_id == trial_id).values(
-                state=state, datetime_complete=complete))
-
-    def _set_attrs(self, connection, trial_id: int, attrs: dict[str, Any]) -> None:
-        if not attrs:
-            return
-        from sqlalchemy.dialects.sqlite import insert
-
-        table = self.tables["trial_user_attributes"]
-        statement = insert(table)
-        connection.execute(statement.on_conflict_do_update(
-            index_elements=[table.c.trial_id, table.c.key],
-            set_={"value_json": statement.excluded.value_json}),
-            [{"trial_id": trial_id, "key": key, "value_json": json.dumps(value)}
-             for key, value in attrs.items()])
+                state=state,
+                datetime_complete=_stored(m.TrialModel, "datetime_complete", complete)))
 
 
-def _stored(value: float, *, report: bool = False) -> tuple[float | None, str]:
-    """A value as optuna stores it: the number and ``FINITE``, or NULL and its kind."""
-    if report and math.isnan(value):
-        return None, "NAN"
-    if value == math.inf:
-        return None, "INF_POS"
-    if value == -math.inf:
-        return None, "INF_NEG"
-    return float(value), "FINITE"
+def _stored(model, attribute: str, value):
+    """What ``model`` (an optuna ORM class) keeps in the column ``attribute`` set to ``value``.
+
+    A time: naive UTC in optuna 5 (local in some earlier optuna).
+    """
+    row = model()
+    setattr(row, attribute, value)
+    column = model.__table__.c[attribute]
+    return getattr(row, model.__mapper__.get_property_by_column(column).key)
+
+
+#: The models :class:`_TrialRows` fills: the columns it writes, and what else it uses.
+_MODELS = {
+    "TrialModel": (("trial_id", "number", "study_id", "state", "datetime_start",
+                    "datetime_complete"), ("__mapper__",)),
+    "TrialParamModel": (("trial_id", "param_name", "param_value", "distribution_json"), ()),
+    "TrialUserAttributeModel": (("trial_id", "key", "value_json"), ()),
+    "TrialValueModel": (("trial_id", "objective", "value", "value_type"),
+                        ("value_to_stored_repr",)),
+    "TrialIntermediateValueModel": (("trial_id", "step", "intermediate_value",
+                                     "intermediate_value_type"),
+                                    ("intermediate_value_to_stored_repr",)),
+}
