@@ -11,7 +11,8 @@ Rows (medians where repeated; every command in a fresh interpreter):
 - ``fxtrbf reproduce`` (the main job, defaults);
 - the packaged UR5 campaign: samples per minute on 2 local workers against the bare Python
   closed loop in one process (the same runs), and the scaling ``rate(2) / (2 rate(1))``;
-- ``fxtrbf tune section5_tune --workers 2 --no-validation`` (100 trials);
+- ``fxtrbf tune section5_tune --workers 2 --no-validation`` (100 trials; the median of 3 runs,
+  1 with ``--quick``);
 - a 25 s Section 5.1 FxTSMC-RBF run, the whole call, against the bare floor of
   ``benchmarks/run.py`` (25 000 x (Pinocchio ABA x4 + RNEA) from Python);
 - the peak memory of a 64-sample campaign on 2 local workers.
@@ -125,12 +126,15 @@ def main(argv: list[str] | None = None) -> int:
     reproduce = reproduce_wall(repeat)
     samples = 16 if args.quick else 64
     rates = campaign_rates(samples, samples)  # the Python loop on the same runs
-    tune_folder = Path(tempfile.mkdtemp(prefix="fxtrbf-tune-"))
-    try:
-        tune = command(["fxtrbf", "tune", "section5_tune", "--workers", "2", "--no-validation",
-                        "--quiet", "--out", str(tune_folder / "t")])
-    finally:
-        shutil.rmtree(tune_folder, ignore_errors=True)
+    tunes = []
+    for _ in range(repeat):  # a median: one 20 s run falls into a slow spell of the host often
+        tune_folder = Path(tempfile.mkdtemp(prefix="fxtrbf-tune-"))
+        try:
+            tunes.append(command(["fxtrbf", "tune", "section5_tune", "--workers", "2",
+                                  "--no-validation", "--quiet", "--out", str(tune_folder / "t")]))
+        finally:
+            shutil.rmtree(tune_folder, ignore_errors=True)
+    tune = statistics.median(tunes)
     ratio = section51_ratio(repeat + 2)
     memory = peak_memory(64)
     rows = {
@@ -152,7 +156,7 @@ def main(argv: list[str] | None = None) -> int:
             f"{memory['worker_mb']:.0f}; python -c pass {memory['python_mb']:.0f})",
     }
     measured.update(rows=rows, pass_s=pass_times, cold_s=cold, warm_s=warm,
-                    reproduce_s=reproduce, rates=rates, tune_s=tune, section51=ratio,
+                    reproduce_s=reproduce, rates=rates, tune_s=tunes, section51=ratio,
                     memory=memory)
     lines = [f"# Issue 24's targets: measured {time.strftime('%Y-%m-%d %H:%M')}, "
              f"`python benchmarks/speed_targets.py{' --quick' if args.quick else ''}`", "",
