@@ -4,6 +4,7 @@ import re
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -39,6 +40,7 @@ def test_the_campaign_page_runs_with_its_api(tmp_path, monkeypatch):
     assert (tmp_path / "runs" / "ur5" / "manifest.json").is_file()
 
 
+@pytest.mark.filterwarnings("error::RuntimeWarning")  # its figures too: no degenerate axis
 def test_the_tuning_page_runs_with_its_api(tmp_path, monkeypatch):
     """The Python block of docs/tuning.md, shrunk to 2 short trials without validation."""
     (block,) = _python_blocks("tuning.md")

@@ -184,6 +184,10 @@ def write_trials(folder: OutputFolder, study, spec: TuneSpec) -> Path:
     return folder.path("trials.csv")
 
 
+#: The history's objective axis is logarithmic when the values span more than this factor.
+LOG_SPAN = 10.0
+
+
 def write_figures(folder: OutputFolder, study, spec: TuneSpec) -> list[Path]:
     """History (objective per trial, best so far), importances, and the Pareto front."""
     import matplotlib
@@ -204,7 +208,9 @@ def write_figures(folder: OutputFolder, study, spec: TuneSpec) -> list[Path]:
         if default:
             ax.axhline(default[0], color="k", ls="--", lw=0.8, label="scenario's gains")
     pruned = sum(t.state == optuna.trial.TrialState.PRUNED for t in study.trials)
-    ax.set_yscale("log")
+    finite = [v for v in values if math.isfinite(v)]
+    if finite and min(finite) > 0 and max(finite) > LOG_SPAN * min(finite):
+        ax.set_yscale("log")  # a wide search; a few close values read better on a linear axis
     ax.set_xlabel("trial")
     ax.set_ylabel("objective (normalised cost)" if spec.mode == "single" else "RMSE objective")
     ax.set_title(f"{spec.name}: {len(complete)} complete, {pruned} pruned", fontsize=9)
