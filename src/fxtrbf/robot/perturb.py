@@ -245,7 +245,7 @@ class TimeVaryingMass:
         if not callable(factor):
             raise InvalidParameter(f"factor must be a function of time t [s] (e.g. a LinearRamp), "
                                    f"got {factor!r}")
-        self._unscaled = robot  # as given (a RobotModel is never changed in place)
+        self._unscaled = robot  # as given (only a TimeVaryingMass edits a model, its own copy)
         self._robot = robot.copy()
         self._joint = robot.joint_id(link)
         # A reference into the private model's inertia of that body, edited in place by at().

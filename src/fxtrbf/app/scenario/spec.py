@@ -195,6 +195,7 @@ def _per_joint(model: RobotModel, factors: Mapping[str, float], name: str) -> np
 _BUILT: dict[str, tuple[RobotModel, Reference]] = {}
 MAX_BUILT = 8
 
+
 def _stamp(path: str) -> tuple[int, int, int]:
     """A file's last change [ns], size and inode: another when it is edited or replaced."""
     status = os.stat(path)

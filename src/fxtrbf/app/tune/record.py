@@ -39,21 +39,19 @@ class StudyRecord:
         storage: The file's optuna RDB storage.
         study_id: The study's id in it.
         study: A new in-memory study with the sampler and pruner of the run.
-        direct: Write trials as optuna's rows (:class:`_TrialRows`) where its models are
-            those this module knows; False: always through optuna's storage API.
     """
 
-    def __init__(self, storage, study_id: int, study, *, direct: bool = True) -> None:
+    def __init__(self, storage, study_id: int, study) -> None:
         self.storage = storage
         self.study_id = study_id
         self.study = study
-        self._rows = _TrialRows.of(storage, study_id) if direct else None
+        # optuna's rows where its models are those this module knows, else None: its API
+        self._rows = _TrialRows.of(storage, study_id)
         # in-memory trial number -> (the file's trial id, the attributes written with it)
         self._twins: dict[int, tuple[int, dict[str, Any]]] = {}
 
     @classmethod
-    def open(cls, storage, name: str, sampler, pruner, directions, *,
-             direct: bool = True) -> StudyRecord:
+    def open(cls, storage, name: str, sampler, pruner, directions) -> StudyRecord:
         """The file's study ``name`` copied into a new in-memory study.
 
         Trials left RUNNING or WAITING in the file (a killed driver) are failed there and
@@ -79,7 +77,7 @@ class StudyRecord:
             study.add_trial(trial)
         for trial in again:
             study.enqueue_trial(trial.params, user_attrs=dict(trial.user_attrs))
-        return cls(storage, study_id, study, direct=direct)
+        return cls(storage, study_id, study)
 
     def started(self, trial) -> None:
         """Write ``trial`` (asked and suggested in memory) to the file, RUNNING."""

@@ -112,4 +112,3 @@ def _import_matplotlib() -> None:
     from ...analysis import plots
 
     plots.prepare()
-
