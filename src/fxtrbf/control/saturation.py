@@ -9,7 +9,7 @@ import numpy as np
 from ..jit import jit
 
 
-@jit
+@jit(inline=True)
 def clip_in_place(tau, limit):  # pragma: no cover - compiled
     """Clip ``tau`` [N m] to ``[-limit, limit]`` in place.
 

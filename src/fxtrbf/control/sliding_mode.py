@@ -61,7 +61,7 @@ SURFACE_A, SURFACE_B, REACH_A, REACH_B, REACH_C, D_SCALE, FRICTION, N_GAINS = ra
  DISTURBANCE_OUT, VELOCITY_OUT, N_OUT) = range(11)
 
 
-@jit
+@jit(inline=True)
 def torque_terms(v, friction, robust, estimate, through_mass, a_ref, torque):  # pragma: no cover
     """The law's torque terms besides the model's: ``torque = F_v v - robust - estimate``.
 

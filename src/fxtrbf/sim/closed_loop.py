@@ -36,6 +36,7 @@ from ..jit import ENABLED, jit
 from ..robot.body_columns import CHAIN, PLANAR
 from ..robot.model import RobotModel
 from ..robot.perturb import LinearRamp, TimeVaryingMass
+from ..robot.planar import planar_rnea
 from ..robot.rigid_body import (
     BodyArrays,
     UnsupportedModel,
@@ -137,7 +138,7 @@ class Plan(NamedTuple):
     disturbances: Disturbances
 
 
-@jit
+@jit(inline=True)
 def law_tick(law, q, v, q_d, qd_d, qdd_d, elapsed):  # pragma: no cover - compiled
     """The controller kernel of ``law.code`` on its arrays; returns the weights' norm."""
     if law.code == SLIDING_MODE:
@@ -215,6 +216,13 @@ def run_ticks(first, last, times, ends, q_rows, qd_rows, qdd_rows, substeps, err
     then the error check. Returns ``(ticks done, status, worst error)``: ``status`` is
     ``FINISHED``, ``TORQUE_NOT_FINITE`` (the tick's torque; it is not recorded),
     ``ERROR_BOUND`` or ``STATE_NOT_FINITE`` (after the tick's integration).
+
+    The small kernels of a tick are inlined here (``@jit(inline=True)``): the sensor, the
+    dispatch to the law, saturation, the RK4 stage arithmetic, the error check and a planar
+    arm's nominal RNEA; inside the law, its network, reaching-law and torque terms. Calls
+    remain for the law itself, the RK4 step and a spatial arm's dynamics. A call hands over
+    every array it takes, field by field: inlined, a Section 5.1 tick takes 24-38 % less time
+    (``benchmarks/section51_ticks.py``), with the same numbers and the same compile time.
     """
     # every field taken out once: numba then passes plain arrays to the kernels
     plant, nominal, sensor, disturbances = plan.plant, plan.nominal, plan.sensor, plan.disturbances
@@ -244,8 +252,12 @@ def run_ticks(first, last, times, ends, q_rows, qd_rows, qdd_rows, substeps, err
         weight_norm = law_tick(law, q_meas, v_meas, q_rows[k], qd_rows[k], qdd_rows[k], elapsed)
         commanded = records.commanded[k]
         if law.uses_model:
-            inverse_dynamics_of(nominal_table, nominal_links, nominal_gravity, ones, q_meas,
-                                v_meas, out[1], nominal_state, commanded)
+            if nominal_links[0, CHAIN] == PLANAR:  # inlined: no call per tick
+                planar_rnea(nominal_table, nominal_links, nominal_gravity, ones, q_meas, v_meas,
+                            out[1], nominal_state, commanded)
+            else:
+                inverse_dynamics_of(nominal_table, nominal_links, nominal_gravity, ones, q_meas,
+                                    v_meas, out[1], nominal_state, commanded)
             for i in range(n):
                 commanded[i] += out[2, i]
         else:

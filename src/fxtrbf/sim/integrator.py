@@ -25,7 +25,7 @@ Disturbance = Callable[[float], np.ndarray]
 Q, V, Q2, V2, Q3, V3, Q4, V4, TAU, FRICTION, ROWS = range(11)
 
 
-@jit
+@jit(inline=True)
 def rk4_point(work, stage, a_prev, c, tau):  # pragma: no cover - compiled
     """Stage ``stage`` (0-3) of RK4, written into ``work``.
 
@@ -46,7 +46,7 @@ def rk4_point(work, stage, a_prev, c, tau):  # pragma: no cover - compiled
         work[TAU, i] = tau[i] - work[FRICTION, i] * work[vs, i]
 
 
-@jit
+@jit(inline=True)
 def rk4_finish(work, a1, a2, a3, a4, h):  # pragma: no cover - compiled
     """The RK4 update of the state rows of ``work`` in place, from the four stage slopes."""
     sixth = h / 6.0
@@ -55,7 +55,7 @@ def rk4_finish(work, a1, a2, a3, a4, h):  # pragma: no cover - compiled
         work[V, i] += sixth * (a1[i] + 2.0 * (a2[i] + a3[i]) + a4[i])
 
 
-@jit
+@jit(inline=True)
 def state_error(q, v, q_target):  # pragma: no cover - compiled
     """``max |q - q_target|``, or NaN if q or v has a non-finite entry.
 

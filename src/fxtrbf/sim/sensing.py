@@ -153,7 +153,7 @@ class SensorState(NamedTuple):
 POSITION_NOISE, VELOCITY_NOISE, QUANTUM, ESTIMATOR, CUTOFF, DELAY = range(6)
 
 
-@jit
+@jit(inline=True)
 def sense(t, q, v, z_position, z_velocity, state, q_out, v_out):  # pragma: no cover - compiled
     """One measurement at time ``t`` [s] of the true ``q`` [rad], ``v`` [rad/s].
 

@@ -262,7 +262,7 @@ class RBFNetwork:
                         np.asarray(scale, dtype=float), self.rate, leak, float(dt))
 
 
-@jit
+@jit(inline=True)
 def network_input(q, v, q_d, qd_d, qdd_d, x):  # pragma: no cover - compiled
     """The network input (30), ``x = [e, e_dot, q_d, qd_d, qdd_d]``, written into ``x`` (5n)."""
     n = q.shape[0]
@@ -274,7 +274,7 @@ def network_input(q, v, q_d, qd_d, qdd_d, x):  # pragma: no cover - compiled
         x[4 * n + i] = qdd_d[i]
 
 
-@jit
+@jit(inline=True)
 def features(x, offset, inverse_scale, centres, inverse_two_b2, phi):  # pragma: no cover
     """Gaussian features (27), ``phi_j = exp(-||z - c_j||^2 / (2 b_j^2))``, ``z = (x - x_0) / x_s``."""
     for j in range(centres.shape[0]):
@@ -293,7 +293,7 @@ def features_along(xs, offset, inverse_scale, centres, inverse_two_b2,
         features(xs[p], offset, inverse_scale, centres, inverse_two_b2, out[p])
 
 
-@jit
+@jit(inline=True)
 def network_output(weights, phi, out):  # pragma: no cover - compiled
     """The output (28), ``W^T phi``, one entry per joint, written into ``out``."""
     for i in range(weights.shape[1]):
@@ -313,7 +313,7 @@ def leak_rate(kind, sigma, s_norm):  # pragma: no cover - compiled
     return 0.0
 
 
-@jit
+@jit(inline=True)
 def advance_weights(weights, phi, s, d_scale, rate, leak, dt):  # pragma: no cover - compiled
     """One explicit Euler step of the corrected update (34): ``W += dt (rate phi (D s)^T - leak W)``.
 
@@ -333,7 +333,7 @@ def advance_weights(weights, phi, s, d_scale, rate, leak, dt):  # pragma: no cov
 OFFSET, INVERSE_SCALE, INPUT, N_MAP = range(4)
 
 
-@jit
+@jit(inline=True)
 def network_advance(weights, phi, s, d_scale, rate, leak_kind, sigma, elapsed):  # pragma: no cover
     """The update (34) of a tick; returns the Frobenius norm of the new weights.
 
@@ -349,7 +349,7 @@ def network_advance(weights, phi, s, d_scale, rate, leak_kind, sigma, elapsed): 
     return advance_weights(weights, phi, s, d_scale, rate, leak, elapsed)
 
 
-@jit
+@jit(inline=True)
 def network_estimate(q, v, q_d, qd_d, qdd_d, network_map, centres, inverse_two_b2, weights, phi,
                      estimate):  # pragma: no cover - compiled
     """``W^T phi(x)`` (28) at this tick into ``estimate`` (zeros without nodes).

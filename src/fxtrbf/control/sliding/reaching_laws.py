@@ -95,7 +95,7 @@ def advance_twist(nu, s, k2, boundary_layer, elapsed):  # pragma: no cover - com
         nu[i] += elapsed * k2[i] * saturation(s[i], boundary_layer)
 
 
-@jit
+@jit(inline=True)
 def reaching_value(code, s, nu, ka, kb, kc, v1, v2, boundary_layer, smoothing, linear_fractional,
                    power, out):  # pragma: no cover - compiled
     """The robust term of the law ``code`` for every joint, written into ``out``.
