@@ -77,7 +77,7 @@ def torque_terms(v, friction, robust, estimate, through_mass, a_ref, torque):  #
             torque[i] = friction[i] * v[i] - robust[i] - estimate[i]
 
 
-@jit
+@jit(inline=True)
 def sliding_mode_tick(
     q, v, q_d, qd_d, qdd_d, elapsed, scalars, gains, network_map, centres, inverse_two_b2,
     weights, phi, out,

@@ -217,12 +217,13 @@ def run_ticks(first, last, times, ends, q_rows, qd_rows, qdd_rows, substeps, err
     ``FINISHED``, ``TORQUE_NOT_FINITE`` (the tick's torque; it is not recorded),
     ``ERROR_BOUND`` or ``STATE_NOT_FINITE`` (after the tick's integration).
 
-    The small kernels of a tick are inlined here (``@jit(inline=True)``): the sensor, the
-    dispatch to the law, saturation, the RK4 stage arithmetic, the error check and a planar
-    arm's nominal RNEA; inside the law, its network, reaching-law and torque terms. Calls
-    remain for the law itself, the RK4 step and a spatial arm's dynamics. A call hands over
-    every array it takes, field by field: inlined, a Section 5.1 tick takes 24-38 % less time
-    (``benchmarks/section51_ticks.py``), with the same numbers and the same compile time.
+    The kernels of a tick are inlined here (``@jit(inline=True)``): the sensor, the law (the
+    sliding-mode tick with its network, reaching-law and torque terms), saturation, the RK4
+    stage arithmetic, the error check and a planar arm's nominal RNEA. Calls remain for the
+    RK4 step (inlined, its two call sites made two copies: 18 s more to compile, for 8-11 %)
+    and a spatial arm's dynamics. A call hands over every array it takes, field by field:
+    inlined, a Section 5.1 tick takes 28-41 % less time (``benchmarks/section51_ticks.py``),
+    with the same numbers and the same compile time.
     """
     # every field taken out once: numba then passes plain arrays to the kernels
     plant, nominal, sensor, disturbances = plan.plant, plan.nominal, plan.sensor, plan.disturbances
