@@ -222,7 +222,7 @@ def run_ticks(first, last, times, ends, q_rows, qd_rows, qdd_rows, substeps, err
     stage arithmetic, the error check and a planar arm's nominal RNEA. Calls remain for the
     RK4 step (inlined, its two call sites made two copies: 18 s more to compile, for 8-11 %)
     and a spatial arm's dynamics. A call hands over every array it takes, field by field:
-    inlined, a Section 5.1 tick takes 28-41 % less time (``benchmarks/section51_ticks.py``),
+    inlined, a Section 5.1 tick takes 26-39 % less time (``benchmarks/section51_ticks.py``),
     with the same numbers and the same compile time.
     """
     # every field taken out once: numba then passes plain arrays to the kernels
