@@ -217,13 +217,13 @@ def run_ticks(first, last, times, ends, q_rows, qd_rows, qdd_rows, substeps, err
     ``FINISHED``, ``TORQUE_NOT_FINITE`` (the tick's torque; it is not recorded),
     ``ERROR_BOUND`` or ``STATE_NOT_FINITE`` (after the tick's integration).
 
-    The kernels of a tick are inlined here (``@jit(inline=True)``): the sensor, the law (the
-    sliding-mode tick with its network, reaching-law and torque terms), saturation, the RK4
-    stage arithmetic, the error check and a planar arm's nominal RNEA. Calls remain for the
-    RK4 step (inlined, its two call sites made two copies: 18 s more to compile, for 8-11 %)
-    and a spatial arm's dynamics. A call hands over every array it takes, field by field:
-    inlined, a Section 5.1 tick takes 26-39 % less time (``benchmarks/section51_ticks.py``),
-    with the same numbers and the same compile time.
+    The kernels of a tick are inlined (``@jit(inline=True)``): here the sensor, the law (the
+    sliding-mode tick with its network, reaching-law and torque terms), saturation, the error
+    check and a planar arm's nominal RNEA; the RK4 stage arithmetic into the RK4 step, which
+    stays a call (inlined here, its two call sites made two copies: 18 s more to compile, for
+    8-11 %), as a spatial arm's dynamics do. A call hands over every array it takes, field by
+    field: inlined, a Section 5.1 tick is 1.2-1.6x faster (``benchmarks/section51_ticks.py
+    --baseline``), with the same numbers and the same compile time.
     """
     # every field taken out once: numba then passes plain arrays to the kernels
     plant, nominal, sensor, disturbances = plan.plant, plan.nominal, plan.sensor, plan.disturbances
