@@ -281,3 +281,29 @@ def test_every_kernel_compiles_without_reference_counting():
     counted = sorted(name for name, kernel in kernels.items()
                      if kernel.targetoptions.get("_nrt", True))
     assert not counted, f"kernels compiled with reference counting: {counted}"
+
+
+@pytest.mark.skipif(not jit.ENABLED, reason="the compiler is off")
+def test_the_kernels_of_a_tick_are_inlined_into_the_loop():
+    """What the compiled tick calls is inlined (``@jit(inline=True)``), where that is cheap.
+
+    A numba call hands over every array it takes, field by field: with these as calls a
+    Section 5.1 tick took 1.2-1.6x longer (docs/performance.md). The RK4 step and a spatial
+    arm's algorithms stay calls (inlined, their copies compile for much longer).
+    """
+    from fxtrbf.control import saturation, sliding_mode
+    from fxtrbf.control.sliding import rbf, reaching_laws
+    from fxtrbf.robot import rigid_body
+    from fxtrbf.sim import closed_loop, integrator, sensing
+
+    inlined = [closed_loop.law_tick, sliding_mode.sliding_mode_tick, sliding_mode.torque_terms,
+               rbf.network_advance, rbf.network_estimate, rbf.network_input, rbf.features,
+               rbf.network_output, rbf.advance_weights, reaching_laws.reaching_value,
+               sensing.sense, saturation.clip_in_place, integrator.rk4_point,
+               integrator.rk4_finish, integrator.state_error, rigid_body.inverse_dynamics_of,
+               rigid_body.forward_dynamics_of, rigid_body.planar_forward_dynamics]
+    called = [closed_loop.rk4_substep, closed_loop.run_ticks,
+              rigid_body.spatial_inverse_dynamics, rigid_body.spatial_forward_dynamics]
+    assert [k.py_func.__name__ for k in inlined
+            if k.targetoptions.get("inline") != "always"] == []
+    assert [k.py_func.__name__ for k in called if k.targetoptions.get("inline") == "always"] == []

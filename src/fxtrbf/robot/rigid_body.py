@@ -490,14 +490,26 @@ def cholesky_solve(matrix, rhs):  # pragma: no cover - compiled
 
 
 @jit
+def spatial_inverse_dynamics(table, links, gravity, mass_scale, q, v, a, state,
+                             tau):  # pragma: no cover - compiled
+    """:func:`inverse_dynamics_of` of an arm that is not planar (the spatial algorithms)."""
+    joint_transforms(table, links, q, state)
+    rnea_at(table, links, gravity, mass_scale, v, a, state, tau)
+
+
+@jit(inline=True)
 def inverse_dynamics_of(table, links, gravity, mass_scale, q, v, a, state,
                         tau):  # pragma: no cover - compiled
-    """:func:`rnea` on the plain arrays of a :class:`BodyArrays` and a :class:`Workspace`."""
+    """:func:`rnea` on the plain arrays of a :class:`BodyArrays` and a :class:`Workspace`.
+
+    Inlined where it is called, and with it a planar arm's RNEA (:mod:`fxtrbf.robot.planar`);
+    any other arm's is a call (:func:`spatial_inverse_dynamics`: the spatial algorithms inlined
+    at every call site would compile for much longer).
+    """
     if links[0, CHAIN] == PLANAR:
         planar_rnea(table, links, gravity, mass_scale, q, v, a, state, tau)
     else:
-        joint_transforms(table, links, q, state)
-        rnea_at(table, links, gravity, mass_scale, v, a, state, tau)
+        spatial_inverse_dynamics(table, links, gravity, mass_scale, q, v, a, state, tau)
 
 
 @jit(inline=True)
@@ -511,7 +523,7 @@ def _accelerations(matrix, tau, bias):  # pragma: no cover - compiled
 @jit(inline=True)
 def planar_forward_dynamics(table, links, gravity, mass_scale, q, v, tau, state, matrix, zeros,
                             acceleration):  # pragma: no cover - compiled
-    """:func:`forward_dynamics_of` of a planar arm, inlined where it is called (the RK4 step).
+    """:func:`forward_dynamics_of` of a planar arm (:mod:`fxtrbf.robot.planar`), inlined.
 
     Small enough to inline: the closed loop's RK4 step then makes no call with eleven array
     arguments per stage (~0.06 us each on the paper's arm).
@@ -522,20 +534,32 @@ def planar_forward_dynamics(table, links, gravity, mass_scale, q, v, tau, state,
 
 
 @jit
-def forward_dynamics_of(table, links, gravity, mass_scale, q, v, tau, state, matrix, zeros,
-                        acceleration):  # pragma: no cover - compiled
-    """:func:`forward_dynamics` on the plain arrays of a :class:`BodyArrays` and a :class:`Workspace`.
+def spatial_forward_dynamics(table, links, gravity, mass_scale, q, v, tau, state, matrix, zeros,
+                             acceleration):  # pragma: no cover - compiled
+    """:func:`forward_dynamics_of` of an arm that is not planar (the spatial algorithms).
 
-    The planar algorithms (:mod:`fxtrbf.robot.planar`) where the arm is planar, else the spatial
-    ones: the bias ``rnea(q, v, 0)``, ``M(q)``, and ``M a = tau - bias`` by Cholesky.
+    The bias ``rnea(q, v, 0)``, ``M(q)``, and ``M a = tau - bias`` by Cholesky.
     """
-    if links[0, CHAIN] == PLANAR:
-        return planar_forward_dynamics(table, links, gravity, mass_scale, q, v, tau, state,
-                                       matrix, zeros, acceleration)
     joint_transforms(table, links, q, state)
     rnea_at(table, links, gravity, mass_scale, v, zeros, state, acceleration)  # the bias
     mass_matrix_at(table, links, mass_scale, state, matrix)
     return _accelerations(matrix, tau, acceleration)
+
+
+@jit(inline=True)
+def forward_dynamics_of(table, links, gravity, mass_scale, q, v, tau, state, matrix, zeros,
+                        acceleration):  # pragma: no cover - compiled
+    """:func:`forward_dynamics` on the plain arrays of a :class:`BodyArrays` and a :class:`Workspace`.
+
+    Inlined where it is called, and with it a planar arm's (:func:`planar_forward_dynamics`);
+    any other arm's is a call (:func:`spatial_forward_dynamics`: the spatial algorithms
+    inlined made the cold compile of every kernel 49 s instead of 34 s).
+    """
+    if links[0, CHAIN] == PLANAR:
+        return planar_forward_dynamics(table, links, gravity, mass_scale, q, v, tau, state,
+                                       matrix, zeros, acceleration)
+    return spatial_forward_dynamics(table, links, gravity, mass_scale, q, v, tau, state, matrix,
+                                    zeros, acceleration)
 
 
 @jit

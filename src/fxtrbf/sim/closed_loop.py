@@ -33,10 +33,8 @@ from ..control.ctc import ctc_tick
 from ..control.saturation import clip_in_place
 from ..control.sliding_mode import sliding_mode_tick
 from ..jit import ENABLED, jit
-from ..robot.body_columns import CHAIN, PLANAR
 from ..robot.model import RobotModel
 from ..robot.perturb import LinearRamp, TimeVaryingMass
-from ..robot.planar import planar_rnea
 from ..robot.rigid_body import (
     BodyArrays,
     UnsupportedModel,
@@ -44,7 +42,6 @@ from ..robot.rigid_body import (
     body_arrays,
     forward_dynamics_of,
     inverse_dynamics_of,
-    planar_forward_dynamics,
     workspace,
 )
 from .disturbances import SinusoidalDisturbance, StepDisturbance
@@ -184,9 +181,9 @@ def rk4_substep(table, links, gravity, mass_scale, state, matrix, zeros, work, s
     ``state``, ``matrix``, ``zeros`` its :class:`~fxtrbf.robot.rigid_body.Workspace`; ``work`` is
     RK4's work array (state in rows ``Q``, ``V``), ``slopes`` the four stage accelerations
     ``(4, n)``. The arguments are plain arrays, not the tuples that hold them (each element of a
-    tuple is passed on at every call). The four stages are one loop around one
-    forward dynamics: a planar arm's inlined (one small copy of its code, no call per stage),
-    any other arm's called (inlined, the spatial algorithms took 15 s more to compile).
+    tuple is passed on at every call). The four stages are one loop around one forward
+    dynamics (:func:`~fxtrbf.robot.rigid_body.forward_dynamics_of`, inlined with a planar arm's
+    algorithms; a spatial arm's are a call).
     """
     half = 0.5 * h
     for stage in range(4):
@@ -196,12 +193,8 @@ def rk4_substep(table, links, gravity, mass_scale, state, matrix, zeros, work, s
             rk4_point(work, stage, slopes[stage - 1], h if stage == 3 else half,
                       tau_end if stage == 3 else tau_middle)
         row = Q if stage == 0 else Q2 + 2 * (stage - 1)
-        if links[0, CHAIN] == PLANAR:  # inlined: no call per stage
-            planar_forward_dynamics(table, links, gravity, mass_scale, work[row], work[row + 1],
-                                    work[TAU], state, matrix, zeros, slopes[stage])
-        else:
-            forward_dynamics_of(table, links, gravity, mass_scale, work[row], work[row + 1],
-                                work[TAU], state, matrix, zeros, slopes[stage])
+        forward_dynamics_of(table, links, gravity, mass_scale, work[row], work[row + 1],
+                            work[TAU], state, matrix, zeros, slopes[stage])
     rk4_finish(work, slopes[0], slopes[1], slopes[2], slopes[3], h)
 
 
@@ -217,13 +210,12 @@ def run_ticks(first, last, times, ends, q_rows, qd_rows, qdd_rows, substeps, err
     ``FINISHED``, ``TORQUE_NOT_FINITE`` (the tick's torque; it is not recorded),
     ``ERROR_BOUND`` or ``STATE_NOT_FINITE`` (after the tick's integration).
 
-    The kernels of a tick are inlined (``@jit(inline=True)``): here the sensor, the law (the
-    sliding-mode tick with its network, reaching-law and torque terms), saturation, the error
-    check and a planar arm's nominal RNEA; the RK4 stage arithmetic into the RK4 step, which
-    stays a call (inlined here, its two call sites made two copies: 18 s more to compile, for
-    8-11 %), as a spatial arm's dynamics do. A call hands over every array it takes, field by
-    field: inlined, a Section 5.1 tick is 1.2-1.6x faster (``benchmarks/section51_ticks.py
-    --baseline``), with the same numbers and the same compile time.
+    Most kernels of a tick are inlined into this function (``@jit(inline=True)``), because a
+    call hands over every array it takes, field by field: the sensor, the sliding-mode tick (with
+    its network, its reaching law's value and its torque terms), saturation, the error check
+    and a planar arm's nominal RNEA. Calls remain where inlining would copy much code: the RK4
+    step (two call sites), a spatial arm's dynamics, the CTC tick, the surface and reaching-law
+    parts, the mass ramp and the disturbances (docs/performance.md has the measurements).
     """
     # every field taken out once: numba then passes plain arrays to the kernels
     plant, nominal, sensor, disturbances = plan.plant, plan.nominal, plan.sensor, plan.disturbances
@@ -253,12 +245,8 @@ def run_ticks(first, last, times, ends, q_rows, qd_rows, qdd_rows, substeps, err
         weight_norm = law_tick(law, q_meas, v_meas, q_rows[k], qd_rows[k], qdd_rows[k], elapsed)
         commanded = records.commanded[k]
         if law.uses_model:
-            if nominal_links[0, CHAIN] == PLANAR:  # inlined: no call per tick
-                planar_rnea(nominal_table, nominal_links, nominal_gravity, ones, q_meas, v_meas,
-                            out[1], nominal_state, commanded)
-            else:
-                inverse_dynamics_of(nominal_table, nominal_links, nominal_gravity, ones, q_meas,
-                                    v_meas, out[1], nominal_state, commanded)
+            inverse_dynamics_of(nominal_table, nominal_links, nominal_gravity, ones, q_meas,
+                                v_meas, out[1], nominal_state, commanded)
             for i in range(n):
                 commanded[i] += out[2, i]
         else:

@@ -24,7 +24,11 @@ from .simulator import simulate
 
 
 def warm_up() -> None:
-    """Compile (or load from the cache) every kernel of fxtrbf on tiny inputs.
+    """Compile (or load from the cache) every kernel a run calls, on tiny inputs.
+
+    A run: a simulation in either loop, and so a campaign's or a study's. A kernel inlined into
+    them that a user may also call on its own from Python (``RBFNetwork.features``,
+    ``ReachingLaw.evaluate``, ...) compiles at that first call instead.
 
     Without the compiler (``FXTRBF_DISABLE_JIT=1``) it only checks that the kernels run.
     """
