@@ -288,7 +288,7 @@ def test_the_kernels_of_a_tick_are_inlined_into_the_loop():
     """What the compiled tick calls is inlined (``@jit(inline=True)``), where that is cheap.
 
     A numba call hands over every array it takes, field by field: with these as calls a
-    Section 5.1 tick took 1.2-1.6x longer (docs/performance.md). The RK4 step and a spatial
+    Section 5.1 tick took 1.2-1.7x longer (docs/performance.md). The RK4 step and a spatial
     arm's algorithms stay calls (inlined, their copies compile for much longer).
     """
     from fxtrbf.control import saturation, sliding_mode
