@@ -80,7 +80,7 @@ def local_pool(workers: int) -> ProcessPoolExecutor:
 
     Warns:
         FirstCompile: The kernels are not in the cache yet (a fresh install): the pool compiles
-            them first, about half a minute.
+            them first, under a minute.
     """
     if not sys.platform.startswith("linux"):
         return ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
@@ -90,7 +90,7 @@ def local_pool(workers: int) -> ProcessPoolExecutor:
 
     if not jit.cached(closed_loop.run_ticks):  # a fresh install: say why nothing moves yet
         warnings.warn("compiling the kernels once, for this and every later run (a fresh "
-                      "install; about half a minute)", FirstCompile, stacklevel=2)
+                      "install; under a minute)", FirstCompile, stacklevel=2)
     warm_up()
     return ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("fork"),
                                initializer=_end_with_the_driver, initargs=(os.getpid(),))
