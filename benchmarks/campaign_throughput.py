@@ -26,7 +26,6 @@ import time
 from pathlib import Path
 
 from fxtrbf.app.campaign import load_campaign, run_campaign
-from fxtrbf.app.campaign.evaluate import nominal_and_reference
 from fxtrbf.app.campaign.run import preflight
 from fxtrbf.app.campaign.sampling import draw_samples
 
@@ -38,7 +37,7 @@ def bare_loop(spec, loop: str = "auto") -> float:
     compiled one), ``"auto"`` as campaigns run them now.
     """
     samples = draw_samples(spec)
-    nominal, reference = nominal_and_reference(spec)
+    nominal, reference = spec.scenario.nominal_and_reference()
     started = time.perf_counter()
     for i, row in enumerate(samples):
         scenario = spec.scenario_for(dict(zip(spec.columns, map(float, row))), i)

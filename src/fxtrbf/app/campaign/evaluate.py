@@ -19,8 +19,6 @@ import numpy as np
 from ...analysis import metrics
 from ...control.base import TorqueSaturationWarning
 from ...errors import FxtrbfError, InvalidParameter, SimulationDiverged
-from ...robot.model import RobotModel
-from ...sim.reference import Reference
 from ...sim.result import Result
 from .spec import CampaignSpec
 
@@ -31,11 +29,6 @@ class Chunk:
 
     spec: CampaignSpec
     work: tuple[tuple[int, Mapping[str, float], tuple[str, ...]], ...]
-
-
-def nominal_and_reference(spec: CampaignSpec) -> tuple[RobotModel, Reference]:
-    """The campaign's nominal model and reference, built once per process."""
-    return spec.scenario.nominal_and_reference()
 
 
 def run_chunk(chunk: Chunk) -> list[dict[str, Any]]:
@@ -57,7 +50,7 @@ def evaluate(spec: CampaignSpec, sample: int, values: Mapping[str, float], contr
     sampled plant the integrator refuses, say) is a ``"failed"`` row with its message, so that
     one bad plant never stops, or poisons the resume of, a whole campaign.
     """
-    nominal, reference = nominal_and_reference(spec)
+    nominal, reference = spec.scenario.nominal_and_reference()  # built once per process
     row: dict[str, Any] = {"sample": sample, "controller": controller}
     started = time.perf_counter()
     try:

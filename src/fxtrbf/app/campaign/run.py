@@ -27,7 +27,7 @@ from ..executors import cluster_executor
 from ..output import OutputFolder
 from ..progress import Progress
 from ..scenario.reader import as_given
-from .evaluate import Chunk, nominal_and_reference
+from .evaluate import Chunk
 from .execute import run_chunks
 from .load import load_campaign
 from .report import write_report
@@ -133,7 +133,7 @@ def preflight(spec: CampaignSpec) -> None:
             the reference leaves the model's limits; the message names the controller.
     """
     sc = spec.scenario
-    nominal, reference = nominal_and_reference(spec)
+    nominal, reference = sc.nominal_and_reference()
     times = np.linspace(0.0, sc.duration, 101)
     table = reference.tabulate(times)
     points = sc.period_points(reference)  # those of the runs' own check

@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 
 from ...errors import CampaignDatabaseError, FxtrbfError, InvalidParameter
-from ..campaign.evaluate import Chunk, nominal_and_reference, run_chunk
+from ..campaign.evaluate import Chunk, run_chunk
 from ..campaign.sampling import draw_samples
 from ..campaign.statistics import quantiles
 from ..executors import CampaignInterrupted, cluster_executor, local_pool
@@ -295,7 +295,7 @@ def _start(record: StudyRecord, spec: TuneSpec, executor: Executor, work) -> _Ac
 def _check_builds(spec: TuneSpec, controller) -> None:
     """Build the trial's controller on the nominal model (its own period check runs here)."""
     sc = spec.training.scenario
-    nominal, reference = nominal_and_reference(spec.training)
+    nominal, reference = sc.nominal_and_reference()
     controller.build(nominal, sc.dt, operating_points=sc.period_points(reference))
 
 
